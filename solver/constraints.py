@@ -104,13 +104,19 @@ def growth_kernel(
     slice_vertex_count: wp.array(dtype=wp.int32),
     vertex_gap: wp.array(dtype=wp.float32),
     vertex_overlap: wp.array(dtype=wp.int32),
+    vertex_outside: wp.array(dtype=wp.int32),
     growth_step: float,
     growth_threshold: float,
     max_scale: float,
     slice_scale: wp.array(dtype=wp.float32),
     slice_gap: wp.array(dtype=wp.float32),
 ):
-    """A slice grows while none of its vertices overlaps and its closest gap exceeds the threshold."""
+    """A slice grows while none of its vertices overlaps and its closest gap exceeds the threshold.
+
+    A vertex outside the container counts as an overlap with the container: the paper pauses growth
+    only on element overlaps, and then a slice pressed against the wall keeps growing through it
+    until the boundary force balances its springs, poking out of the container. Such a slice is
+    also touching, so its gap is zero for the stop criterion."""
     s = wp.tid()
     first = slice_first_vertex[s]
     gap = float(NO_NEIGHBOUR)
@@ -118,6 +124,9 @@ def growth_kernel(
     for k in range(slice_vertex_count[s]):
         gap = wp.min(gap, vertex_gap[first + k])
         overlapping = overlapping | vertex_overlap[first + k]
+        if vertex_outside[first + k] != 0:
+            overlapping = 1
+            gap = 0.0
     slice_gap[s] = gap
     if overlapping == 0 and gap > growth_threshold:
         slice_scale[s] = wp.min(slice_scale[s] + growth_step, max_scale)
@@ -202,6 +211,7 @@ def grow(model: Model, state: State, work: Workspace, slice_gap: wp.array, dt: f
             model.slice_vertex_count,
             work.vertex_gap,
             work.vertex_overlap,
+            work.vertex_outside,
             o.growth_rate * dt,
             o.growth_threshold,
             o.max_scale,

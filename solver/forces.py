@@ -121,10 +121,12 @@ def collision_kernel(
                 for s in range(cell_first[cell], cell_last[cell]):
                     if segment_element[s] == own:
                         continue
-                    if near:
+                    # `near` is the cell's flag; `exact` is this segment's (its box within a cell of p).
+                    exact = near
+                    if exact:
                         gap = wp.max(wp.max(segment_lo[s] - p, p - segment_hi[s]), wp.vec3(0.0))
-                        near = wp.length(gap) <= cell_width
-                    if not near:
+                        exact = wp.length(gap) <= cell_width
+                    if not exact:
                         push += segment_weight[s] * repulsion_term(p - segment_point[s], softness)
                         continue
                     for i in range(segment_start[s], segment_end[s]):
@@ -284,12 +286,15 @@ def boundary_kernel(
     clearance_cell: float,
     k_boundary: float,
     forces: wp.array(dtype=wp.vec3),
+    vertex_outside: wp.array(dtype=wp.int32),
 ):
-    """Eq. 4: a vertex outside the container (or inside a hole) moves toward the closest boundary point.
+    """Eq. 4: a vertex outside the container (or inside a hole) moves toward the closest boundary point,
+    and is flagged: its slice pauses growth, as it would on an overlap (solver.constraints.growth_kernel).
 
     `clearance` holds, per cell of a coarse 2D grid, how far the whole cell is inside the
     container (<= 0 where it is not): most vertices are settled by that one look-up."""
     v = wp.tid()
+    vertex_outside[v] = 0
     x = positions[v]
     p = wp.vec2(x[0], x[1])
     gx = int(wp.floor((p[0] - clearance_origin[0]) / clearance_cell))
@@ -314,6 +319,7 @@ def boundary_kernel(
             closest = q
     if crossings % 2 == 1:
         return
+    vertex_outside[v] = 1
     pull = k_boundary * (closest - p)
     forces[v] = forces[v] + wp.vec3(pull[0], pull[1], 0.0)
 
@@ -393,6 +399,7 @@ class Workspace:
         # Interior vertices never get a gap or an overlap: they keep these values.
         self.vertex_gap = wp.full(V, NO_NEIGHBOUR, dtype=wp.float32, device=device)
         self.vertex_overlap = wp.zeros(V, dtype=wp.int32, device=device)
+        self.vertex_outside = wp.zeros(V, dtype=wp.int32, device=device)
         self.slice_centroid = wp.zeros(S, dtype=wp.vec2, device=device)
         self.grid = CollisionGrid(model.envelope.shape[0], model.element_count, model.options.cell_size, BOX,
                                   model.time_extent, device)
@@ -492,7 +499,7 @@ def eval_boundary_forces(model: Model, state: State, work: Workspace) -> None:
         dim=model.vertex_count,
         inputs=[state.positions, model.container_a, model.container_b, model.container_clearance,
                 wp.vec2(CLEARANCE_ORIGIN, CLEARANCE_ORIGIN), CLEARANCE_CELL, model.options.k_boundary],
-        outputs=[work.forces],
+        outputs=[work.forces, work.vertex_outside],
         device=model.device,
     )
 

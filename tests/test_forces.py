@@ -149,18 +149,19 @@ def square(lo, hi, clockwise=False):
     return pts[::-1] if clockwise else pts
 
 
-def run_boundary(points, loops, k=10.0, use_clearance=True):
+def run_boundary(points, loops, k=10.0, use_clearance=True, outside_flags=False):
     a = np.concatenate(loops)
     b = np.concatenate([np.roll(loop, -1, axis=0) for loop in loops])
     clearance = container_clearance(Polygon(loops[0], loops[1:]))
     if not use_clearance:
         clearance = -np.ones_like(clearance)
     forces = wp.zeros(len(points), dtype=wp.vec3)
+    outside = wp.full(len(points), 7, dtype=wp.int32)  # every entry is rewritten
     wp.launch(F.boundary_kernel, len(points),
               inputs=[vec3s(points), wp.array(a, dtype=wp.vec2), wp.array(b, dtype=wp.vec2),
                       wp.array(clearance.astype(np.float32), dtype=wp.float32),
-                      wp.vec2(CLEARANCE_ORIGIN, CLEARANCE_ORIGIN), CLEARANCE_CELL, k], outputs=[forces])
-    return forces.numpy()
+                      wp.vec2(CLEARANCE_ORIGIN, CLEARANCE_ORIGIN), CLEARANCE_CELL, k], outputs=[forces, outside])
+    return (forces.numpy(), outside.numpy()) if outside_flags else forces.numpy()
 
 
 def test_clearance_grid_changes_nothing():
@@ -175,6 +176,14 @@ def test_boundary_force_eq4_outside_and_inside():
     np.testing.assert_allclose(f[0], [-100, 0, 0], rtol=1e-6)
     np.testing.assert_array_equal(f[1], [0, 0, 0])
     np.testing.assert_allclose(f[2], [50, 50, 0], rtol=1e-6)
+
+
+def test_boundary_kernel_flags_exactly_the_vertices_outside():
+    loops = [square(0, 100), square(40, 60, clockwise=True)]
+    points = [[110, 50, 7], [50, 50, 7], [-5, -5, 0], [20, 20, 0], [50, 30, 0], [99, 1, 3]]
+    _, outside = run_boundary(points, loops, outside_flags=True)
+    # Outside, in the hole, outside, inside, inside (below the hole), inside near a corner.
+    np.testing.assert_array_equal(outside, [1, 1, 1, 0, 0, 0])
 
 
 def test_boundary_force_pushes_out_of_a_hole():
@@ -265,10 +274,23 @@ def test_growth_pauses_on_overlap_and_near_neighbours():
     wp.launch(C.growth_kernel, 3,
               inputs=[ints([0, 2, 4]), ints([2, 2, 2]),
                       wp.array(np.array([10, 20, 10, 20, 2, 20], np.float32), dtype=wp.float32),
-                      ints([0, 0, 1, 0, 0, 0]), 0.01, 3.0, 15.0],
+                      ints([0, 0, 1, 0, 0, 0]), ints([0] * 6), 0.01, 3.0, 15.0],
               outputs=[scale, gap_out])
     np.testing.assert_allclose(scale.numpy(), [1.01, 1.0, 1.0], rtol=1e-6)
     np.testing.assert_allclose(gap_out.numpy(), [10, 10, 2])
+
+
+def test_growth_pauses_for_a_slice_outside_the_container():
+    scale = wp.array(np.ones(2, np.float32), dtype=wp.float32)
+    gap_out = wp.zeros(2, dtype=wp.float32)
+    # Both slices far from any neighbour; one vertex of slice 1 lies outside the container.
+    wp.launch(C.growth_kernel, 2,
+              inputs=[ints([0, 2]), ints([2, 2]), wp.array(np.full(4, 50, np.float32), dtype=wp.float32),
+                      ints([0, 0, 0, 0]), ints([0, 0, 0, 1]), 0.01, 3.0, 15.0],
+              outputs=[scale, gap_out])
+    np.testing.assert_allclose(scale.numpy(), [1.01, 1.0], rtol=1e-6)
+    # The slice against the wall is touching: it no longer counts as open for the stop criterion.
+    np.testing.assert_allclose(gap_out.numpy(), [50, 0])
 
 
 def test_far_cell_counts_once_with_the_weight_of_its_triangles():
