@@ -63,12 +63,17 @@ def library_elements() -> list[Element]:
             artwork.penguin_giraffe(), artwork.mane_lock()]
 
 
+# The full-resolution examples pack coarse to fine and stop when growth stalls (solver.coarse_to_fine;
+# benchmarks/README.md has what that saves and what it costs in coverage).
+FAST_ROUTE = dict(coarse_slices=10, stall_window=200)
+
+
 def aquatic_scene() -> Scene:
     b = SceneBuilder.from_container(artwork.circle_container(250.0))
     for e in aquatic_library():
         b.add_element(e)
     b.guides.extend(penguin_swap())
-    b.set_options(element_count=35, k_boundary=40.0)
+    b.set_options(element_count=35, k_boundary=40.0, **FAST_ROUTE)
     return b.build(validate=False)
 
 
@@ -85,7 +90,7 @@ def snake_bird_scene() -> Scene:
     b.add_element(artwork.snake())
     b.add_guide(artwork.snake(), _arc_targets(170.0, 0.0, -360.0, 13), name="snake_lead")
     b.add_guide(artwork.bird(), _arc_targets(170.0, 180.0, -360.0, 13), name="bird_lead")
-    b.set_options(element_count=35, k_boundary=40.0)
+    b.set_options(element_count=35, k_boundary=40.0, **FAST_ROUTE)
     return b.build(validate=False)
 
 
@@ -100,7 +105,7 @@ def heart_stars_scene() -> Scene:
     b.add_element(artwork.star(6, +1, name="star6_ccw", pulsate=True, color=(0.95, 0.35, 0.45)), **upright)
     b.add_element(artwork.star(4, -1, name="star4_cw", pulsate=True, pulse_phase=0.5,
                                color=(0.85, 0.2, 0.3)), **upright)
-    b.set_options(element_count=26, k_boundary=40.0)
+    b.set_options(element_count=26, k_boundary=40.0, **FAST_ROUTE)
     return b.build(validate=False)
 
 
@@ -109,7 +114,9 @@ def penguins_giraffes_scene() -> Scene:
     torsional forces keep every slice at its scripted orientation."""
     b = SceneBuilder.from_container(artwork.rectangle_container(500.0, 400.0))
     b.add_element(artwork.penguin_giraffe(), orientation="preferred", preferred_angle=0.0, torsion=True)
-    b.set_options(element_count=24, k_boundary=40.0)
+    # A quarter of the default torsion: at 0.2 the turning penguins hold their angles so firmly that
+    # neighbours cannot turn out of each other's way (0.56 % of the container overlapped, reduced test).
+    b.set_options(element_count=24, k_boundary=40.0, k_torsion=0.05, **FAST_ROUTE)
     return b.build(validate=False)
 
 
@@ -122,7 +129,7 @@ def lion_mane_scene() -> Scene:
     b.add_element(artwork.mane_lock(), weight=2.0, **field)
     b.add_element(artwork.mane_lock("mane_lock_dark", color=(0.55, 0.27, 0.08), highlight_color=(0.8, 0.45, 0.15),
                                     curl_deg=-80.0, sway_deg=16.0), **field)
-    b.set_options(element_count=16, mirror="x", k_boundary=40.0)
+    b.set_options(element_count=16, mirror="x", k_boundary=40.0, **FAST_ROUTE)
     return b.build(validate=False)
 
 
@@ -134,7 +141,8 @@ def blender_scene() -> Scene:
     centre = [(0.0, 0.0, 0.0), (0.0, 0.0, 0.5), (0.0, 0.0, 1.0)]
     b.add_guide(artwork.beam(direction=-1), centre, name="beam", scales=[3.5, 3.5, 3.5],
                 orientation="preferred", preferred_angle=0.0, torsion=True)
-    b.set_options(element_count=12, k_boundary=40.0)
+    # Direct, not coarse to fine: ten slices cannot follow the beam (coverage 0.07 lower in benchmarks/coarse_to_fine).
+    b.set_options(element_count=12, k_boundary=40.0, stall_window=200)
     return b.build(validate=False)
 
 
@@ -157,7 +165,8 @@ def reduced_scene(scene: Scene) -> Scene:
     """The same scene at the REDUCED resolution, with half the unguided elements (at least one)."""
     s = copy.deepcopy(scene)
     o = s.options
-    s.options = replace(o, **REDUCED, element_count=max(1, o.element_count // 2) if o.element_count else 0)
+    s.options = replace(o, **REDUCED, element_count=max(1, o.element_count // 2) if o.element_count else 0,
+                        coarse_slices=0)
     return s
 
 

@@ -309,6 +309,12 @@ def check_options(o: Options, file: str = "", prim: str = "") -> None:
                             f"rendered positions per element; the limit is {MAX_FRAMES}")
     if o.max_iterations < 1:
         raise bad("max_iterations", f"must be >= 1, got {o.max_iterations}")
+    if o.coarse_slices < 0 or o.coarse_slices == 1 or (o.slices > 1 and o.coarse_slices >= o.slices):
+        raise bad("coarse_slices", f"must be 0 (off) or from 2 to slices - 1 = {o.slices - 1}, got {o.coarse_slices}")
+    if o.stall_window < 0:
+        raise bad("stall_window", f"must be >= 0 (0 is off), got {o.stall_window}")
+    if o.refine_iterations < 1:
+        raise bad("refine_iterations", f"must be >= 1, got {o.refine_iterations}")
     if o.seed < 0:
         raise bad("seed", f"must be >= 0, got {o.seed}")
     if o.element_count < 0:
@@ -323,7 +329,7 @@ def check_options(o: Options, file: str = "", prim: str = "") -> None:
                   "frames_per_second", "repulsion_softness"):
         if getattr(o, fname) <= 0:
             raise bad(fname, f"must be > 0, got {getattr(o, fname)}")
-    for fname in ("growth_rate", "growth_threshold", "stop_distance", "density"):
+    for fname in ("growth_rate", "growth_threshold", "stop_distance", "density", "stall_growth"):
         if getattr(o, fname) < 0:
             raise bad(fname, f"must be >= 0, got {getattr(o, fname)}")
     for f in fields(Options):

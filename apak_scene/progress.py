@@ -44,8 +44,9 @@ class ProgressLine:
             return
         self.last = now
         gap = "none yet" if p.closest_gap >= 1e8 else f"{p.closest_gap:.2f}"
+        stage = "coarse stage, " if p.stage == "coarse" else ""
         text = (
-            f"iteration {p.iteration}/{p.max_iterations}  g mean {p.mean_scale:.3f} min {p.min_scale:.3f}  "
+            f"{stage}iteration {p.iteration}/{p.max_iterations}  g mean {p.mean_scale:.3f} min {p.min_scale:.3f}  "
             f"closest gap {gap}  growing {p.open_slices}/{p.slice_count} slices  "
             f"{p.iterations_per_second:.0f} it/s  {_clock(left)} left"
         )

@@ -128,6 +128,10 @@ class Options:
     growth_threshold: float = 3.0  # a slice grows only while its closest gap exceeds this
     stop_distance: float = 3.0  # stop when the largest per-slice closest gap falls below this
     max_iterations: int = 30000
+    coarse_slices: int = 0  # > 0: pack with this many of the slices first, then refine at full resolution
+    refine_iterations: int = 300  # iterations at full resolution after a coarse stage before the stop test
+    stall_window: int = 0  # > 0: stop a stage when mean g grew by less than stall_growth over this many iterations
+    stall_growth: float = 0.0005  # relative growth of mean g over one stall window below which growth has stalled
     seed: int = 0
     loop: bool = True
     element_count: int = 0  # unguided elements to seed; 0 = fill by density

@@ -47,7 +47,7 @@ def count_kernel(
     cell_first: wp.array(dtype=wp.int32),
     cell_last: wp.array(dtype=wp.int32),
     origin: wp.vec3,
-    inv_cell: float,
+    inv_cell: wp.vec3,
     dims: wp.vec3i,
     bins: wp.array(dtype=wp.float32),
     counts: wp.array2d(dtype=wp.int32),  # (boundary vertices, COUNTERS)
@@ -58,7 +58,7 @@ def count_kernel(
     p = positions[v]
     own = vertex_element[v]
     home = cell_coords(p, origin, inv_cell, dims)
-    cell_width = 1.0 / inv_cell
+    cell_width = 1.0 / inv_cell[0]  # x and y; the exact zone is a distance
     cells = int(0)
     nonempty = int(0)
     own_segments = int(0)
@@ -119,7 +119,7 @@ def collision_counts(model, state, work) -> dict:
         dim=n,
         inputs=[state.positions, model.vertex_element, model.boundary_vertices, model.envelope, grid.values,
                 grid.segment_start, grid.segment_end, grid.segment_element, grid.segment_lo, grid.segment_hi,
-                grid.cell_first, grid.cell_last, grid.origin, 1.0 / grid.cell, grid.dims,
+                grid.cell_first, grid.cell_last, grid.origin, grid.inv_cell, grid.dims,
                 wp.array(np.array(BINS, dtype=np.float32), dtype=wp.float32, device=model.device)],
         outputs=[counts, histogram],
         device=model.device,

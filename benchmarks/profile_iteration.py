@@ -181,108 +181,53 @@ def _median(values):
     return statistics.median(values) if values else 0.0
 
 
-def coarse_layout(layout, scene, coarse_slices: int):
-    """The full layout with only every k-th slice kept (same elements, same places): k = (n - 1) / (coarse - 1)."""
-    from dataclasses import replace
-
-    import numpy as np
-
-    from solver.model import Layout
-    from solver.spacetime import element_sizes, extrude, total_sizes
-
-    o = scene.options
-    if coarse_slices < 2 or (o.slices - 1) % (coarse_slices - 1):
-        raise ValueError(f"--grown-from-slices must be 1 + a divisor of {o.slices - 1} (the full slices less one)")
-    k = (o.slices - 1) // (coarse_slices - 1)
-    extruded, placed = {}, []
-    for p in layout.placed:
-        key = id(p.spacetime)
-        if key not in extruded:
-            extruded[key] = extrude(p.spacetime.element, coarse_slices, o.boundary_samples, o.interior_spacing)
-        placed.append(replace(p, spacetime=extruded[key], positions=p.positions[::k],
-                              targets=None if p.targets is None else p.targets[::k]))
-    counts = np.array([p.spacetime.vertex_count for p in placed], dtype=np.int64)
-    per_element = [dict(name=p.name, **element_sizes(p.spacetime, p.guide is not None)) for p in placed]
-    return Layout(frame=layout.frame, placed=placed,
-                  vertex_base=np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.int64),
-                  slice_base=(np.arange(len(placed)) * coarse_slices).astype(np.int64),
-                  sizes={"elements": per_element, "total": total_sizes(per_element)})
-
-
 def grown_start(scene, coarse_slices: int, device: str = "cpu", max_iterations: int | None = None,
                 log=None, cache: str | None = None) -> dict:
-    """Pack the scene's own placement with only every k-th slice to its stop criterion (cheap: the
-    iterations depend little on the slice count) and return its last checkpoint, from which the full
-    model starts grown. The solver places elements by slice-dependent footprints, so the coarse run is
-    given the full scene's layout (solver.model.layout_scene is replaced for the duration of the call)."""
+    """Pack the scene's own placement with only `coarse_slices` of its slices to its stop criterion
+    (the coarse stage of solver.coarse_to_fine, which is cheap) and return its last checkpoint,
+    from which the full model starts grown (`start_from_grown`)."""
     import os
     import tempfile
     from dataclasses import replace
 
-    import solver.model as model_mod
-    from solver.checkpoint import load_checkpoint
+    from solver.checkpoint import load_checkpoint, save_checkpoint
+    from solver.coarse_to_fine import coarse_layout, coarse_slice_indices
+    from solver.model import layout_scene
     from solver.solver import pack
 
-    coarse = replace(scene, options=replace(scene.options, slices=int(coarse_slices)))
-    layout = coarse_layout(model_mod.layout_scene(scene), scene, int(coarse_slices))
+    indices = coarse_slice_indices(scene.options.slices, int(coarse_slices))
+    layout = coarse_layout(layout_scene(scene), indices)
+    coarse = replace(scene, options=replace(scene.options, slices=int(coarse_slices), coarse_slices=0))
     if cache and os.path.exists(cache) and os.path.exists(cache + ".json"):
         with open(cache + ".json") as f:
             meta = json.load(f)
-        cp = load_checkpoint(cache)
         if log:
             log(f"grown packing from {cache}: {meta['iterations']} iterations, {meta['stop_reason']}")
-        return {"layout": layout, "checkpoint": cp, **meta}
-    original = model_mod.layout_scene
-    model_mod.layout_scene = lambda *_args, **_kwargs: layout
-    try:
-        with tempfile.TemporaryDirectory(prefix="apak_profile_") as tmp:
-            path = os.path.join(tmp, "grown.npz")
-            started = time.perf_counter()
-            packing = pack(coarse, device=device, checkpoint=path, checkpoint_every=25,
-                           max_iterations=max_iterations)
-            seconds = time.perf_counter() - started
-            cp = load_checkpoint(path)
-    finally:
-        model_mod.layout_scene = original
+        return {"layout": layout, "indices": indices, "checkpoint": load_checkpoint(cache), **meta}
+    with tempfile.TemporaryDirectory(prefix="apak_profile_") as tmp:
+        path = os.path.join(tmp, "grown.npz")
+        started = time.perf_counter()
+        packing = pack(coarse, device=device, checkpoint=path, max_iterations=max_iterations, layout=layout)
+        seconds = time.perf_counter() - started
+        cp = load_checkpoint(path)
     if log:
         log(f"grown at {coarse_slices} slices: {packing.iterations} iterations, {packing.stop_reason}, {seconds:.0f} s")
     meta = {"iterations": packing.iterations, "stop_reason": packing.stop_reason, "seconds": seconds,
             "slices": int(coarse_slices), "checkpoint_iteration": int(cp.iteration)}
     if cache:
-        from solver.checkpoint import save_checkpoint
-
         save_checkpoint(cache, cp)
         with open(cache + ".json", "w") as f:
             json.dump(meta, f)
-    return {"layout": layout, "checkpoint": cp, **meta}
-
-
-def _along_slices(block: np.ndarray, fine: int) -> np.ndarray:
-    """Linear interpolation of per-slice values (first axis) from len(block) slices to `fine` slices."""
-    coarse = len(block)
-    x = np.linspace(0.0, coarse - 1.0, fine)
-    lo = np.clip(np.floor(x).astype(int), 0, coarse - 2)
-    w = (x - lo).reshape((-1,) + (1,) * (block.ndim - 1))
-    return (1.0 - w) * block[lo] + w * block[lo + 1]
+    return {"layout": layout, "indices": indices, "checkpoint": cp, **meta}
 
 
 def start_from_grown(state, layout, grown: dict) -> None:
-    """Set the full state to the coarse packing, interpolated in time, with its slice scales."""
+    """Set the full state to the coarse packing carried onto every slice (solver.coarse_to_fine), at rest."""
+    from solver.coarse_to_fine import lift_positions
     from solver.placement import BOX
 
-    coarse, cp = grown["layout"], grown["checkpoint"]
-    positions = state.positions.numpy().copy()
-    scale = state.slice_scale.numpy().copy()
-    for e, (p, q) in enumerate(zip(layout.placed, coarse.placed)):
-        nv, n_f, n_c = p.spacetime.vertices_per_slice, p.spacetime.slices, q.spacetime.slices
-        if p.name != q.name or q.spacetime.vertices_per_slice != nv:
-            raise RuntimeError(f"{p.name}: the grown packing does not match the full layout")
-        cb, fb = int(coarse.vertex_base[e]), int(layout.vertex_base[e])
-        fine = _along_slices(cp.positions[cb: cb + n_c * nv].reshape(n_c, nv, 3), n_f)
-        fine[:, :, 2] = (p.spacetime.slice_times * BOX)[:, None]
-        positions[fb: fb + n_f * nv] = fine.reshape(-1, 3)
-        cs, fs = int(coarse.slice_base[e]), int(layout.slice_base[e])
-        scale[fs: fs + n_f] = _along_slices(cp.slice_scale[cs: cs + n_c], n_f)
+    cp = grown["checkpoint"]
+    positions, scale = lift_positions(grown["layout"], cp.positions, cp.slice_scale, layout, grown["indices"], BOX)
     device = state.positions.device
     wp.copy(state.positions, wp.array(positions.astype(np.float32), dtype=wp.vec3, device=device))
     wp.copy(state.slice_scale, wp.array(scale.astype(np.float32), dtype=wp.float32, device=device))
@@ -454,7 +399,7 @@ def main(argv: list[str] | None = None) -> int:
                                                                 "device) or wall (the default on cuda)")
     parser.add_argument("--grown-from-slices", type=int,
                         help="start from a grown packing: pack the row at this many slices to its stop criterion, "
-                             "then interpolate it to the row's slices")
+                             "then carry it onto every slice (solver.coarse_to_fine)")
     parser.add_argument("--grow-max-iterations", type=int, help="cap the growing pack")
     parser.add_argument("--grown-cache", metavar="NPZ", help="keep the grown packing here and reuse it next time")
     parser.add_argument("--json", help="write the profile here")

@@ -4,6 +4,7 @@ beside the paper's figures.
 
     python -m benchmarks.table1 [--row NAME ...] [--device cpu|cuda] [--json FILE] [--repeat N]
                                 [--max-iterations N] [--scenes DIR] [--slices N] [--timeout S]
+                                [--option NAME=VALUE ...]
 
 Every pack runs in its own child process, so the peak resident memory (ru_maxrss, from os.wait4 on
 that child) belongs to that run alone. A child first loads the Warp kernels on a throw-away tiny
@@ -26,6 +27,8 @@ import sys
 import tempfile
 import time
 
+import numpy as np
+
 from benchmarks.provenance import machine
 from benchmarks.scenes import PAPER, PAPER_ROWS, ROWS
 
@@ -38,7 +41,25 @@ GRACE_S = 300.0  # after the SIGTERM of a timeout: time left to write the result
 # --------------------------------------------------------------------------- the child: one pack
 
 
-def _scene_for(row: str, scenes_dir: str | None, slices: int | None):
+def parse_option_overrides(pairs: list[str] | None) -> dict:
+    """--option NAME=VALUE (Options field names, snake_case or the schema's camelCase) -> typed values."""
+    from dataclasses import fields
+
+    from apak_scene.scene import Options
+
+    types = {f.name: type(f.default) for f in fields(Options)}
+    out = {}
+    for pair in pairs or []:
+        name, sep, value = pair.partition("=")
+        name = "".join("_" + c.lower() if c.isupper() else c for c in name.strip())
+        if not sep or name not in types:
+            raise SystemExit(f"--option {pair!r}: expected NAME=VALUE with NAME an apak option")
+        kind = types[name]
+        out[name] = value.lower() in ("1", "true", "yes") if kind is bool else kind(value)
+    return out
+
+
+def _scene_for(row: str, scenes_dir: str | None, slices: int | None, overrides: dict | None = None):
     from dataclasses import replace
 
     from benchmarks.scenes import build_scene
@@ -51,7 +72,32 @@ def _scene_for(row: str, scenes_dir: str | None, slices: int | None):
         scene = build_scene(row)
     if slices:
         scene = replace(scene, options=replace(scene.options, slices=int(slices)))
+    if overrides:
+        scene = replace(scene, options=replace(scene.options, **overrides))
     return scene
+
+
+def contact_timings(packing, device: str, frames: int = 4) -> dict:
+    """Issue 7's MuJoCo ratio: on the same frame geometry (`frames` frames at slice times), the solver's
+    overlap detection (solver.frame_contacts, the kernel's inside test) against MuJoCo's collision
+    detection (mj_collision on the prism model of solver.mujoco_reference); medians in ms."""
+    from exporters.frames import Frame, container_shape, element_frame
+    from solver.frame_contacts import compare_overlaps
+
+    container = container_shape(packing)
+    times = np.linspace(0.0, 1.0, len(packing.elements[0].slice_times))[:-1] if packing.loop else \
+        np.linspace(0.0, 1.0, len(packing.elements[0].slice_times))
+    picks = times[np.unique(np.linspace(0, len(times) - 1, frames).round().astype(int))]
+    solver_ms, mujoco_ms, agreement = [], [], []
+    for i, t in enumerate(picks):
+        frame = Frame(index=i, time=float(t), elements=[element_frame(e, float(t)) for e in packing.elements])
+        result = compare_overlaps(frame, container=container, device=device, truth=False)
+        solver_ms.append(result["timing_ms"]["solver_detect"])
+        mujoco_ms.append(result["timing_ms"]["mujoco_collision"])
+        agreement.append(result["agreement"])
+    solver, mujoco = statistics.median(solver_ms), statistics.median(mujoco_ms)
+    return {"frames": len(picks), "solver_detect_ms": solver, "mujoco_collision_ms": mujoco,
+            "ratio": solver / mujoco if mujoco > 0 else None, "agreement_min": min(agreement)}
 
 
 def growth_bound_iterations(options) -> int:
@@ -80,7 +126,7 @@ def run_worker(args) -> dict:
     wp.synchronize()
     startup_s = time.perf_counter() - started
 
-    scene = _scene_for(args.worker, args.scenes, args.slices)
+    scene = _scene_for(args.worker, args.scenes, args.slices, parse_option_overrides(args.option))
     layout = layout_scene(scene)
     total = layout.sizes["total"]
     trace = []
@@ -106,6 +152,7 @@ def run_worker(args) -> dict:
     call_s = time.perf_counter() - call_started
     quality_started = time.perf_counter()
     quality = packing_quality(packing, args.quality_times)
+    contacts = contact_timings(packing, args.device)
     # CPU seconds per iteration between the first and the last progress sample: the machine may be shared,
     # and Warp runs CPU kernels on one thread, so this is the figure that other loads disturb least.
     cpu_per_iteration = None
@@ -119,6 +166,8 @@ def run_worker(args) -> dict:
         "device": args.device,
         "elements": len(layout.placed),
         "slices": int(scene.options.slices),
+        "coarse_slices": int(scene.options.coarse_slices),
+        "options_set": parse_option_overrides(args.option),
         "vertices": int(total["vertices"]),
         "springs": int(total["springs_total"]),
         "triangles": int(total["envelope_triangles"]),
@@ -129,10 +178,12 @@ def run_worker(args) -> dict:
         "s_per_iteration": float(packing.wall_time_s) / max(packing.iterations, 1),
         "cpu_s_per_iteration": cpu_per_iteration,
         "setup_s": float(call_s - packing.wall_time_s),
+        "call_s": float(call_s),  # the whole pack() call: layout, both stages' models, lifting, stepping
         "startup_s": float(startup_s),
         "quality_s": time.perf_counter() - quality_started,
         "growth_bound_iterations": growth_bound_iterations(scene.options),
         "quality": quality,
+        "contacts": contacts,
         "trace": trace,
         "machine": provenance,
     }
@@ -148,6 +199,8 @@ def _child_command(row: str, args, result_path: str) -> list[str]:
                         ("--slices", args.slices), ("--quality-times", args.quality_times)):
         if value is not None:
             cmd += [flag, str(value)]
+    for pair in args.option or []:
+        cmd += ["--option", pair]
     if args.verbose:
         cmd.append("--verbose")
     return cmd
@@ -216,6 +269,7 @@ def summarise(row: str, runs: list[dict], estimate_iterations: int | None,
     first = good[0]
     out.update({k: first[k] for k in ("device", "elements", "slices", "vertices", "springs", "triangles",
                                       "stop_reason", "capped", "growth_bound_iterations", "quality")})
+    out["contacts"] = first.get("contacts")
     for key in ("iterations", "wall_s", "s_per_iteration", "setup_s", "peak_rss_mib"):
         out[key] = _median(good, key)
     cpu = [r["cpu_s_per_iteration"] for r in good if r.get("cpu_s_per_iteration") is not None]
@@ -242,8 +296,9 @@ def clock(seconds: float | None) -> str:
 
 def markdown_table(rows: list[dict]) -> str:
     head = ("| row | device | elements | vertices | springs | triangles | iterations | stop | wall | s/iter "
-            "| CPU s/iter | peak RSS MiB | coverage | overlap | containment | paper time | paper s/iter* |")
-    lines = [head, "|" + "---|" * 17]
+            "| CPU s/iter | peak RSS MiB | coverage | overlap | containment | overlap test ms: solver / MuJoCo "
+            "| paper time | paper s/iter* |")
+    lines = [head, "|" + "---|" * 18]
     for r in rows:
         p = r.get("paper")
 
@@ -252,7 +307,7 @@ def markdown_table(rows: list[dict]) -> str:
             return value if p is None else f"{value} ({p[key]:,})"
 
         if "error" in r:
-            lines.append(f"| {r['row']} | {r['device']} | {r['error']} |" + " |" * 14)
+            lines.append(f"| {r['row']} | {r['device']} | {r['error']} |" + " |" * 15)
             continue
         q = r["quality"]
         if r["capped"]:
@@ -264,11 +319,14 @@ def markdown_table(rows: list[dict]) -> str:
         paper_time = "-" if p is None else clock(p["time_s"])
         cpu = "-" if r.get("cpu_s_per_iteration") is None else f"{r['cpu_s_per_iteration']:.4f}"
         paper_rate = "-" if p is None else f"{p['time_s'] / 28_000:.3f}"
+        c = r.get("contacts")
+        contact = "-" if not c else (f"{c['solver_detect_ms']:.1f} / {c['mujoco_collision_ms']:.1f} "
+                                     f"({c['ratio']:.2f}x)" if c["ratio"] else "-")
         lines.append(
             f"| {r['row']} | {r['device']} | {with_paper('elements')} | {with_paper('vertices')} "
             f"| {with_paper('springs')} | {with_paper('triangles')} | {iterations} | {stop} | {wall} "
             f"| {r['s_per_iteration']:.4f} | {cpu} | {r['peak_rss_mib']:.0f} | {q['coverage_mean']:.3f} "
-            f"| {q['overlap_max']:.4f} | {q['containment_min']:.4f} | {paper_time} | {paper_rate} |"
+            f"| {q['overlap_max']:.4f} | {q['containment_min']:.4f} | {contact} | {paper_time} | {paper_rate} |"
         )
     lines.append("")
     lines.append("Our figures first, the paper's in brackets. wall: the pack loop's median wall time; `capped` rows "
@@ -276,6 +334,8 @@ def markdown_table(rows: list[dict]) -> str:
                  "the run's CPU time per iteration (Warp runs CPU kernels on one thread, so on a shared machine this "
                  "is the steadier figure). coverage: mean over slice times; overlap: worst over slice times (share "
                  "of the container covered twice); containment: worst share of element area inside the container. "
+                 "overlap test: on 4 frames at slice times, the solver's inside test (upload, kernel, read back) "
+                 "against MuJoCo's mj_collision on the same geometry, medians, and their ratio. "
                  "*paper s/iter assumes ~28,000 iterations (paper-facts).")
     return "\n".join(lines)
 
@@ -296,6 +356,8 @@ def main(argv: list[str] | None = None) -> int:
                              "are the estimates for capped rows")
     parser.add_argument("--scenes", help="load DIR/<row>.usda (from benchmarks.scenes --out) instead of building")
     parser.add_argument("--slices", type=int, help="override the rows' slice count (not Table 1 scale)")
+    parser.add_argument("--option", action="append", metavar="NAME=VALUE",
+                        help="set an apak option on every row, e.g. coarseSlices=10 or stallWindow=200 (repeatable)")
     parser.add_argument("--quality-times", type=int, help="measure quality at this many slice times (default all)")
     parser.add_argument("--timeout", type=float,
                         help="stop a run after this many seconds (SIGTERM: it reports as 'interrupted')")

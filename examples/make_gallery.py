@@ -1,24 +1,32 @@
-"""Pack every example at the gallery resolution, render a frame strip of each, and write the
-gallery table (docs/gallery.md) with sizes, run times and `apak check` figures.
+"""Pack every example, render a frame strip of each, and write a gallery table with sizes, run
+times and `apak check` figures.
 
-    .venv/bin/python examples/make_gallery.py [--slices 16] [--out docs]
+    .venv/bin/python examples/make_gallery.py [--full] [--only NAME ...] [--out docs]
 
-The gallery resolution is the reduced one of `example_scenes(reduced=True)` with 16 slices and
-the default boundary sampling, so the whole gallery packs in minutes on two cores.
+Without --full, the reduced resolution of `example_scenes(reduced=True)` with 16 slices and the
+default boundary sampling (the whole gallery packs in minutes): docs/gallery.md and
+docs/gallery/<name>.png. With --full, each example as examples/<name>.usda authors it (100 slices,
+coarse to fine), the same as `apak pack examples/<name>.usda -o <name>.usda`, then
+`apak render <name>.usda --strip <name>.png` and `apak check <name>.usda`:
+docs/gallery_full.md and docs/gallery/full/<name>.png. Rows are added as each example finishes,
+so an interrupted --full run keeps the ones done (and --only redoes some).
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import sys
 import tempfile
+import time
 from dataclasses import replace
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.dirname(HERE))
 
 import apak_scene  # noqa: E402,F401  (registers the schema)
+from apak_scene.atomic import write_text_atomic  # noqa: E402
 from apak_scene.examples import example_scenes  # noqa: E402
 from exporters.frames import frames_from_packing  # noqa: E402
 from exporters.metrics import check_packed_stage  # noqa: E402
@@ -26,40 +34,74 @@ from exporters.render import render_packed_stage  # noqa: E402
 from exporters.usd_stage import write_packed_stage  # noqa: E402
 from solver.solver import pack  # noqa: E402
 
+HEADER = ("| example | frames 0, 1/4, 1/2, 3/4 | elements | vertices | springs | iterations | pack time "
+          "| coverage | overlap max | acceleration (L/s²) | loop error |")
+
+
+def gallery_row(name: str, picture: str, packing, seconds: float, report: dict) -> dict:
+    sizes = packing.sizes
+    return {
+        "name": name, "picture": picture, "elements": len(packing.elements), "vertices": sizes["vertices"],
+        "springs": sizes["springs_total"], "iterations": packing.iterations, "stop_reason": packing.stop_reason,
+        "seconds": seconds, "coverage": report["coverage"]["mean"], "overlap_max": report["overlap"]["max"],
+        "acceleration": report["temporal_coherence"]["acceleration"]["mean"],
+        "loop_error": report["loop_error"]["value"],
+    }
+
+
+def markdown_row(r: dict) -> str:
+    minutes = f"{r['seconds'] / 60:.1f} min" if r["seconds"] >= 120 else f"{r['seconds']:.0f} s"
+    return (f"| {r['name']} | ![{r['name']}]({r['picture']}) | {r['elements']} | {r['vertices']:,} "
+            f"| {r['springs']:,} | {r['iterations']:,} ({r['stop_reason']}) | {minutes} "
+            f"| {r['coverage']:.3f} | {r['overlap_max']:.4f} | {r['acceleration']:.2f} | {r['loop_error']:.4f} |")
+
+
+def scenes_for(full: bool) -> dict:
+    if full:
+        return example_scenes()
+    return {name: replace(s, options=replace(s.options, slices=16, boundary_samples=14, max_iterations=2500,
+                                             frames=48))
+            for name, s in example_scenes(reduced=True).items()}
+
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--slices", type=int, default=16)
+    parser.add_argument("--full", action="store_true", help="the examples at their own (full) resolution")
+    parser.add_argument("--only", action="append", help="pack only these examples (repeatable)")
     parser.add_argument("--out", default=os.path.join(os.path.dirname(HERE), "docs"))
     args = parser.parse_args(argv)
-    rows = []
-    for name, scene in sorted(example_scenes(reduced=True).items()):
-        scene = replace(scene, options=replace(scene.options, slices=args.slices, boundary_samples=14,
-                                               max_iterations=2500, frames=48))
+    suffix = "_full" if args.full else ""
+    pictures = os.path.join("gallery", "full") if args.full else "gallery"
+    results = os.path.join(args.out, f"gallery{suffix}.json")
+    rows = {}
+    if os.path.exists(results):
+        with open(results) as f:
+            rows = json.load(f)
+    for name, scene in sorted(scenes_for(args.full).items()):
+        if args.only and name not in args.only:
+            continue
+        started = time.perf_counter()
         packing = pack(scene)
+        seconds = time.perf_counter() - started
         with tempfile.TemporaryDirectory() as folder:
             stage = os.path.join(folder, f"{name}.usda")
             write_packed_stage(packing, stage, frames=frames_from_packing(packing))
-            strip = os.path.join(args.out, "gallery", f"{name}.png")
-            render_packed_stage(stage, strip=strip, size=200)
+            os.makedirs(os.path.join(args.out, pictures), exist_ok=True)
+            render_packed_stage(stage, strip=os.path.join(args.out, pictures, f"{name}.png"), size=200)
             report = check_packed_stage(stage)
-        sizes = packing.sizes
-        rows.append(
-            f"| {name} | ![{name}](gallery/{name}.png) | {len(packing.elements)} | {sizes['vertices']} "
-            f"| {sizes['springs_total']} | {packing.iterations} ({packing.stop_reason}) | {packing.wall_time_s:.0f} s "
-            f"| {report['coverage']['mean']:.3f} | {report['overlap']['max']:.4f} "
-            f"| {report['temporal_coherence']['acceleration']['mean']:.2f} | {report['loop_error']['value']:.4f} |"
-        )
-        print(rows[-1], flush=True)
-    table = "\n".join([
-        "| example | frames 0, 1/4, 1/2, 3/4 | elements | vertices | springs | iterations | pack time "
-        "| coverage | overlap max | acceleration (L/s²) | loop error |",
-        "|" + "---|" * 11,
-        *rows,
-    ])
-    with open(os.path.join(args.out, "gallery.md"), "w") as f:
-        f.write(f"# Gallery\n\nMade by `.venv/bin/python examples/make_gallery.py` ({args.slices} slices, "
-                "48 frames, half the element counts of the full examples) on a 2-core CPU.\n\n" + table + "\n")
+        rows[name] = gallery_row(name, f"{pictures}/{name}.png", packing, seconds, report)
+        print(markdown_row(rows[name]), flush=True)
+        write_text_atomic(results, json.dumps(rows, indent=1))
+    table = "\n".join([HEADER, "|" + "---|" * 11, *(markdown_row(rows[n]) for n in sorted(rows))])
+    if args.full:
+        intro = ("Made by `.venv/bin/python examples/make_gallery.py --full`: every example as `examples/<name>.usda` "
+                 "authors it (100 slices, 500 frames, packed coarse to fine: `coarseSlices` 10, `stallWindow` 200), "
+                 "the same as `apak pack examples/<name>.usda -o <name>.usda`. Pack time is the whole `pack` call on "
+                 "this 2-core machine's CPU device.")
+    else:
+        intro = ("Made by `.venv/bin/python examples/make_gallery.py` (16 slices, 48 frames, half the element counts "
+                 "of the full examples) on a 2-core CPU.")
+    write_text_atomic(os.path.join(args.out, f"gallery{suffix}.md"), f"# Gallery\n\n{intro}\n\n{table}\n")
     return 0
 
 

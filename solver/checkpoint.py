@@ -32,6 +32,9 @@ class Checkpoint:
     elapsed_s: float
     retries: int = 0
     stop_reason: str = ""  # set when the run had finished: resuming it returns the packing as it was
+    stage: str = "full"  # the stage of a coarse-to-fine pack the state belongs to ("coarse" or "full")
+    stall_reference: float = -1.0  # mean g at the last stall-window boundary (-1: none)
+    stage_start: int = 0  # the iteration the stage began at
 
 
 def scene_digest(scene: Scene, seed: int) -> str:
@@ -78,6 +81,9 @@ def _write_checkpoint(path: str, cp: Checkpoint) -> None:
                 elapsed_s=cp.elapsed_s,
                 retries=cp.retries,
                 stop_reason=cp.stop_reason,
+                stage=cp.stage,
+                stall_reference=cp.stall_reference,
+                stage_start=cp.stage_start,
             )
 
 
@@ -99,6 +105,9 @@ def load_checkpoint(path: str) -> Checkpoint:
                 elapsed_s=float(data["elapsed_s"]),
                 retries=int(data["retries"]),
                 stop_reason=str(data["stop_reason"]) if "stop_reason" in data else "",
+                stage=str(data["stage"]) if "stage" in data else "full",
+                stall_reference=float(data["stall_reference"]) if "stall_reference" in data else -1.0,
+                stage_start=int(data["stage_start"]) if "stage_start" in data else 0,
             )
     except CheckpointError:
         raise

@@ -133,6 +133,27 @@ def growth_kernel(
 
 
 @wp.kernel
+def loop_growth_kernel(
+    loop_slice_a: wp.array(dtype=wp.int32),
+    loop_slice_b: wp.array(dtype=wp.int32),
+    slice_scale: wp.array(dtype=wp.float32),
+    slice_gap: wp.array(dtype=wp.float32),
+):
+    """A t = 1 slice and the t = 0 slice the loop constraint ties it to are one frame: they keep one
+    g, the smaller (so they grow only when both may), and one gap, the smaller. Grown apart, the pair
+    would be pulled to one place with two rest sizes, and the larger would bulge out of its frame."""
+    i = wp.tid()
+    a = loop_slice_a[i]
+    b = loop_slice_b[i]
+    g = wp.min(slice_scale[a], slice_scale[b])
+    gap = wp.min(slice_gap[a], slice_gap[b])
+    slice_scale[a] = g
+    slice_scale[b] = g
+    slice_gap[a] = gap
+    slice_gap[b] = gap
+
+
+@wp.kernel
 def progress_kernel(
     slice_scale: wp.array(dtype=wp.float32),
     slice_gap: wp.array(dtype=wp.float32),
@@ -219,6 +240,9 @@ def grow(model: Model, state: State, work: Workspace, slice_gap: wp.array, dt: f
         outputs=[state.slice_scale, slice_gap],
         device=model.device,
     )
+    if model.loop_slice_a.shape[0] > 0:
+        wp.launch(loop_growth_kernel, dim=model.loop_slice_a.shape[0], inputs=[model.loop_slice_a, model.loop_slice_b],
+                  outputs=[state.slice_scale, slice_gap], device=model.device)
 
 
 def progress_figures(model: Model, state: State, slice_gap: wp.array, figures: wp.array) -> None:

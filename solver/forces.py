@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import warp as wp
 
-from solver.model import CLEARANCE_CELL, CLEARANCE_ORIGIN, SPRING_CLASS_IDS, Model, State
+from solver.model import CLEARANCE_CELL, CLEARANCE_ORIGIN, NOT_IN_FIELD, SPRING_CLASS_IDS, Model, State
 from solver.placement import BOX
 from solver.spatial import SHELL, CollisionGrid, cell_coords, cell_index
 
@@ -21,6 +21,7 @@ NEGATIVE_SPACE = wp.constant(SPRING_CLASS_IDS["negative_space"])
 TIME = wp.constant(SPRING_CLASS_IDS["time"])
 NO_NEIGHBOUR = wp.constant(1.0e9)
 TORSION_BAND = wp.constant(0.1)  # radians
+NOT_IN_FIELD_ANGLE = wp.constant(NOT_IN_FIELD)
 
 
 @wp.func
@@ -84,7 +85,7 @@ def collision_kernel(
     cell_first: wp.array(dtype=wp.int32),
     cell_last: wp.array(dtype=wp.int32),
     origin: wp.vec3,
-    inv_cell: float,
+    inv_cell: wp.vec3,
     dims: wp.vec3i,
     k_repulsion: float,
     softness: float,
@@ -104,7 +105,7 @@ def collision_kernel(
     p = positions[v]
     own = vertex_element[v]
     home = cell_coords(p, origin, inv_cell, dims)
-    cell_width = 1.0 / inv_cell
+    cell_width = 1.0 / inv_cell[0]  # x and y; the exact zone is a distance
     push = wp.vec3(0.0)
     nearest = float(NO_NEIGHBOUR)
     nearest_side = float(0.0)
@@ -341,6 +342,23 @@ def slice_centroid_kernel(
     centroids[s] = total / float(n)
 
 
+@wp.func
+def field_at(p: wp.vec2, grid: wp.array2d(dtype=wp.vec2), lo: wp.vec2, span: wp.vec2) -> wp.vec2:
+    """The orientation field at p, bilinear in the grid over [lo, lo + span] (row 0 at the bottom),
+    clamped to its edge outside; the host's solver.placement.field_directions, sampled."""
+    rows = grid.shape[0]
+    cols = grid.shape[1]
+    ux = wp.clamp((p[0] - lo[0]) / wp.max(span[0], 1.0e-9), 0.0, 1.0) * float(cols - 1)
+    uy = wp.clamp((p[1] - lo[1]) / wp.max(span[1], 1.0e-9), 0.0, 1.0) * float(rows - 1)
+    c0 = wp.min(int(wp.floor(ux)), cols - 2)
+    r0 = wp.min(int(wp.floor(uy)), rows - 2)
+    fx = ux - float(c0)
+    fy = uy - float(r0)
+    bottom = (1.0 - fx) * grid[r0, c0] + fx * grid[r0, c0 + 1]
+    top = (1.0 - fx) * grid[r0 + 1, c0] + fx * grid[r0 + 1, c0 + 1]
+    return (1.0 - fy) * bottom + fy * top
+
+
 @wp.kernel
 def torsion_kernel(
     positions: wp.array(dtype=wp.vec3),
@@ -349,11 +367,21 @@ def torsion_kernel(
     slice_torsion: wp.array(dtype=wp.int32),
     slice_reference_centroid: wp.array(dtype=wp.vec2),
     slice_centroid: wp.array(dtype=wp.vec2),
+    slice_field_angle: wp.array(dtype=wp.float32),
+    field_grid: wp.array2d(dtype=wp.vec2),
+    field_lo: wp.vec2,
+    field_span: wp.vec2,
     k_torsion: float,
     forces: wp.array(dtype=wp.vec3),
 ):
-    """Eq. 5: a push of k along the unit perpendicular of u = x - c, turning the slice back toward
-    its rest orientation u_r = x_r - c_r (theta measured from u to u_r)."""
+    """Eq. 5: a push of k u_perp, u = x - c turned a quarter turn, back toward the slice's rest
+    orientation u_r = x_r - c_r (theta measured from u to u_r). u_perp is as long as u: the push
+    grows with the lever arm, so a slice's restoring torque scales with its size the way the
+    repulsion and spring torques that turn it do.
+
+    A slice of an element oriented along the container's field follows the field where the slice
+    is now: its rest orientation turns by how much the field's direction there differs from the
+    direction at its reference centroid (Fig. 14: elements keep along the field as they move)."""
     v = wp.tid()
     s = vertex_slice[v]
     if slice_torsion[s] == 0:
@@ -364,11 +392,18 @@ def torsion_kernel(
     cr = slice_reference_centroid[s]
     u = wp.vec2(x[0] - c[0], x[1] - c[1])
     ur = wp.vec2(r[0] - cr[0], r[1] - cr[1])
+    if slice_field_angle[s] < NOT_IN_FIELD_ANGLE:
+        here = field_at(c, field_grid, field_lo, field_span)
+        if wp.length(here) > 1.0e-6:
+            turn = wp.atan2(here[1], here[0]) - slice_field_angle[s]
+            cs = wp.cos(turn)
+            sn = wp.sin(turn)
+            ur = wp.vec2(cs * ur[0] - sn * ur[1], sn * ur[0] + cs * ur[1])
     length = wp.length(u)
     if length < 1.0e-9 or wp.length(ur) < 1.0e-9:
         return
     theta = wp.atan2(u[0] * ur[1] - u[1] * ur[0], wp.dot(u, ur))
-    perp = wp.vec2(-u[1], u[0]) / length
+    perp = wp.vec2(-u[1], u[0])
     # Eq. 5 is +-k by the sign of theta; within TORSION_BAND of the rest orientation the push
     # fades linearly, so that an undamped slice settles instead of chattering across it.
     push = k_torsion * wp.clamp(theta / TORSION_BAND, -1.0, 1.0) * perp
@@ -401,8 +436,9 @@ class Workspace:
         self.vertex_overlap = wp.zeros(V, dtype=wp.int32, device=device)
         self.vertex_outside = wp.zeros(V, dtype=wp.int32, device=device)
         self.slice_centroid = wp.zeros(S, dtype=wp.vec2, device=device)
-        self.grid = CollisionGrid(model.envelope.shape[0], model.element_count, model.options.cell_size, BOX,
-                                  model.time_extent, device)
+        cell = model.options.cell_size
+        self.grid = CollisionGrid(model.envelope.shape[0], model.element_count, cell, BOX, model.time_extent, device,
+                                  time_cell=max(cell, model.slice_spacing))
 
 
 def eval_collision_forces(model: Model, state: State, work: Workspace) -> None:
@@ -428,7 +464,7 @@ def eval_collision_forces(model: Model, state: State, work: Workspace) -> None:
             grid.cell_first,
             grid.cell_last,
             grid.origin,
-            1.0 / grid.cell,
+            grid.inv_cell,
             grid.dims,
             o.k_repulsion,
             o.repulsion_softness,
@@ -522,6 +558,10 @@ def eval_torsion_forces(model: Model, state: State, work: Workspace) -> None:
             model.slice_torsion,
             model.slice_reference_centroid,
             work.slice_centroid,
+            model.slice_field_angle,
+            model.field_grid,
+            model.field_lo,
+            model.field_span,
             model.options.k_torsion,
         ],
         outputs=[work.forces],

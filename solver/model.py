@@ -24,6 +24,7 @@ from solver.placement import (
     check_initial_configuration,
     container_polygon,
     container_segments,
+    field_directions,
     place_guided,
     place_unguided,
     unguided_count,
@@ -35,6 +36,10 @@ SLICE_FIRST, SLICE_INNER, SLICE_LAST = 0, 1, 2
 # A static packing (slices = 1) simulates a thin slab of two identical slices this far apart in t,
 # closed by the loop constraint, so that the spacetime forces act as RepulsionPak's 2D ones.
 STATIC_THICKNESS = 10.0
+# slice_field_angle of a slice that does not follow the orientation field.
+NOT_IN_FIELD = 1.0e9
+# Samples per side of the orientation-field grid the torsion kernel reads.
+FIELD_GRID = 64
 # The coarse grid of container clearance the boundary force looks up first (box units).
 CLEARANCE_CELL = 10.0
 CLEARANCE_ORIGIN = -60.0
@@ -61,6 +66,7 @@ class Model:
     slice_count: int
     element_count: int
     time_extent: float  # t runs from 0 to this, box units
+    slice_spacing: float  # the largest t gap between consecutive slices of an element, box units
     mirror_axis: int  # -1, or 0 / 1: no vertex may pass mirror_cut along x / y
     mirror_cut: float  # the mirror line, box units
     reference: wp.array  # vec3 (V): the shrunken reference element, box units (x, y, t)
@@ -75,6 +81,10 @@ class Model:
     slice_rest_t: wp.array  # float32 (S): the slice's own time, box units
     slice_reference_centroid: wp.array  # vec2 (S)
     slice_torsion: wp.array  # int32 (S): torsional forces on for this slice's element
+    slice_field_angle: wp.array  # float32 (S): the field's angle at the reference centroid, or NOT_IN_FIELD
+    field_grid: wp.array  # vec2 2D (rows, cols): the orientation field sampled over the container's box
+    field_lo: wp.vec2  # box units: where the field grid's first row and column lie
+    field_span: wp.vec2  # box units: the extent the grid covers
     spring_a: wp.array  # int32 (K)
     spring_b: wp.array  # int32 (K)
     spring_class: wp.array  # int32 (K)
@@ -90,6 +100,8 @@ class Model:
     container_clearance: wp.array  # float32 2D: how far each clearance cell lies inside the container
     loop_a: wp.array  # int32 (L): vertex on a t = 1 slice
     loop_b: wp.array  # int32 (L): its partner on a t = 0 slice
+    loop_slice_a: wp.array  # int32 (P): a t = 1 slice under the loop constraint
+    loop_slice_b: wp.array  # int32 (P): the t = 0 slice it meets (the same frame: they grow as one)
 
 
 @dataclass
@@ -149,16 +161,7 @@ def layout_scene(scene: Scene, seed: int | None = None) -> Layout:
     placed = guided + unguided
     assign_loops(placed, options.loop or is_static(options))
     check_initial_configuration(placed, region)
-    counts = np.array([p.spacetime.vertex_count for p in placed], dtype=np.int64)
-    slices = np.array([p.spacetime.slices for p in placed], dtype=np.int64)
-    per_element = [dict(name=p.name, **element_sizes(p.spacetime, p.guide is not None)) for p in placed]
-    return Layout(
-        frame=frame,
-        placed=placed,
-        vertex_base=np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.int64),
-        slice_base=np.concatenate([[0], np.cumsum(slices)[:-1]]).astype(np.int64),
-        sizes={"elements": per_element, "total": total_sizes(per_element)},
-    )
+    return layout_from_placed(frame, placed)
 
 
 def container_clearance(region) -> np.ndarray:
@@ -172,6 +175,24 @@ def container_clearance(region) -> np.ndarray:
     inside = shapely.contains(region, points)
     half_diagonal = CLEARANCE_CELL / np.sqrt(2.0)
     return np.where(inside, distance - half_diagonal, -1.0).reshape(n, n)
+
+
+def sampled_field(scene: Scene, frame: BoxFrame) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The orientation field on a FIELD_GRID x FIELD_GRID grid over the container's bounding box
+    (row 0 at the bottom), with that box in box units; a 2 x 2 grid of zeros without a field."""
+    c = scene.container
+    lo, hi = c.outer.min(axis=0), c.outer.max(axis=0)
+    if c.orientation_field == "none":
+        return np.zeros((2, 2, 2)), frame.to_box(lo), frame.to_box(hi) - frame.to_box(lo)
+    gx, gy = np.meshgrid(np.linspace(lo[0], hi[0], FIELD_GRID), np.linspace(lo[1], hi[1], FIELD_GRID))
+    grid = field_directions(c, np.stack([gx.ravel(), gy.ravel()], axis=1)).reshape(FIELD_GRID, FIELD_GRID, 2)
+    return grid, frame.to_box(lo), frame.to_box(hi) - frame.to_box(lo)
+
+
+def _field_angles(scene: Scene, frame: BoxFrame, centroids: np.ndarray) -> np.ndarray:
+    """The field's angle at each slice's reference centroid (box units in)."""
+    d = field_directions(scene.container, frame.to_scene(centroids))
+    return np.arctan2(d[:, 1], d[:, 0])
 
 
 def _mirror_cut(scene: Scene, frame: BoxFrame) -> float:
@@ -190,15 +211,32 @@ def _csr(owner: np.ndarray, count: int) -> tuple[np.ndarray, np.ndarray]:
     return offsets, order.astype(np.int32)
 
 
-def build_model(scene: Scene, device: str = "cpu", seed: int | None = None) -> tuple[Model, State, Layout]:
-    layout = layout_scene(scene, seed)
+def layout_from_placed(frame: BoxFrame, placed: list[PlacedElement]) -> Layout:
+    """Global vertex and slice numbering, and the `apak stats` sizes, of placed instances."""
+    counts = np.array([p.spacetime.vertex_count for p in placed], dtype=np.int64)
+    slices = np.array([p.spacetime.slices for p in placed], dtype=np.int64)
+    per_element = [dict(name=p.name, **element_sizes(p.spacetime, p.guide is not None)) for p in placed]
+    return Layout(
+        frame=frame,
+        placed=placed,
+        vertex_base=np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.int64),
+        slice_base=np.concatenate([[0], np.cumsum(slices)[:-1]]).astype(np.int64),
+        sizes={"elements": per_element, "total": total_sizes(per_element)},
+    )
+
+
+def build_model(scene: Scene, device: str = "cpu", seed: int | None = None,
+                layout: Layout | None = None) -> tuple[Model, State, Layout]:
+    """The Model and initial State of a scene; `layout` (default: `layout_scene`'s) fixes the instances."""
+    if layout is None:
+        layout = layout_scene(scene, seed)
     o = scene.options
     placed = layout.placed
     ref_xyt, v_slice, v_elem, v_bnd = [], [], [], []
-    s_first, s_count, s_kind, s_t, s_centroid, s_torsion = [], [], [], [], [], []
+    s_first, s_count, s_kind, s_t, s_centroid, s_torsion, s_field = [], [], [], [], [], [], []
     springs, classes, tris, env, env_elem = [], [], [], [], []
     target_vertex, target_xyt = [], []
-    loop_a, loop_b = [], []
+    loop_a, loop_b, loop_slice_a, loop_slice_b = [], [], [], []
     for e, p in enumerate(placed):
         st = p.spacetime
         n_s, nv, nb = st.slices, st.vertices_per_slice, st.boundary_count
@@ -217,6 +255,8 @@ def build_model(scene: Scene, device: str = "cpu", seed: int | None = None) -> t
         s_t.append(t_box)
         s_centroid.append(p.positions.mean(axis=1))
         s_torsion.append(np.full(n_s, int(st.element.torsion)))
+        s_field.append(_field_angles(scene, layout.frame, p.positions.mean(axis=1))
+                       if st.element.orientation == "field" else np.full(n_s, NOT_IN_FIELD))
         for name in SPRING_CLASSES:
             springs.append(st.springs[name] + base)
             classes.append(np.full(len(st.springs[name]), SPRING_CLASS_IDS[name]))
@@ -230,6 +270,8 @@ def build_model(scene: Scene, device: str = "cpu", seed: int | None = None) -> t
             partner_base = int(layout.vertex_base[p.loop_partner])
             loop_a.append(base + (n_s - 1) * nv + np.arange(nv))
             loop_b.append(partner_base + np.arange(nv))
+            loop_slice_a.append(sbase + n_s - 1)
+            loop_slice_b.append(int(layout.slice_base[p.loop_partner]))
 
     cat = np.concatenate
     vertex_count = int(sum(len(r) for r in ref_xyt))
@@ -247,6 +289,7 @@ def build_model(scene: Scene, device: str = "cpu", seed: int | None = None) -> t
         vertex_target[tv] = np.arange(len(tv), dtype=np.int32)
         targets = cat(target_xyt)
     segments = container_segments(scene.container, layout.frame)
+    field_grid, field_lo, field_span = sampled_field(scene, layout.frame)
     loops_a = cat(loop_a) if loop_a else np.zeros(0, dtype=np.int64)
     loops_b = cat(loop_b) if loop_b else np.zeros(0, dtype=np.int64)
 
@@ -263,6 +306,7 @@ def build_model(scene: Scene, device: str = "cpu", seed: int | None = None) -> t
         slice_count=slice_count,
         element_count=len(placed),
         time_extent=time_extent(o),
+        slice_spacing=float(max(np.diff(t).max() for t in s_t)),
         mirror_axis={"none": -1, "x": 0, "y": 1}[o.mirror],
         mirror_cut=_mirror_cut(scene, layout.frame),
         reference=f32(reference, wp.vec3),
@@ -277,6 +321,10 @@ def build_model(scene: Scene, device: str = "cpu", seed: int | None = None) -> t
         slice_rest_t=f32(cat(s_t), wp.float32),
         slice_reference_centroid=f32(cat(s_centroid), wp.vec2),
         slice_torsion=i32(cat(s_torsion)),
+        slice_field_angle=f32(cat(s_field), wp.float32),
+        field_grid=wp.array(field_grid.astype(np.float32), dtype=wp.vec2, device=device),
+        field_lo=wp.vec2(*field_lo),
+        field_span=wp.vec2(*field_span),
         spring_a=i32(spring_pairs[:, 0]),
         spring_b=i32(spring_pairs[:, 1]),
         spring_class=i32(cat(classes)),
@@ -293,6 +341,8 @@ def build_model(scene: Scene, device: str = "cpu", seed: int | None = None) -> t
                                      .astype(np.float32), dtype=wp.float32, device=device),
         loop_a=i32(loops_a),
         loop_b=i32(loops_b),
+        loop_slice_a=i32(loop_slice_a),
+        loop_slice_b=i32(loop_slice_b),
     )
     state = State(
         positions=f32(reference, wp.vec3),

@@ -71,7 +71,7 @@ class Packing:
     frames: int
     frames_per_second: float
     iterations: int
-    stop_reason: str  # "stop-distance" | "max-scale" | "max-iterations" | "interrupted"
+    stop_reason: str  # "stop-distance" | "max-scale" | "growth-stalled" | "max-iterations" | "interrupted"
     wall_time_s: float
     seed: int
     device: str

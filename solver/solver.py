@@ -24,10 +24,13 @@ from solver.checkpoint import Checkpoint, CheckpointError, load_checkpoint, save
 from solver.constraints import apply_slice_constraints, grow, integrate, progress_figures
 from solver.forces import NO_NEIGHBOUR, Workspace, eval_forces
 from solver.mirror import MirrorError, half_scene, mirror_packing
-from solver.model import Layout, Model, State, build_model
+from solver.coarse_to_fine import coarse_layout, coarse_slice_indices, lift_positions
+from solver.model import Layout, Model, State, build_model, is_static, layout_scene
 from solver.packing import PackedElement, Packing
 
 MAX_RETRIES = 3
+# Stop reasons of a run that reached a stop criterion (resuming it returns it as it was).
+FINISHED = ("stop-distance", "max-scale", "growth-stalled")
 
 # Warp's start-up banner and per-module load lines would drown the progress line.
 wp.config.log_level = wp.LOG_WARNING
@@ -49,6 +52,7 @@ class Progress:
     iterations_per_second: float
     elapsed_s: float
     timestep: float
+    stage: str = "full"  # "coarse" while a coarse-to-fine pack runs its coarse stage
 
 
 class Solver:
@@ -164,8 +168,41 @@ def _restore(state: State, cp: Checkpoint, model: Model) -> None:
     )
 
 
+@dataclass
+class Stage:
+    """One resolution of a pack: `coarse` (a subset of the slices, see solver.coarse_to_fine) or `full`."""
+
+    name: str
+    layout: Layout
+    settle_iterations: int = 0  # the stop criterion is not tested before this many iterations of the stage
+    max_iterations: int = 0  # the run's iteration count at which this stage ends at the latest
+
+
+def plan_stages(scene: Scene, layout: Layout) -> list[Stage]:
+    """The full-resolution stage, preceded by a coarse one when `coarseSlices` asks for it."""
+    o = scene.options
+    if not o.coarse_slices or is_static(o) or o.coarse_slices >= o.slices:
+        return [Stage("full", layout, 0, o.max_iterations)]
+    indices = coarse_slice_indices(o.slices, o.coarse_slices)
+    settle = min(o.refine_iterations, o.max_iterations - 1)
+    return [Stage("coarse", coarse_layout(layout, indices), 0, o.max_iterations - settle),
+            Stage("full", layout, settle, o.max_iterations)]
+
+
+def _lift(scene: Scene, coarse: Stage, full: Stage, model: Model, coarse_state: State, state: State) -> None:
+    """Set the full-resolution state to the coarse packing, carried onto every slice, at rest."""
+    indices = coarse_slice_indices(scene.options.slices, scene.options.coarse_slices)
+    positions, scales = lift_positions(coarse.layout, coarse_state.positions.numpy(),
+                                       coarse_state.slice_scale.numpy(), full.layout, indices, model.time_extent)
+    device = model.device
+    state.assign(State(wp.array(positions.astype(np.float32), dtype=wp.vec3, device=device),
+                       wp.zeros(model.vertex_count, dtype=wp.vec3, device=device),
+                       wp.array(scales.astype(np.float32), dtype=wp.float32, device=device)))
+
+
 def _snapshot(state: State, solver: Solver, iteration: int, dt: float, digest: str, device: str, seed: int,
-              elapsed: float, retries: int, stop_reason: str = "") -> Checkpoint:
+              elapsed: float, retries: int, stop_reason: str = "", stage: str = "full",
+              stall_reference: float = -1.0, stage_start: int = 0) -> Checkpoint:
     return Checkpoint(
         iteration=iteration,
         timestep=dt,
@@ -179,7 +216,99 @@ def _snapshot(state: State, solver: Solver, iteration: int, dt: float, digest: s
         elapsed_s=elapsed,
         retries=retries,
         stop_reason=stop_reason,
+        stage=stage,
+        stall_reference=stall_reference,
+        stage_start=stage_start,
     )
+
+
+@dataclass
+class _Run:
+    """Where a pack stands, carried from one stage to the next."""
+
+    iteration: int
+    dt: float
+    retries: int
+    elapsed_before: float
+    stop_reason: str = ""
+    stall_reference: float = -1.0  # mean g at the stage's last stall-window boundary (-1: none yet)
+    stage_start: int = 0  # the iteration the current stage began at (its settle period counts from there)
+
+
+def _run_stage(stage: Stage, model: Model, state: State, solver: Solver, run: _Run, *, digest: str, seed: int,
+               checkpoint: str | None, checkpoint_every: int, progress, check_every: int, final: bool) -> None:
+    """Step one stage to its stop criterion, its iteration limit, a signal or divergence past recovery.
+
+    Sets run.stop_reason; writes checkpoints of this stage's state (the final one only when
+    `final`, or on an interruption)."""
+    device = model.device
+    window, stall_growth = model.options.stall_window, model.options.stall_growth
+
+    def write_checkpoint(snapshot_state: State, at: int, elapsed: float, reason: str = "") -> None:
+        if checkpoint:
+            save_checkpoint(checkpoint, _snapshot(snapshot_state, solver, at, run.dt, digest, device, seed,
+                                                  elapsed, run.retries, reason, stage.name, run.stall_reference,
+                                                  run.stage_start))
+
+    last_good, last_good_iteration = state.copy(), run.iteration
+    run.stop_reason = "max-iterations"
+    started = time.perf_counter()
+    window_start, window_iteration = started, run.iteration
+    with _stop_on_signals() as stop_request:
+        while run.iteration < stage.max_iterations:
+            solver.step(state, run.dt)
+            run.iteration += 1
+            iteration = run.iteration
+            elapsed = run.elapsed_before + time.perf_counter() - started
+            at_window = window > 0 and iteration % window == 0
+            if iteration % check_every == 0 or iteration == stage.max_iterations or at_window:
+                min_g, mean_g, gap, open_slices, diverged = solver.read_figures(state)
+                if diverged:
+                    run.retries += 1
+                    if run.retries > MAX_RETRIES:
+                        write_checkpoint(last_good, last_good_iteration, elapsed)
+                        where = f"; the last good state is in {checkpoint}" if checkpoint else ""
+                        raise SolverError(
+                            f"the simulation diverged at iteration {iteration} even at time step {run.dt:g}{where}"
+                        )
+                    # Roll back to the last finite state and retry with half the step.
+                    state.assign(last_good)
+                    run.iteration, run.dt = last_good_iteration, run.dt * 0.5
+                    continue
+                wp.copy(last_good.positions, state.positions)
+                wp.copy(last_good.velocities, state.velocities)
+                wp.copy(last_good.slice_scale, state.slice_scale)
+                last_good_iteration = iteration
+                if progress is not None:
+                    now = time.perf_counter()
+                    rate = (iteration - window_iteration) / max(now - window_start, 1e-9)
+                    window_start, window_iteration = now, iteration
+                    progress(Progress(iteration, model.options.max_iterations, float(min_g), float(mean_g),
+                                      float(gap), int(open_slices), model.slice_count, rate, elapsed, run.dt,
+                                      stage.name))
+                settled = iteration - run.stage_start >= stage.settle_iterations
+                if settled and min_g >= model.options.max_scale:
+                    run.stop_reason = "max-scale"
+                    break
+                if settled and open_slices == 0:
+                    run.stop_reason = "stop-distance"
+                    break
+                if at_window:
+                    # Windows sit at fixed iteration numbers, so a resumed run tests at the same ones.
+                    if settled and 0.0 < run.stall_reference and mean_g < run.stall_reference * (1.0 + stall_growth):
+                        run.stop_reason = "growth-stalled"
+                        break
+                    run.stall_reference = float(mean_g)
+            if checkpoint and checkpoint_every and iteration % checkpoint_every == 0:
+                write_checkpoint(state, iteration, elapsed)
+            if stop_request.signal_number is not None:
+                write_checkpoint(state, iteration, elapsed)
+                run.stop_reason = "interrupted"
+                break
+    run.elapsed_before += time.perf_counter() - started
+    if final and run.stop_reason != "interrupted":
+        # Kept until the caller has written the result: a failed write loses nothing.
+        write_checkpoint(state, run.iteration, run.elapsed_before, run.stop_reason)
 
 
 def pack(
@@ -193,10 +322,14 @@ def pack(
     progress: Callable[[Progress], None] | None = None,
     check_every: int = 10,
     method: str = "animationpak",
+    layout: Layout | None = None,
 ) -> Packing:
     """Pack a scene to its stop criterion and return the Packing.
 
-    `method` picks the paper's method or one of the baselines it compares with (solver.baselines)."""
+    `method` picks the paper's method or one of the baselines it compares with (solver.baselines).
+    With `coarseSlices` set, the pack runs a coarse stage first (solver.coarse_to_fine); a
+    checkpoint records its stage, so a resumed run goes on where it stood. `layout` replaces the
+    placement `layout_scene` would make (for the scene as simulated: its half, with mirror on)."""
     if method not in METHODS:
         raise SolverError(f"unknown method {method!r}: choose one of {', '.join(METHODS)}")
     if method == "cavd":
@@ -219,11 +352,11 @@ def pack(
             raise SolverError(str(exc)) from None
     device = device or options.device
     wp.init()
-    model, state, layout = build_model(scene, device=device)
-    solver = Solver(model, rigid=method == "rigid")
+    layout = layout or layout_scene(scene)
+    stages = plan_stages(scene, layout)
     digest = scene_digest(scene, options.seed) + method
-    iteration, dt, retries, elapsed_before = 0, options.timestep, 0, 0.0
-    finished = ""
+    run = _Run(iteration=0, dt=options.timestep, retries=0, elapsed_before=0.0)
+    cp = None
     if resume:
         try:
             cp = load_checkpoint(resume)
@@ -231,70 +364,40 @@ def pack(
             raise SolverError(str(exc)) from None
         if cp.scene_digest != digest:
             raise SolverError(f"{resume}: the checkpoint was written for another scene, seed or options")
-        _restore(state, cp, model)
-        wp.copy(solver.slice_gap, wp.array(cp.slice_gap, dtype=wp.float32, device=device))
-        iteration, dt, retries, elapsed_before = cp.iteration, cp.timestep, cp.retries, cp.elapsed_s
-        # A run that had reached its stop criterion is returned as it was, without stepping.
-        finished = cp.stop_reason if cp.stop_reason in ("stop-distance", "max-scale") else ""
-
-    def write_checkpoint(snapshot_state: State, at: int, elapsed: float, reason: str = "") -> None:
-        if checkpoint:
-            save_checkpoint(checkpoint, _snapshot(snapshot_state, solver, at, dt, digest, device, options.seed,
-                                                  elapsed, retries, reason))
-
-    last_good, last_good_iteration = state.copy(), iteration
-    stop_reason = "max-iterations"
-    started = time.perf_counter()
-    window_start, window_iteration = started, iteration
-    if finished:
-        stop_reason = finished
-    with _stop_on_signals() as stop_request:
-        while iteration < options.max_iterations and not finished:
-            solver.step(state, dt)
-            iteration += 1
-            elapsed = elapsed_before + time.perf_counter() - started
-            if iteration % check_every == 0 or iteration == options.max_iterations:
-                min_g, mean_g, gap, open_slices, diverged = solver.read_figures(state)
-                if diverged:
-                    retries += 1
-                    if retries > MAX_RETRIES:
-                        write_checkpoint(last_good, last_good_iteration, elapsed)
-                        where = f"; the last good state is in {checkpoint}" if checkpoint else ""
-                        raise SolverError(
-                            f"the simulation diverged at iteration {iteration} even at time step {dt:g}{where}"
-                        )
-                    # Roll back to the last finite state and retry with half the step.
-                    state.assign(last_good)
-                    iteration, dt = last_good_iteration, dt * 0.5
-                    continue
-                wp.copy(last_good.positions, state.positions)
-                wp.copy(last_good.velocities, state.velocities)
-                wp.copy(last_good.slice_scale, state.slice_scale)
-                last_good_iteration = iteration
-                if progress is not None:
-                    now = time.perf_counter()
-                    rate = (iteration - window_iteration) / max(now - window_start, 1e-9)
-                    window_start, window_iteration = now, iteration
-                    progress(Progress(iteration, options.max_iterations, float(min_g), float(mean_g), float(gap),
-                                      int(open_slices), model.slice_count, rate, elapsed, dt))
-                if min_g >= options.max_scale:
-                    stop_reason = "max-scale"
-                    break
-                if open_slices == 0:
-                    stop_reason = "stop-distance"
-                    break
-            if checkpoint and checkpoint_every and iteration % checkpoint_every == 0:
-                write_checkpoint(state, iteration, elapsed)
-            if stop_request.signal_number is not None:
-                write_checkpoint(state, iteration, elapsed)
-                stop_reason = "interrupted"
-                break
-    wall = elapsed_before + time.perf_counter() - started
-    if stop_reason != "interrupted":
-        # Kept until the caller has written the result: a failed write loses nothing.
-        write_checkpoint(state, iteration, wall, stop_reason)
-    packing = packing_from_state(scene, model, layout, state, iterations=iteration, stop_reason=stop_reason,
-                                 wall_time_s=wall)
+        names = [s.name for s in stages]
+        if cp.stage not in names:
+            raise SolverError(f"{resume}: the checkpoint is of a {cp.stage} stage, which this run does not have")
+        stages = stages[names.index(cp.stage):]
+        run = _Run(iteration=cp.iteration, dt=cp.timestep, retries=cp.retries, elapsed_before=cp.elapsed_s,
+                   stall_reference=cp.stall_reference, stage_start=cp.stage_start)
+    previous = None
+    for k, stage in enumerate(stages):
+        setup_started = time.perf_counter()
+        model, state, _ = build_model(scene, device=device, layout=stage.layout)
+        solver = Solver(model, rigid=method == "rigid")
+        final = k == len(stages) - 1
+        if cp is not None and k == 0:
+            _restore(state, cp, model)
+            wp.copy(solver.slice_gap, wp.array(cp.slice_gap, dtype=wp.float32, device=device))
+        elif previous is not None:
+            _lift(scene, *previous[:2], model, previous[2], state)
+            run.stall_reference = -1.0  # growth windows start afresh at full resolution
+            run.stage_start = run.iteration
+        run.elapsed_before += time.perf_counter() - setup_started  # a stage's model and lift count as run time
+        if cp is not None and k == 0 and final and cp.stop_reason in FINISHED:
+            run.stop_reason = cp.stop_reason  # a finished run is returned as it was, without stepping
+        else:
+            _run_stage(stage, model, state, solver, run, digest=digest, seed=options.seed, checkpoint=checkpoint,
+                       checkpoint_every=checkpoint_every, progress=progress, check_every=check_every, final=final)
+        if run.stop_reason == "interrupted" and not final:
+            # The result of an interrupted run is only a preview: the coarse state carried onto every slice.
+            model, lifted, _ = build_model(scene, device=device, layout=stages[-1].layout)
+            _lift(scene, stage, stages[-1], model, state, lifted)
+            state, layout = lifted, stages[-1].layout
+            break
+        previous = (stage, stages[-1], state)
+    packing = packing_from_state(scene, model, layout, state, iterations=run.iteration,
+                                 stop_reason=run.stop_reason, wall_time_s=run.elapsed_before)
     if options.mirror != "none":
         packing = mirror_packing(packing, full_container, options.mirror)
     return packing

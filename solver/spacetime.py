@@ -93,24 +93,41 @@ def end_caps(mesh: SliceMesh, n_s: int) -> np.ndarray:
     return np.concatenate([bottom, top])
 
 
-def extrude(element: Element, n_s: int, boundary_samples: int, interior_spacing: float) -> SpacetimeElement:
-    mesh = build_slice(element, boundary_samples=boundary_samples, interior_spacing=interior_spacing)
-    times = slice_times(n_s)
-    nv = len(mesh.rest_vertices)
-    nb = mesh.boundary_count
-    springs = {
+def spring_pairs(mesh: SliceMesh, n_s: int) -> dict[str, np.ndarray]:
+    """Every spring of an element of n_s slices, by class, as element-local vertex pairs."""
+    nv, nb = len(mesh.rest_vertices), mesh.boundary_count
+    return {
         "edge": _per_slice(mesh.edges, n_s, nv),
         "shear": _per_slice(mesh.shear_edges, n_s, nv),
         "negative_space": _per_slice(mesh.negative_space_edges, n_s, nv),
         "time": time_edges(nb, n_s, nv),
     }
+
+
+def extrude(element: Element, n_s: int, boundary_samples: int, interior_spacing: float) -> SpacetimeElement:
+    mesh = build_slice(element, boundary_samples=boundary_samples, interior_spacing=interior_spacing)
+    times = slice_times(n_s)
     return SpacetimeElement(
         element=element,
         mesh=mesh,
         slice_times=times,
         rest_slices=animate_slices(element, mesh, times),
-        springs=springs,
-        envelope_faces=envelope_faces(nb, n_s, nv),
+        springs=spring_pairs(mesh, n_s),
+        envelope_faces=envelope_faces(mesh.boundary_count, n_s, len(mesh.rest_vertices)),
+    )
+
+
+def subsample(st: SpacetimeElement, indices: np.ndarray) -> SpacetimeElement:
+    """The same element with only the slices at `indices` (increasing, first and last included):
+    its springs and envelope rebuilt for that many slices, its animation sampled where it was."""
+    n_s = len(indices)
+    return SpacetimeElement(
+        element=st.element,
+        mesh=st.mesh,
+        slice_times=st.slice_times[indices],
+        rest_slices=st.rest_slices[indices],
+        springs=spring_pairs(st.mesh, n_s),
+        envelope_faces=envelope_faces(st.boundary_count, n_s, st.vertices_per_slice),
     )
 
 

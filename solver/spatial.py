@@ -19,8 +19,8 @@ MARGIN = 3  # cells of slack around the simulation box, where vertices may stray
 
 
 @wp.func
-def cell_coords(p: wp.vec3, origin: wp.vec3, inv_cell: float, dims: wp.vec3i) -> wp.vec3i:
-    q = (p - origin) * inv_cell
+def cell_coords(p: wp.vec3, origin: wp.vec3, inv_cell: wp.vec3, dims: wp.vec3i) -> wp.vec3i:
+    q = wp.cw_mul(p - origin, inv_cell)
     return wp.vec3i(
         wp.clamp(int(wp.floor(q[0])), 0, dims[0] - 1),
         wp.clamp(int(wp.floor(q[1])), 0, dims[1] - 1),
@@ -39,7 +39,7 @@ def triangle_keys_kernel(
     envelope: wp.array(dtype=wp.vec3i),
     envelope_element: wp.array(dtype=wp.int32),
     origin: wp.vec3,
-    inv_cell: float,
+    inv_cell: wp.vec3,
     dims: wp.vec3i,
     element_count: int,
     centroids: wp.array(dtype=wp.vec3),
@@ -133,17 +133,23 @@ def segment_points_kernel(
 
 
 class CollisionGrid:
-    """Arrays of the grid, rebuilt from the current positions every iteration."""
+    """Arrays of the grid, rebuilt from the current positions every iteration.
+
+    Cells are `cell` wide in x and y, and `time_cell` (default `cell`) long in t: at least the
+    slice spacing, so that an envelope triangle between two slices has its centroid within
+    one cell of both, however coarsely time is sliced."""
 
     def __init__(self, triangle_count: int, element_count: int, cell: float, extent: float, time_extent: float,
-                 device: str):
+                 device: str, time_cell: float | None = None):
         self.device = device
         self.cell = float(cell)
+        self.time_cell = float(time_cell or cell)
+        self.inv_cell = wp.vec3(1.0 / self.cell, 1.0 / self.cell, 1.0 / self.time_cell)
         self.element_count = int(element_count)
         cells_x = int(np.ceil(extent / cell)) + 2 * MARGIN
-        cells_t = int(np.ceil(time_extent / cell)) + 2
+        cells_t = int(np.ceil(time_extent / self.time_cell)) + 2
         self.dims = wp.vec3i(cells_x, cells_x, cells_t)
-        self.origin = wp.vec3(-MARGIN * cell, -MARGIN * cell, -cell)
+        self.origin = wp.vec3(-MARGIN * cell, -MARGIN * cell, -self.time_cell)
         if cells_x * cells_x * cells_t * max(element_count, 1) >= 2**31:
             raise ValueError("too many cells and elements for 32-bit grid keys: raise apak:option:cellSize")
         n = max(triangle_count, 1)
@@ -174,7 +180,7 @@ class CollisionGrid:
             return
         d = self.device
         wp.launch(triangle_keys_kernel, dim=n,
-                  inputs=[positions, envelope, envelope_element, self.origin, 1.0 / self.cell, self.dims,
+                  inputs=[positions, envelope, envelope_element, self.origin, self.inv_cell, self.dims,
                           self.element_count],
                   outputs=[self.centroids, self.keys, self.values], device=d)
         wp.utils.radix_sort_pairs(self.keys, self.values, n)

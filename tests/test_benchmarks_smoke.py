@@ -24,11 +24,11 @@ def test_tiny_scene_sizes_and_table():
 def test_table1_on_tiny_writes_every_field(tmp_path, capsys):
     out = tmp_path / "t1.json"
     rc = table1.main(["--row", "tiny", "--max-iterations", "20", "--repeat", "1", "--json", str(out),
-                      "--quality-times", "4"])
+                      "--quality-times", "4", "--option", "coarseSlices=4", "--option", "refineIterations=5"])
     assert rc == 0
     table = capsys.readouterr().out
     for column in ("elements", "vertices", "springs", "triangles", "iterations", "wall", "s/iter", "peak RSS",
-                   "stop", "coverage", "overlap", "containment", "device"):
+                   "stop", "coverage", "overlap", "containment", "device", "solver / MuJoCo"):
         assert column in table
     assert "| tiny | cpu |" in table
     data = json.loads(out.read_text())
@@ -37,6 +37,10 @@ def test_table1_on_tiny_writes_every_field(tmp_path, capsys):
                 "peak_rss_mib", "device", "stop_reason", "capped", "estimated_total_s", "quality", "runs"):
         assert key in row, key
     assert row["iterations"] == 20 and row["capped"] and row["stop_reason"] == "max-iterations"
+    assert row["runs"][0]["coarse_slices"] == 4 and row["runs"][0]["options_set"]["refine_iterations"] == 5
+    contacts = row["contacts"]
+    assert contacts["frames"] == 4 and contacts["solver_detect_ms"] > 0 and contacts["mujoco_collision_ms"] > 0
+    assert contacts["ratio"] == pytest.approx(contacts["solver_detect_ms"] / contacts["mujoco_collision_ms"])
     assert row["peak_rss_mib"] > 10
     assert row["estimated_total_s"] == pytest.approx(row["s_per_iteration"] * row["estimated_iterations"])
     q = row["quality"]

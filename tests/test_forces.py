@@ -8,7 +8,7 @@ from solver import constraints as C
 from solver import forces as F
 from shapely.geometry import Polygon
 
-from solver.model import CLEARANCE_CELL, CLEARANCE_ORIGIN, container_clearance
+from solver.model import CLEARANCE_CELL, CLEARANCE_ORIGIN, NOT_IN_FIELD, container_clearance
 from solver.spatial import CollisionGrid
 
 wp.init()
@@ -36,7 +36,7 @@ def run_collision(points, triangle, k=10.0, softness=1.0, cell=20.0):
         1,
         inputs=[positions, ints([0, 1, 1, 1]), ints([0]), envelope, grid.values, grid.segment_start, grid.segment_end,
                 grid.segment_point, grid.segment_weight, grid.segment_element, grid.segment_lo, grid.segment_hi,
-                grid.cell_first, grid.cell_last, grid.origin, 1.0 / grid.cell, grid.dims, k, softness],
+                grid.cell_first, grid.cell_last, grid.origin, grid.inv_cell, grid.dims, k, softness],
         outputs=[forces, gap, overlap],
     )
     return forces.numpy()[0], gap.numpy()[0], overlap.numpy()[0]
@@ -192,19 +192,20 @@ def test_boundary_force_pushes_out_of_a_hole():
 
 
 def test_torsion_restores_rest_orientation_eq5():
+    # A slice of two vertices 3 units from its centre (at 10, 20), turned 30 degrees counter-clockwise.
     reference = [[-1, 0, 0], [1, 0, 0]]
     a = np.radians(30.0)
-    current = [[-np.cos(a), -np.sin(a), 0], [np.cos(a), np.sin(a), 0]]
+    current = [[10 - 3 * np.cos(a), 20 - 3 * np.sin(a), 0], [10 + 3 * np.cos(a), 20 + 3 * np.sin(a), 0]]
     forces = wp.zeros(2, dtype=wp.vec3)
     centroid = wp.zeros(1, dtype=wp.vec2)
     wp.launch(F.slice_centroid_kernel, 1, inputs=[vec3s(current), ints([0]), ints([2])], outputs=[centroid])
     wp.launch(F.torsion_kernel, 2,
               inputs=[vec3s(current), vec3s(reference), ints([0, 0]), ints([1]),
-                      wp.array(np.zeros((1, 2), np.float32), dtype=wp.vec2), centroid, 0.2],
+                      wp.array(np.zeros((1, 2), np.float32), dtype=wp.vec2), centroid, *NO_FIELD, 0.2],
               outputs=[forces])
     f = forces.numpy()
-    # Rotated 30 degrees counter-clockwise: push 0.2 along the clockwise perpendicular of u.
-    np.testing.assert_allclose(f[1], [0.2 * np.sin(a), -0.2 * np.cos(a), 0], rtol=1e-5, atol=1e-7)
+    # k u_perp, clockwise: u = 3 (cos a, sin a), so 0.2 * 3 * (sin a, -cos a), as long as the lever arm.
+    np.testing.assert_allclose(f[1], [0.6 * np.sin(a), -0.6 * np.cos(a), 0], rtol=1e-5, atol=1e-6)
     np.testing.assert_allclose(f[0], -f[1], rtol=1e-5, atol=1e-7)
 
 
@@ -213,9 +214,57 @@ def test_torsion_off_for_elements_without_it():
     centroid = wp.zeros(1, dtype=wp.vec2)
     wp.launch(F.torsion_kernel, 1,
               inputs=[vec3s([[0, 1, 0]]), vec3s([[1, 0, 0]]), ints([0]), ints([0]),
-                      wp.array(np.zeros((1, 2), np.float32), dtype=wp.vec2), centroid, 0.2],
+                      wp.array(np.zeros((1, 2), np.float32), dtype=wp.vec2), centroid, *NO_FIELD, 0.2],
               outputs=[forces])
     np.testing.assert_array_equal(forces.numpy(), 0.0)
+
+
+def field_inputs(angles, grid):
+    return [wp.array(np.asarray(angles, np.float32), dtype=wp.float32),
+            wp.array(np.asarray(grid, np.float32), dtype=wp.vec2), wp.vec2(0.0, 0.0), wp.vec2(100.0, 100.0)]
+
+
+NO_FIELD = field_inputs([NOT_IN_FIELD], np.zeros((2, 2, 2)))
+
+
+def test_torsion_follows_the_field_where_the_slice_is():
+    # A slice at its reference orientation; the field pointed along +x at its reference centroid
+    # (angle 0) and points along +y where the slice is now: its rest orientation turns by 90 degrees,
+    # so every vertex is pushed counter-clockwise, k u_perp.
+    reference = [[-1, 0, 0], [1, 0, 0]]
+    current = [[48, 50, 0], [52, 50, 0]]
+    forces = wp.zeros(2, dtype=wp.vec3)
+    centroid = wp.array(np.array([[50, 50]], np.float32), dtype=wp.vec2)
+    up = np.tile([0.0, 1.0], (2, 2, 1))
+    wp.launch(F.torsion_kernel, 2,
+              inputs=[vec3s(current), vec3s(reference), ints([0, 0]), ints([1]),
+                      wp.array(np.zeros((1, 2), np.float32), dtype=wp.vec2), centroid, *field_inputs([0.0], up),
+                      0.5],
+              outputs=[forces])
+    np.testing.assert_allclose(forces.numpy(), [[0, -1, 0], [0, 1, 0]], atol=1e-5)
+    # Where the field still points along +x the slice is at rest: no push.
+    along = np.tile([3.0, 0.0], (2, 2, 1))
+    forces.zero_()
+    wp.launch(F.torsion_kernel, 2,
+              inputs=[vec3s(current), vec3s(reference), ints([0, 0]), ints([1]),
+                      wp.array(np.zeros((1, 2), np.float32), dtype=wp.vec2), centroid, *field_inputs([0.0], along),
+                      0.5],
+              outputs=[forces])
+    np.testing.assert_allclose(forces.numpy(), 0.0, atol=1e-6)
+
+
+def test_field_grid_is_bilinear_and_clamped():
+    @wp.kernel
+    def sample(points: wp.array(dtype=wp.vec2), grid: wp.array2d(dtype=wp.vec2), out: wp.array(dtype=wp.vec2)):
+        i = wp.tid()
+        out[i] = F.field_at(points[i], grid, wp.vec2(10.0, 20.0), wp.vec2(100.0, 50.0))
+
+    # 2 rows x 3 columns over x 10..110, y 20..70: value = (column, row).
+    grid = np.array([[[0, 0], [1, 0], [2, 0]], [[0, 1], [1, 1], [2, 1]]], np.float32)
+    points = wp.array(np.array([[10, 20], [35, 32.5], [110, 70], [500, -100]], np.float32), dtype=wp.vec2)
+    out = wp.zeros(4, dtype=wp.vec2)
+    wp.launch(sample, 4, inputs=[points, wp.array(grid, dtype=wp.vec2)], outputs=[out])
+    np.testing.assert_allclose(out.numpy(), [[0, 0], [0.5, 0.25], [2, 1], [2, 0]], atol=1e-6)
 
 
 def test_temporal_force_eq6():
@@ -306,7 +355,7 @@ def test_far_cell_counts_once_with_the_weight_of_its_triangles():
     wp.launch(F.collision_kernel, 1,
               inputs=[positions, ints([0] + [1] * 6), ints([0]), envelope, grid.values, grid.segment_start,
                       grid.segment_end, grid.segment_point, grid.segment_weight, grid.segment_element, grid.segment_lo,
-                      grid.segment_hi, grid.cell_first, grid.cell_last, grid.origin, 1.0 / grid.cell, grid.dims,
+                      grid.segment_hi, grid.cell_first, grid.cell_last, grid.origin, grid.inv_cell, grid.dims,
                       10.0, 1.0],
               outputs=[forces, gap, overlap])
     u = np.array([10, 10, 10]) - np.array([52, 10, 10])
@@ -325,9 +374,18 @@ def test_own_element_is_ignored():
     wp.launch(F.collision_kernel, 1,
               inputs=[positions, ints([0, 0, 0, 0]), ints([0]), envelope, grid.values, grid.segment_start,
                       grid.segment_end, grid.segment_point, grid.segment_weight, grid.segment_element, grid.segment_lo,
-                      grid.segment_hi, grid.cell_first, grid.cell_last, grid.origin, 1.0 / grid.cell, grid.dims,
+                      grid.segment_hi, grid.cell_first, grid.cell_last, grid.origin, grid.inv_cell, grid.dims,
                       10.0, 1.0],
               outputs=[forces, gaps, overlaps])
     np.testing.assert_array_equal(forces.numpy()[0], 0.0)
     assert gaps.numpy()[0] > 1e8 and gap == pytest.approx(3.0)
 
+
+
+def test_loop_partner_slices_keep_one_scale_and_one_gap():
+    # Slices 1 (t = 1) and 2 (t = 0) are one frame under the loop constraint; slice 0 is free.
+    scale = wp.array(np.array([1.5, 1.2, 1.7], np.float32), dtype=wp.float32)
+    gap = wp.array(np.array([9.0, 8.0, 2.5], np.float32), dtype=wp.float32)
+    wp.launch(C.loop_growth_kernel, 1, inputs=[ints([1]), ints([2])], outputs=[scale, gap])
+    np.testing.assert_allclose(scale.numpy(), [1.5, 1.2, 1.2])
+    np.testing.assert_allclose(gap.numpy(), [9.0, 2.5, 2.5])

@@ -185,8 +185,9 @@ def test_reduced_variant(name):
         assert getattr(o, k) == v, k
     assert (o.slices, o.frames, o.boundary_samples, o.growth_rate, o.max_iterations) == (8, 16, 10, 0.2, 1500)
     assert o.element_count == max(1, full.options.element_count // 2)
+    assert o.coarse_slices == 0  # 8 slices are packed directly
     for f in fields(Options):
-        if f.name not in REDUCED and f.name != "element_count":
+        if f.name not in REDUCED and f.name not in ("element_count", "coarse_slices"):
             assert getattr(o, f.name) == getattr(full.options, f.name), f.name
     assert [g.name for g in small.guides] == [g.name for g in full.guides]
     validate_scene(small)  # every check of load

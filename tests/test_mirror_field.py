@@ -49,10 +49,9 @@ def slice_angle(reference, current):
     return np.degrees(np.arctan2(np.sum(a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]), np.sum(a * b)))
 
 
-def test_elements_start_along_a_radial_field_and_the_loop_slices_keep_it():
-    """Placement orients every element along the field; under torsion the t = 0 (= t = 1) slices end
-    within 10 degrees of the field. Inner slices still drift clockwise by up to ~40 degrees: a known
-    defect, see the README."""
+def test_elements_start_along_a_radial_field_and_every_slice_keeps_it():
+    """Placement orients every element along the field; under torsion every slice ends within
+    10 degrees of the field direction where it ends up."""
     arrow = element("arrow", np.array([[-1.0, -0.25], [0.6, -0.25], [0.6, -0.6], [1.2, 0.0], [0.6, 0.6],
                                        [0.6, 0.25], [-1.0, 0.25]]), orientation="field", torsion=True)
     scene = small_scene(count=8, slices=8, guided=False, k_boundary=40.0, k_torsion=2.0, max_iterations=1500)
@@ -64,7 +63,9 @@ def test_elements_start_along_a_radial_field_and_the_loop_slices_keep_it():
         start = layout.frame.to_scene(placed.positions[0])
         direction = field_directions(scene.container, start.mean(axis=0)[None])[0]
         assert abs(slice_angle(rest, start) - np.degrees(np.arctan2(direction[1], direction[0]))) < 0.05
-        final = packed.slice_vertices[0]
-        direction = field_directions(scene.container, final.mean(axis=0)[None])[0]
-        error = slice_angle(rest, final) - np.degrees(np.arctan2(direction[1], direction[0]))
-        assert abs((error + 180) % 360 - 180) <= 10.0
+        for s, final in enumerate(packed.slice_vertices):
+            # The arrow is not animated: every slice's rest shape is slice 0's.
+            direction = field_directions(scene.container, final.mean(axis=0)[None])[0]
+            error = slice_angle(placed.spacetime.rest_slices[s], final) - np.degrees(np.arctan2(direction[1],
+                                                                                                 direction[0]))
+            assert abs((error + 180) % 360 - 180) <= 10.0, (placed.name, s)

@@ -1,0 +1,99 @@
+"""Coarse in time early, full resolution late: the paper's own suggestion for speed (Sect. 7).
+
+Most of a pack is growth, and growth depends little on how finely time is sliced. So the
+instances are first packed with only a few of their slices (`coarse_layout`), which costs a
+fraction per iteration, and the grown coarse packing is then carried onto every slice
+(`lift_positions`), where a shorter run at full resolution settles what the coarse slices could
+not see. Both stages share one placement: the coarse slices are a subset of the full ones.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+from solver.model import Layout, layout_from_placed
+from solver.spacetime import subsample
+
+
+def coarse_slice_indices(slices: int, coarse_slices: int) -> np.ndarray:
+    """`coarse_slices` of the `slices` slice indices, evenly spread, first and last included."""
+    if not 2 <= coarse_slices < slices:
+        raise ValueError(f"coarse slices must be from 2 to {slices - 1}, got {coarse_slices}")
+    return np.unique(np.round(np.linspace(0, slices - 1, coarse_slices)).astype(np.int64))
+
+
+def coarse_layout(layout: Layout, indices: np.ndarray) -> Layout:
+    """The same instances with only the slices at `indices` (every instance has the same slice count)."""
+    cache: dict[int, object] = {}
+    placed = []
+    for p in layout.placed:
+        key = id(p.spacetime)
+        if key not in cache:  # instances of one library element share their spacetime element
+            cache[key] = subsample(p.spacetime, indices)
+        placed.append(replace(p, spacetime=cache[key], positions=p.positions[indices],
+                              targets=None if p.targets is None else p.targets[indices]))
+    return layout_from_placed(layout.frame, placed)
+
+
+def _fit_rotation(rest: np.ndarray, current: np.ndarray) -> float:
+    """The angle of the rotation that best maps centred `rest` points onto centred `current` ones (2D Kabsch)."""
+    cross = np.sum(rest[:, 0] * current[:, 1] - rest[:, 1] * current[:, 0])
+    dot = np.sum(rest[:, 0] * current[:, 0] + rest[:, 1] * current[:, 1])
+    return float(np.arctan2(cross, dot))
+
+
+def _lerp(values: np.ndarray, lower: np.ndarray, upper: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """Per-slice values (first axis) interpolated between rows lower and upper, at weights w."""
+    w = w.reshape((-1,) + (1,) * (values.ndim - 1))
+    return (1.0 - w) * values[lower] + w * values[upper]
+
+
+def lift_positions(coarse: Layout, coarse_positions: np.ndarray, coarse_scale: np.ndarray,
+                   fine: Layout, indices: np.ndarray, time_extent: float) -> tuple[np.ndarray, np.ndarray]:
+    """Full-resolution positions (V, 3) and slice scales (S,) from a coarse packing.
+
+    Each coarse slice is its reference slice, scaled by its g about its centroid, rotated and moved
+    (the rigid part, fitted), plus a per-vertex residual (the deformation). A fine slice between two
+    coarse slices takes its *own* reference shape and place, so the scripted animation stays
+    intact, with the rotation, the move, g and the residual interpolated linearly in time. t is
+    the fine slice's own.
+    """
+    positions = np.zeros((int(fine.vertex_base[-1]) + fine.placed[-1].spacetime.vertex_count, 3))
+    scales = np.ones(int(fine.slice_base[-1]) + fine.placed[-1].spacetime.slices)
+    for e, (p, q) in enumerate(zip(fine.placed, coarse.placed)):
+        st, n_c = p.spacetime, q.spacetime.slices
+        nv = st.vertices_per_slice
+        cb, cs = int(coarse.vertex_base[e]), int(coarse.slice_base[e])
+        current = coarse_positions[cb: cb + n_c * nv].reshape(n_c, nv, 3)[:, :, :2].astype(np.float64)
+        g = coarse_scale[cs: cs + n_c].astype(np.float64)
+        rest_centroid = p.positions.mean(axis=1)  # (n_f, 2): the reference slices' centroids
+        rest_local = p.positions - rest_centroid[:, None, :]
+        centre = current.mean(axis=1)
+        angle = np.array([_fit_rotation(g[j] * rest_local[indices[j]], current[j] - centre[j]) for j in range(n_c)])
+        angle = np.unwrap(angle)
+        cos, sin = np.cos(angle), np.sin(angle)
+        rigid = np.einsum("jab,jkb->jka", np.stack([np.stack([cos, -sin], -1), np.stack([sin, cos], -1)], 1),
+                          g[:, None, None] * rest_local[indices]) + centre[:, None, :]
+        residual = current - rigid
+        # Where each fine slice sits between its two coarse neighbours.
+        fine_index = np.arange(st.slices)
+        upper = np.clip(np.searchsorted(indices, fine_index, side="right"), 1, n_c - 1)
+        lower = upper - 1
+        w = (fine_index - indices[lower]) / (indices[upper] - indices[lower])
+        # The move of the centroid is interpolated, not the centroid: a fine slice keeps its own
+        # place on the scripted path (a guide's trajectory, an animation's drift) plus that move.
+        shift = centre - rest_centroid[indices]
+        g_f, angle_f, shift_f, residual_f = (_lerp(a, lower, upper, w) for a in (g, angle, shift, residual))
+        cos_f, sin_f = np.cos(angle_f), np.sin(angle_f)
+        local = g_f[:, None, None] * rest_local
+        xy = np.stack([cos_f[:, None] * local[:, :, 0] - sin_f[:, None] * local[:, :, 1],
+                       sin_f[:, None] * local[:, :, 0] + cos_f[:, None] * local[:, :, 1]], axis=-1)
+        xy += (rest_centroid + shift_f)[:, None, :] + residual_f
+        fb, fs = int(fine.vertex_base[e]), int(fine.slice_base[e])
+        block = positions[fb: fb + st.slices * nv].reshape(st.slices, nv, 3)
+        block[:, :, :2] = xy
+        block[:, :, 2] = st.slice_times[:, None] * time_extent
+        scales[fs: fs + st.slices] = g_f
+    return positions, scales

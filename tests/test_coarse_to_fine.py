@@ -1,0 +1,202 @@
+"""Coarse to fine: the coarse layout, carrying a coarse packing onto every slice, and packs that use it."""
+
+import os
+import signal
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from apak_scene.errors import SceneError
+from apak_scene.load import check_options
+from scenes import small_scene
+from solver.coarse_to_fine import coarse_layout, coarse_slice_indices, lift_positions
+from solver.model import build_model, layout_scene, time_extent
+from solver.solver import pack, plan_stages
+from solver.spacetime import envelope_faces, time_edges
+from test_solver import assert_packing_bounds
+
+
+def test_coarse_slice_indices_spread_evenly_with_both_ends():
+    np.testing.assert_array_equal(coarse_slice_indices(100, 10), [0, 11, 22, 33, 44, 55, 66, 77, 88, 99])
+    np.testing.assert_array_equal(coarse_slice_indices(16, 4), [0, 5, 10, 15])
+    np.testing.assert_array_equal(coarse_slice_indices(9, 2), [0, 8])
+    for bad in (1, 9, 12):
+        with pytest.raises(ValueError):
+            coarse_slice_indices(9, bad)
+
+
+def test_coarse_layout_keeps_the_instances_and_their_animation():
+    scene = small_scene(count=3, slices=9)
+    fine = layout_scene(scene)
+    indices = coarse_slice_indices(9, 3)  # slices 0, 4 and 8
+    coarse = coarse_layout(fine, indices)
+    assert [p.name for p in coarse.placed] == [p.name for p in fine.placed]
+    for p, q in zip(fine.placed, coarse.placed):
+        st, cst = p.spacetime, q.spacetime
+        nv, nb = st.vertices_per_slice, st.boundary_count
+        assert cst.slices == 3 and cst.vertices_per_slice == nv
+        np.testing.assert_array_equal(cst.slice_times, [0.0, 0.5, 1.0])
+        np.testing.assert_array_equal(cst.rest_slices, st.rest_slices[[0, 4, 8]])
+        np.testing.assert_array_equal(q.positions, p.positions[[0, 4, 8]])
+        assert (q.targets is None) == (p.targets is None)
+        # Springs and envelope as for an element of 3 slices: 3 nb time springs per gap, 2 nb triangles.
+        assert len(cst.springs["time"]) == 3 * nb * 2
+        np.testing.assert_array_equal(cst.springs["time"], time_edges(nb, 3, nv))
+        np.testing.assert_array_equal(cst.envelope_faces, envelope_faces(nb, 3, nv))
+        assert len(cst.springs["edge"]) == 3 * len(st.mesh.edges)
+    assert coarse.vertex_base[1] == coarse.placed[0].spacetime.vertex_count
+    assert coarse.sizes["total"]["slices"] == 3 * len(fine.placed)
+
+
+def rotate(points, angle, about):
+    c, s = np.cos(angle), np.sin(angle)
+    local = points - about
+    return np.stack([c * local[..., 0] - s * local[..., 1], s * local[..., 0] + c * local[..., 1]], -1) + about
+
+
+def test_lifting_a_rigidly_moved_packing_moves_every_fine_slice_alike():
+    scene = small_scene(count=3, slices=9)
+    fine = layout_scene(scene)
+    indices = coarse_slice_indices(9, 3)
+    coarse = coarse_layout(fine, indices)
+    extent = time_extent(scene.options)
+    # Each coarse slice: its reference grown by g about its centroid, turned by angle, moved by shift.
+    g = np.array([1.5, 2.0, 2.5])
+    angle = np.radians([10.0, 30.0, 50.0])
+    shift = np.array([[4.0, -2.0], [6.0, 0.0], [8.0, 2.0]])
+    positions = []
+    for q in coarse.placed:
+        centre = q.positions.mean(axis=1, keepdims=True)
+        moved = rotate(centre + g[:, None, None] * (q.positions - centre), angle[:, None], centre) + shift[:, None]
+        t = np.broadcast_to(q.spacetime.slice_times[:, None, None] * extent, moved.shape[:2] + (1,))
+        positions.append(np.concatenate([moved, t], axis=2).reshape(-1, 3))
+    scales = np.tile(g, len(coarse.placed))
+    lifted, lifted_scale = lift_positions(coarse, np.concatenate(positions), scales, fine, indices, extent)
+    # Fine slice 2 sits half way between coarse slices 0 and 4: g 1.75, 20 degrees, shift (5, -1).
+    for e, p in enumerate(fine.placed):
+        nv = p.spacetime.vertices_per_slice
+        block = lifted[int(fine.vertex_base[e]): int(fine.vertex_base[e]) + 9 * nv].reshape(9, nv, 3)
+        ref = p.positions[2]
+        centre = ref.mean(axis=0)
+        expected = rotate(centre + 1.75 * (ref - centre), np.radians(20.0), centre) + [5.0, -1.0]
+        np.testing.assert_allclose(block[2, :, :2], expected, atol=1e-9)
+        # Coarse slices come back exactly; every slice keeps its own time.
+        moved = positions[e].reshape(3, nv, 3)
+        np.testing.assert_allclose(block[[0, 4, 8]], moved, atol=1e-9)
+        np.testing.assert_allclose(block[:, :, 2], np.broadcast_to(p.spacetime.slice_times[:, None] * extent,
+                                                                   (9, nv)))
+        np.testing.assert_allclose(lifted_scale[int(fine.slice_base[e]):][:9],
+                                   [1.5, 1.625, 1.75, 1.875, 2.0, 2.125, 2.25, 2.375, 2.5])
+
+
+def test_lifting_carries_the_deformation_along():
+    scene = small_scene(count=2, slices=5, guided=False)
+    fine = layout_scene(scene)
+    indices = coarse_slice_indices(5, 2)
+    coarse = coarse_layout(fine, indices)
+    model, state, _ = build_model(scene, layout=coarse)
+    positions = state.positions.numpy().astype(np.float64)
+    # Push one boundary vertex of every coarse slice out by 3 units in x: a residual the fit cannot absorb.
+    bump = np.zeros_like(positions)
+    for e, q in enumerate(coarse.placed):
+        nv = q.spacetime.vertices_per_slice
+        for j in range(2):
+            bump[int(coarse.vertex_base[e]) + j * nv, 0] = 3.0
+    lifted, _ = lift_positions(coarse, positions + bump, np.ones(model.slice_count), fine, indices,
+                               model.time_extent)
+    plain, _ = lift_positions(coarse, positions, np.ones(model.slice_count), fine, indices, model.time_extent)
+    difference = lifted - plain
+    for e, p in enumerate(fine.placed):
+        nv = p.spacetime.vertices_per_slice
+        block = difference[int(fine.vertex_base[e]): int(fine.vertex_base[e]) + 5 * nv].reshape(5, nv, 3)
+        # The bumped vertex stays about 3 units out on every slice (the fit soaks up a little of it).
+        assert np.all(block[:, 0, 0] > 2.5) and np.all(block[:, 0, 0] < 3.0 + 1e-9)
+
+
+def test_stages_follow_the_options():
+    scene = small_scene(count=3, slices=16, coarse_slices=4, refine_iterations=50, max_iterations=500)
+    layout = layout_scene(scene)
+    coarse, full = plan_stages(scene, layout)
+    assert (coarse.name, coarse.max_iterations, coarse.settle_iterations) == ("coarse", 450, 0)
+    assert (full.name, full.max_iterations, full.settle_iterations) == ("full", 500, 50)
+    assert coarse.layout.placed[0].spacetime.slices == 4
+    assert [s.name for s in plan_stages(replace(scene, options=replace(scene.options, coarse_slices=0)),
+                                        layout)] == ["full"]
+
+
+def test_coarse_slices_out_of_range_is_a_clear_error():
+    for value in (-1, 1, 16, 40):
+        with pytest.raises(SceneError, match="apak:option:coarseSlices"):
+            check_options(replace(small_scene(slices=16).options, coarse_slices=value))
+    with pytest.raises(SceneError, match="apak:option:refineIterations"):
+        check_options(replace(small_scene(slices=16).options, coarse_slices=4, refine_iterations=0))
+
+
+@pytest.mark.slow
+def test_coarse_to_fine_pack_meets_the_bounds():
+    scene = small_scene(count=6, slices=16, k_boundary=40.0, coarse_slices=6, refine_iterations=200)
+    packing = pack(scene)
+    assert packing.stop_reason == "stop-distance"
+    assert packing.iterations >= 200
+    assert all(len(e.slice_times) == 16 for e in packing.elements)
+    assert_packing_bounds(scene, packing)
+
+
+@pytest.mark.parametrize("where", ["coarse", "full"])
+def test_interrupted_in_either_stage_resumes_bit_identical(tmp_path, where):
+    # Stops at stop-distance at full resolution; the full stage settles for 60 iterations first.
+    scene = small_scene(count=4, slices=9, coarse_slices=3, refine_iterations=60, max_iterations=3000)
+    stages = []
+    whole = pack(scene, progress=lambda p: stages.append((p.stage, p.iteration)))
+    assert whole.stop_reason == "stop-distance"
+    full_start = min(i for s, i in stages if s == "full") - 10
+    at = 40 if where == "coarse" else full_start + 30  # in the full stage: inside its settle period
+    checkpoint = str(tmp_path / "run.npz")
+
+    def interrupt(p):
+        if p.stage == where and p.iteration == at:
+            os.kill(os.getpid(), signal.SIGINT)
+
+    interrupted = pack(scene, checkpoint=checkpoint, progress=interrupt)
+    assert interrupted.stop_reason == "interrupted" and interrupted.iterations == at
+    # Even the preview of an interrupted coarse stage has every slice.
+    assert all(len(e.slice_times) == 9 for e in interrupted.elements)
+    resumed = pack(scene, resume=checkpoint)
+    assert resumed.iterations == whole.iterations and resumed.stop_reason == whole.stop_reason
+    for a, b in zip(whole.elements, resumed.elements):
+        assert np.array_equal(a.slice_vertices, b.slice_vertices)
+
+
+def test_progress_line_names_the_coarse_stage():
+    import io
+
+    from apak_scene.progress import ProgressLine
+    from solver.solver import Progress
+
+    out = io.StringIO()
+    line = ProgressLine(out, interval=0.0)
+    line(Progress(10, 100, 1.0, 1.2, 8.0, 30, 40, 50.0, 0.2, 0.05, "coarse"))
+    line(Progress(20, 100, 1.0, 1.3, 7.0, 25, 400, 5.0, 0.4, 0.05, "full"))
+    first, second = out.getvalue().splitlines()
+    assert first.startswith("coarse stage, iteration 10/100") and "growing 30/40 slices" in first
+    assert second.startswith("iteration 20/100") and "growing 25/400 slices" in second
+
+
+def test_stalled_growth_stops_at_a_window_boundary(tmp_path):
+    # Growth of at most 0.01 per iteration cannot raise mean g by half within 20 iterations:
+    # the window at 20 records mean g, the one at 40 finds growth under 50 % and stops.
+    scene = small_scene(count=3, slices=8, max_iterations=200, stall_window=20, stall_growth=0.5)
+    stalled = pack(scene)
+    assert (stalled.iterations, stalled.stop_reason) == (40, "growth-stalled")
+    # With no threshold, growth never counts as stalled.
+    growing = pack(replace(scene, options=replace(scene.options, stall_growth=0.0, max_iterations=60)))
+    assert (growing.iterations, growing.stop_reason) == (60, "max-iterations")
+    # The window's reference survives a checkpoint: interrupted at 30, the resumed run stops at 40 too.
+    checkpoint = str(tmp_path / "run.npz")
+    first = pack(scene, max_iterations=30, checkpoint=checkpoint)
+    assert first.stop_reason == "max-iterations"
+    resumed = pack(scene, resume=checkpoint)
+    assert (resumed.iterations, resumed.stop_reason) == (40, "growth-stalled")
+    for a, b in zip(stalled.elements, resumed.elements):
+        assert np.array_equal(a.slice_vertices, b.slice_vertices)
