@@ -33,7 +33,6 @@ import json
 import math
 import os
 import re
-import secrets
 from collections.abc import Mapping, Sequence
 from pathlib import PurePath
 
@@ -41,6 +40,7 @@ import numpy as np
 
 # apak_scene first: importing it registers the Apak schema, which must happen before USD's
 # schema registry is first used.
+from apak_scene.atomic import atomic_path  # isort: skip
 from apak_scene.errors import SceneError  # isort: skip
 from pxr import Sdf, Tf, Usd, UsdGeom, Vt  # isort: skip
 
@@ -314,38 +314,16 @@ def _define_curves(stage: Usd.Stage, prim_path: str, loops, width: float, color,
 
 
 def _export_atomically(layer: Sdf.Layer, target: str) -> None:
-    folder, base = os.path.split(target)
-    ext = os.path.splitext(base)[1]
-    tmp = None
     try:
-        for _ in range(100):
-            candidate = os.path.join(folder, f".{base}.{secrets.token_hex(6)}.tmp{ext}")
+        with atomic_path(target) as tmp:
             try:
-                # O_EXCL claims the name; mode 0o666 lets the umask decide, as for any new file.
-                fd = os.open(candidate, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
-            except FileExistsError:
-                continue
-            os.close(fd)
-            tmp = candidate
-            break
-        else:
-            raise SceneError("could not create a temporary file beside the output", file=target)
-        try:
-            ok = layer.Export(tmp)
-        except Tf.ErrorException as exc:
-            raise SceneError(f"could not write the stage: {_tf_message(exc)}", file=target) from None
-        if not ok:
-            raise SceneError("could not write the stage", file=target)
-        os.replace(tmp, target)
-        tmp = None
+                ok = layer.Export(str(tmp))
+            except Tf.ErrorException as exc:
+                raise SceneError(f"could not write the stage: {_tf_message(exc)}", file=target) from None
+            if not ok:
+                raise SceneError("could not write the stage", file=target)
     except OSError as exc:
         raise SceneError(f"could not write: {exc.strerror or exc}", file=target) from None
-    finally:
-        if tmp is not None:
-            try:
-                os.unlink(tmp)
-            except OSError:
-                pass
 
 
 # --------------------------------------------------------------------------------------------

@@ -192,14 +192,17 @@ def test_a_run_that_keeps_diverging_stops_and_keeps_the_last_good_checkpoint(mon
 
 
 class _OsWithFullDisk:
-    """Stands in for the `os` module of exporters.usd_stage: renaming the finished file fails."""
+    """Stands in for the `os` module of apak_scene.atomic: renaming a finished USD file into place
+    fails (the disk is full); other files, the checkpoint among them, are written as usual."""
 
     def __getattr__(self, name):
         return getattr(os, name)
 
     @staticmethod
     def replace(src, dst):
-        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(dst))
+        if str(dst).endswith(".usda"):
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(dst))
+        os.replace(src, dst)
 
 
 def _pack_args(scene_path, out, checkpoint, *extra):
@@ -208,8 +211,7 @@ def _pack_args(scene_path, out, checkpoint, *extra):
 
 
 def test_full_disk_at_write_time(monkeypatch, tmp_path, capfd):
-    import exporters.usd_stage as usd_stage
-    from apak_scene import cli
+    from apak_scene import atomic, cli
 
     scene_path = write_scene(running_scene(), tmp_path / "scene.usda")
     out_dir = tmp_path / "out"
@@ -217,7 +219,7 @@ def test_full_disk_at_write_time(monkeypatch, tmp_path, capfd):
     out = out_dir / "packed.usda"
     out.write_text("an earlier packing\n")
     checkpoint = tmp_path / "run.npz"
-    monkeypatch.setattr(usd_stage, "os", _OsWithFullDisk())
+    monkeypatch.setattr(atomic, "os", _OsWithFullDisk())
     capfd.readouterr()
     code = cli.main(_pack_args(scene_path, out, checkpoint, "--checkpoint-every", "20"))
     err = capfd.readouterr().err
@@ -257,13 +259,12 @@ def test_output_folder_removed_before_the_write(monkeypatch, tmp_path, capfd):
 
 
 def test_full_disk_keeps_the_finished_run_for_resume(monkeypatch, tmp_path, capfd):
-    import exporters.usd_stage as usd_stage
-    from apak_scene import cli
+    from apak_scene import atomic, cli
 
     scene_path = write_scene(running_scene(), tmp_path / "scene.usda")
     out = tmp_path / "packed.usda"
     checkpoint = tmp_path / "run.npz"
-    monkeypatch.setattr(usd_stage, "os", _OsWithFullDisk())
+    monkeypatch.setattr(atomic, "os", _OsWithFullDisk())
     capfd.readouterr()
     code = cli.main(_pack_args(scene_path, out, checkpoint))
     err = capfd.readouterr().err

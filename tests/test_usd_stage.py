@@ -392,7 +392,7 @@ def test_failed_rename_leaves_old_file_and_no_temp(tmp_path, monkeypatch):
     out.write_text("previous contents")
 
     def broken_replace(src, dst):
-        assert os.path.dirname(src) == str(tmp_path) and src.endswith(".usda")
+        assert os.path.dirname(src) == str(tmp_path) and str(src).endswith(".usda")
         raise OSError(28, "No space left on device")
 
     monkeypatch.setattr(usd_stage.os, "replace", broken_replace)
