@@ -29,7 +29,6 @@ import sys
 import time
 from collections import defaultdict
 
-import numpy as np
 import warp as wp
 
 OTHER = "(outside any eval_* call)"
@@ -223,15 +222,11 @@ def grown_start(scene, coarse_slices: int, device: str = "cpu", max_iterations: 
 
 def start_from_grown(state, layout, grown: dict) -> None:
     """Set the full state to the coarse packing carried onto every slice (solver.coarse_to_fine), at rest."""
-    from solver.coarse_to_fine import lift_positions
+    from solver.coarse_to_fine import lift_into
     from solver.placement import BOX
 
     cp = grown["checkpoint"]
-    positions, scale = lift_positions(grown["layout"], cp.positions, cp.slice_scale, layout, grown["indices"], BOX)
-    device = state.positions.device
-    wp.copy(state.positions, wp.array(positions.astype(np.float32), dtype=wp.vec3, device=device))
-    wp.copy(state.slice_scale, wp.array(scale.astype(np.float32), dtype=wp.float32, device=device))
-    state.velocities.zero_()
+    lift_into(state, grown["layout"], cp.positions, cp.slice_scale, layout, grown["indices"], BOX)
 
 
 def profile(scene, device: str = "cpu", repeat: int = 20, after: int = 5, check_every: int = 10,

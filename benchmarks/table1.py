@@ -27,8 +27,6 @@ import sys
 import tempfile
 import time
 
-import numpy as np
-
 from benchmarks.provenance import machine
 from benchmarks.scenes import PAPER, PAPER_ROWS, ROWS
 
@@ -81,13 +79,12 @@ def contact_timings(packing, device: str, frames: int = 4) -> dict:
     """Issue 7's MuJoCo ratio: on the same frame geometry (`frames` frames at slice times), the solver's
     overlap detection (solver.frame_contacts, the kernel's inside test) against MuJoCo's collision
     detection (mj_collision on the prism model of solver.mujoco_reference); medians in ms."""
+    from benchmarks.quality import quality_times
     from exporters.frames import Frame, container_shape, element_frame
     from solver.frame_contacts import compare_overlaps
 
     container = container_shape(packing)
-    times = np.linspace(0.0, 1.0, len(packing.elements[0].slice_times))[:-1] if packing.loop else \
-        np.linspace(0.0, 1.0, len(packing.elements[0].slice_times))
-    picks = times[np.unique(np.linspace(0, len(times) - 1, frames).round().astype(int))]
+    picks = quality_times(packing, frames)
     solver_ms, mujoco_ms, agreement = [], [], []
     for i, t in enumerate(picks):
         frame = Frame(index=i, time=float(t), elements=[element_frame(e, float(t)) for e in packing.elements])

@@ -22,6 +22,7 @@ from scipy.spatial import Voronoi
 from shapely.geometry import Polygon
 
 from apak_scene.scene import Scene
+from solver.forces import slice_xy_centroid
 from solver.model import Model, State, layout_scene
 from solver.packing import PackedElement, Packing
 from solver.placement import BOX, container_polygon
@@ -49,11 +50,7 @@ def rigid_slice_kernel(
     n = slice_vertex_count[s]
     g = slice_scale[s]
     cr = slice_reference_centroid[s]
-    centre = wp.vec2(0.0)
-    for k in range(n):
-        x = positions[first + k]
-        centre += wp.vec2(x[0], x[1])
-    centre = centre / float(n)
+    centre = slice_xy_centroid(positions, first, n)
     sin_sum = float(0.0)
     cos_sum = float(0.0)
     for k in range(n):

@@ -12,8 +12,9 @@ from __future__ import annotations
 from dataclasses import replace
 
 import numpy as np
+import warp as wp
 
-from solver.model import Layout, layout_from_placed
+from solver.model import Layout, State, layout_from_placed
 from solver.spacetime import subsample
 
 
@@ -97,3 +98,13 @@ def lift_positions(coarse: Layout, coarse_positions: np.ndarray, coarse_scale: n
         block[:, :, 2] = st.slice_times[:, None] * time_extent
         scales[fs: fs + st.slices] = g_f
     return positions, scales
+
+
+def lift_into(state: State, coarse: Layout, coarse_positions: np.ndarray, coarse_scale: np.ndarray, fine: Layout,
+              indices: np.ndarray, time_extent: float) -> None:
+    """Set a full-resolution State to `lift_positions` of a coarse packing, at rest (zero velocities)."""
+    positions, scales = lift_positions(coarse, coarse_positions, coarse_scale, fine, indices, time_extent)
+    device = state.positions.device
+    wp.copy(state.positions, wp.array(positions.astype(np.float32), dtype=wp.vec3, device=device))
+    wp.copy(state.slice_scale, wp.array(scales.astype(np.float32), dtype=wp.float32, device=device))
+    state.velocities.zero_()

@@ -325,6 +325,16 @@ def boundary_kernel(
     forces[v] = forces[v] + wp.vec3(pull[0], pull[1], 0.0)
 
 
+@wp.func
+def slice_xy_centroid(positions: wp.array(dtype=wp.vec3), first: int, n: int) -> wp.vec2:
+    """The mean x, y of the n vertices of a slice from `first` on."""
+    total = wp.vec2(0.0)
+    for k in range(n):
+        x = positions[first + k]
+        total += wp.vec2(x[0], x[1])
+    return total / float(n)
+
+
 @wp.kernel
 def slice_centroid_kernel(
     positions: wp.array(dtype=wp.vec3),
@@ -333,13 +343,7 @@ def slice_centroid_kernel(
     centroids: wp.array(dtype=wp.vec2),
 ):
     s = wp.tid()
-    first = slice_first_vertex[s]
-    n = slice_vertex_count[s]
-    total = wp.vec2(0.0)
-    for k in range(n):
-        x = positions[first + k]
-        total += wp.vec2(x[0], x[1])
-    centroids[s] = total / float(n)
+    centroids[s] = slice_xy_centroid(positions, slice_first_vertex[s], slice_vertex_count[s])
 
 
 @wp.func

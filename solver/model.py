@@ -182,11 +182,12 @@ def sampled_field(scene: Scene, frame: BoxFrame) -> tuple[np.ndarray, np.ndarray
     (row 0 at the bottom), with that box in box units; a 2 x 2 grid of zeros without a field."""
     c = scene.container
     lo, hi = c.outer.min(axis=0), c.outer.max(axis=0)
+    box_lo, box_span = frame.to_box(lo), frame.to_box(hi) - frame.to_box(lo)
     if c.orientation_field == "none":
-        return np.zeros((2, 2, 2)), frame.to_box(lo), frame.to_box(hi) - frame.to_box(lo)
+        return np.zeros((2, 2, 2)), box_lo, box_span
     gx, gy = np.meshgrid(np.linspace(lo[0], hi[0], FIELD_GRID), np.linspace(lo[1], hi[1], FIELD_GRID))
     grid = field_directions(c, np.stack([gx.ravel(), gy.ravel()], axis=1)).reshape(FIELD_GRID, FIELD_GRID, 2)
-    return grid, frame.to_box(lo), frame.to_box(hi) - frame.to_box(lo)
+    return grid, box_lo, box_span
 
 
 def _field_angles(scene: Scene, frame: BoxFrame, centroids: np.ndarray) -> np.ndarray:

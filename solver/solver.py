@@ -24,7 +24,7 @@ from solver.checkpoint import Checkpoint, CheckpointError, load_checkpoint, save
 from solver.constraints import apply_slice_constraints, grow, integrate, progress_figures
 from solver.forces import NO_NEIGHBOUR, Workspace, eval_forces
 from solver.mirror import MirrorError, half_scene, mirror_packing
-from solver.coarse_to_fine import coarse_layout, coarse_slice_indices, lift_positions
+from solver.coarse_to_fine import coarse_layout, coarse_slice_indices, lift_into
 from solver.model import Layout, Model, State, build_model, is_static, layout_scene
 from solver.packing import PackedElement, Packing
 
@@ -176,6 +176,7 @@ class Stage:
     layout: Layout
     settle_iterations: int = 0  # the stop criterion is not tested before this many iterations of the stage
     max_iterations: int = 0  # the run's iteration count at which this stage ends at the latest
+    slice_indices: np.ndarray | None = None  # coarse: which of the full slices each of its slices is
 
 
 def plan_stages(scene: Scene, layout: Layout) -> list[Stage]:
@@ -185,19 +186,14 @@ def plan_stages(scene: Scene, layout: Layout) -> list[Stage]:
         return [Stage("full", layout, 0, o.max_iterations)]
     indices = coarse_slice_indices(o.slices, o.coarse_slices)
     settle = min(o.refine_iterations, o.max_iterations - 1)
-    return [Stage("coarse", coarse_layout(layout, indices), 0, o.max_iterations - settle),
+    return [Stage("coarse", coarse_layout(layout, indices), 0, o.max_iterations - settle, indices),
             Stage("full", layout, settle, o.max_iterations)]
 
 
-def _lift(scene: Scene, coarse: Stage, full: Stage, model: Model, coarse_state: State, state: State) -> None:
+def _lift(coarse: Stage, full: Stage, model: Model, coarse_state: State, state: State) -> None:
     """Set the full-resolution state to the coarse packing, carried onto every slice, at rest."""
-    indices = coarse_slice_indices(scene.options.slices, scene.options.coarse_slices)
-    positions, scales = lift_positions(coarse.layout, coarse_state.positions.numpy(),
-                                       coarse_state.slice_scale.numpy(), full.layout, indices, model.time_extent)
-    device = model.device
-    state.assign(State(wp.array(positions.astype(np.float32), dtype=wp.vec3, device=device),
-                       wp.zeros(model.vertex_count, dtype=wp.vec3, device=device),
-                       wp.array(scales.astype(np.float32), dtype=wp.float32, device=device)))
+    lift_into(state, coarse.layout, coarse_state.positions.numpy(), coarse_state.slice_scale.numpy(), full.layout,
+              coarse.slice_indices, model.time_extent)
 
 
 def _snapshot(state: State, solver: Solver, iteration: int, dt: float, digest: str, device: str, seed: int,
@@ -370,7 +366,7 @@ def pack(
         stages = stages[names.index(cp.stage):]
         run = _Run(iteration=cp.iteration, dt=cp.timestep, retries=cp.retries, elapsed_before=cp.elapsed_s,
                    stall_reference=cp.stall_reference, stage_start=cp.stage_start)
-    previous = None
+    previous = None  # (stage, its final state), to carry onto the next stage
     for k, stage in enumerate(stages):
         setup_started = time.perf_counter()
         model, state, _ = build_model(scene, device=device, layout=stage.layout)
@@ -380,7 +376,7 @@ def pack(
             _restore(state, cp, model)
             wp.copy(solver.slice_gap, wp.array(cp.slice_gap, dtype=wp.float32, device=device))
         elif previous is not None:
-            _lift(scene, *previous[:2], model, previous[2], state)
+            _lift(previous[0], stage, model, previous[1], state)
             run.stall_reference = -1.0  # growth windows start afresh at full resolution
             run.stage_start = run.iteration
         run.elapsed_before += time.perf_counter() - setup_started  # a stage's model and lift count as run time
@@ -392,10 +388,10 @@ def pack(
         if run.stop_reason == "interrupted" and not final:
             # The result of an interrupted run is only a preview: the coarse state carried onto every slice.
             model, lifted, _ = build_model(scene, device=device, layout=stages[-1].layout)
-            _lift(scene, stage, stages[-1], model, state, lifted)
+            _lift(stage, stages[-1], model, state, lifted)
             state, layout = lifted, stages[-1].layout
             break
-        previous = (stage, stages[-1], state)
+        previous = (stage, state)
     packing = packing_from_state(scene, model, layout, state, iterations=run.iteration,
                                  stop_reason=run.stop_reason, wall_time_s=run.elapsed_before)
     if options.mirror != "none":

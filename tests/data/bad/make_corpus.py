@@ -95,9 +95,8 @@ def container_points(counts, points):
         "point3f[] points = [(0, 0, 0), (10, 0, 0), (10, 10, 0), (0, 10, 0)]", f"point3f[] points = {points}")
 
 
-def usd_cases(rnd: random.Random):
-    base = scene()
-    c = {}
+def case_adder(cases: dict, prefix: str):
+    """add(name, content, command, expect, prim=None, attribute=None): one corpus case into `cases`."""
 
     def add(name, content, command, expect, prim=None, attribute=None):
         entry = {"command": command, "expect": expect}
@@ -105,7 +104,16 @@ def usd_cases(rnd: random.Random):
             entry["prim"] = prim
         if attribute:
             entry["attribute"] = attribute
-        c["usd/" + name] = (content, entry)
+        cases[prefix + name] = (content, entry)
+
+    return add
+
+
+def usd_cases(rnd: random.Random):
+    base = scene()
+    c = {}
+
+    add = case_adder(c, "usd/")
 
     # Not USD at all, or broken files.
     add("not_usd.usda", b"This is a plain text note, not a USD layer.\n", VALIDATE, "not a readable USD file")
@@ -264,13 +272,7 @@ TRIANGLE = '  <path id="body" d="M10 10 L90 10 L90 90 Z" fill="#c04020"/>\n'
 def svg_cases():
     c = {}
 
-    def add(name, content, command, expect, prim=None, attribute=None):
-        entry = {"command": command, "expect": expect}
-        if prim:
-            entry["prim"] = prim
-        if attribute:
-            entry["attribute"] = attribute
-        c["svg/" + name] = (content, entry)
+    add = case_adder(c, "svg/")
 
     add("broken_path_data.svg", SVG_OPEN + '  <path id="fin" d="M10 10 L90 x 90 90 Z"/>\n</svg>\n', SVG_ELEMENT,
         "bad path data at offset 11: expected a number", prim="fin", attribute="d")
