@@ -57,6 +57,9 @@ class PackedElement:
     silhouette: list[BoundPoints]  # outer silhouette first, then holes
     fill: BoundFill
     envelope_faces: np.ndarray  # (F, 3) int64 into slice_vertices.reshape(-1, 2) (slice-major), outward
+    # The scripted animation alone, as the solver started it (every slice at growth 1), scene units:
+    # what size steadiness is measured against. None when the source did not keep it (a stage read back).
+    rest_slice_vertices: np.ndarray | None = None  # (n_s, nv, 2) float64
 
 
 @dataclass

@@ -130,6 +130,7 @@ def packing_from_state(scene: Scene, model: Model, layout: Layout, state: State,
                 silhouette=mesh.silhouette,
                 fill=mesh.fill,
                 envelope_faces=st.envelope_faces,
+                rest_slice_vertices=layout.frame.to_scene(p.positions),
             )
         )
     o = scene.options
