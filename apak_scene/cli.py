@@ -183,7 +183,8 @@ def cmd_render(args) -> int:
         raise UsageError(f"{args.strip}: --strip writes a .png")
     if args.envelopes and not args.envelopes.lower().endswith((".glb", ".ply")):
         raise UsageError(f"{args.envelopes}: --envelopes writes .glb or .ply")
-    written = render_outputs(args.stage, size=args.size, frames=args.frames, outlines=args.outlines, **outputs)
+    written = render_outputs(args.stage, size=args.size, frames=args.frames, outlines=args.outlines,
+                             meshes=args.meshes, **outputs)
     for what, where in written.items():
         print(f"{what}: {where}")
     return 0
@@ -197,9 +198,16 @@ def _write_json_atomically(data: dict, path: str) -> None:
 
 
 def cmd_check(args) -> int:
-    from exporters.metrics import check_packed_stage
+    from exporters.metrics import broken_bounds, check_packed_stage, parse_bounds
     from exporters.plots import write_metric_plots
 
+    bounds = {}
+    if args.fail_on is not None:
+        try:
+            bounds = parse_bounds(args.fail_on)
+        except ValueError as exc:
+            # Before the stage is read: a mistyped gate fails at once, not after the measuring.
+            raise UsageError(f"--fail-on: {exc}") from None
     mujoco = False
     if args.mujoco:
         from solver.mujoco_reference import mujoco_overlaps
@@ -220,19 +228,38 @@ def cmd_check(args) -> int:
             raise UsageError(f"--export-mjcf: frame {index} is not in 0..{len(frames) - 1}")
         _output_folder_ok(target, "MJCF file")
         export_mjcf(frames[index], target, container=container)
+
+    def number(value, spec=".3f") -> str:
+        # None: not measured (a loop error of frames that do not loop, evenness with no free space).
+        return "n/a" if value is None else format(value, spec)
+
     print(f"{args.stage}: {report['frames']} frames, {report['elements']} elements")
     for name in ("coverage", "overlap", "containment"):
         m = report[name]
         print(f"  {name:<12} mean {m['mean']:.4f}  min {m['min']:.4f}  max {m['max']:.4f}")
-    print(f"  evenness     cv mean {report['evenness']['cv']['mean']:.3f}")
+    crossing, size = report["crossing"], report["size_steadiness"]
+    worst = crossing["worst"]
+    print(f"  crossing     max {crossing['max']:.4f}"
+          + (f" ({worst['a']} / {worst['b']}, frame {worst['frame']})" if worst else "")
+          + f"  frames over {crossing['threshold']:.0%}: {crossing['frames_over']} of {report['frames']}")
+    print(f"  size         steadiness median {number(size['median'])}  max {number(size['max'])}"
+          + (f" ({size['worst']})" if size["worst"] is not None else ""))
+    print(f"  evenness     cv mean {number(report['evenness']['cv']['mean'])}")
     coherence = report["temporal_coherence"]
-    print(f"  temporal     acceleration {coherence['acceleration']['mean']:.3f} L/s^2, "
-          f"shape change {coherence['shape_change']['mean']:.3f} L/s")
-    print(f"  loop error   {report['loop_error']['value']:.5f} ({report['loop_error']['method']})")
+    print(f"  temporal     acceleration {number(coherence['acceleration']['mean'])} L/s^2, "
+          f"shape change {number(coherence['shape_change']['mean'])} L/s")
+    print(f"  loop error   {number(report['loop_error']['value'], '.5f')} ({report['loop_error']['method']})")
     if args.mujoco and "mujoco" in report:
         m = report["mujoco"]
         print(f"  mujoco       agreement with polygon overlaps {m['agreement']} on frames {m['frames']}")
-    return 0
+    broken = broken_bounds(report, bounds)
+    for b in broken:
+        where = f" ({b['where']})" if b["where"] else ""
+        print(f"  FAILED {b['name']}: {number(b['value'], '.4g')} {'>' if b['kind'] == 'max' else '<'} "
+              f"bound {b['bound']:g}{where}")
+    if bounds and not broken:
+        print(f"  fail-on      all {len(bounds)} bounds kept")
+    return 1 if broken else 0
 
 
 def cmd_sweep(args) -> int:
@@ -340,6 +367,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--size", type=int, default=512, metavar="PX")
     p.add_argument("--frames", type=int, default=None, metavar="N", help="render N evenly spaced frames")
     p.add_argument("--outlines", action="store_true", help="stroke element silhouettes")
+    p.add_argument("--meshes", action="store_true",
+                   help="draw each frame's simulated slice meshes over the artwork (PNG, EXR, GIF, MP4, strip)")
     p.set_defaults(run=cmd_render)
 
     p = sub.add_parser("check", help="packing-quality metrics of a packed stage")
@@ -348,6 +377,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--plots", metavar="DIR")
     p.add_argument("--mujoco", action="store_true", help="also check contacts with MuJoCo on a few frames")
     p.add_argument("--export-mjcf", nargs=2, metavar=("FRAME", "FILE"), help="write one frame as MJCF")
+    p.add_argument("--fail-on", default=None, metavar="NAME=BOUND,...",
+                   help="exit 1 when a bound is broken; names: crossing, crossing_frames, overlap, containment "
+                        "(upper bounds on the max over frames), size, size_max (median and max size steadiness), "
+                        "coverage (a lower bound on the mean), e.g. crossing=0.1,overlap=0.005,size=1.15")
     p.set_defaults(run=cmd_check)
 
     p = sub.add_parser("sweep", help="pack the cross product of option values and seeds as Ray tasks")

@@ -153,7 +153,7 @@ def demo_scene() -> Scene:
     b.add_element(artwork.star(5, +1, name="star"))
     b.add_element(artwork.pacman_fish())
     b.guides.extend(penguin_swap())
-    b.set_options(element_count=10, slices=16, frames=60, growth_rate=0.2, k_boundary=40.0)
+    b.set_options(element_count=10, slices=16, frames=60, growth_rate=0.2, k_boundary=40.0, stall_window=200)
     return b.build(validate=False)
 
 

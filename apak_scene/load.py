@@ -97,6 +97,7 @@ MEMORY_LIMIT = 64 * 2**30
 MAX_SLICES = 10_000
 MAX_FRAMES = 100_000
 MAX_ELEMENTS = 100_000
+MAX_TIME_PROBES = 3
 # Coordinates (scene units, after transforms) beyond this are refused: their squares and the packed
 # stage's float32 points would overflow long before, and no real scene is a billion units wide.
 MAX_COORDINATE = 1e9
@@ -313,6 +314,8 @@ def check_options(o: Options, file: str = "", prim: str = "") -> None:
         raise bad("coarse_slices", f"must be 0 (off) or from 2 to slices - 1 = {o.slices - 1}, got {o.coarse_slices}")
     if o.stall_window < 0:
         raise bad("stall_window", f"must be >= 0 (0 is off), got {o.stall_window}")
+    if not 0 <= o.time_probes <= MAX_TIME_PROBES:
+        raise bad("time_probes", f"must be from 0 (slice vertices only) to {MAX_TIME_PROBES}, got {o.time_probes}")
     if o.refine_iterations < 1:
         raise bad("refine_iterations", f"must be >= 1, got {o.refine_iterations}")
     if o.seed < 0:
@@ -329,7 +332,7 @@ def check_options(o: Options, file: str = "", prim: str = "") -> None:
                   "frames_per_second", "repulsion_softness"):
         if getattr(o, fname) <= 0:
             raise bad(fname, f"must be > 0, got {getattr(o, fname)}")
-    for fname in ("growth_rate", "growth_threshold", "stop_distance", "density", "stall_growth"):
+    for fname in ("growth_rate", "growth_threshold", "stop_distance", "density", "stall_growth", "growth_spread"):
         if getattr(o, fname) < 0:
             raise bad(fname, f"must be >= 0, got {getattr(o, fname)}")
     for f in fields(Options):

@@ -132,13 +132,16 @@ class Options:
     refine_iterations: int = 300  # iterations at full resolution after a coarse stage before the stop test
     stall_window: int = 0  # > 0: stop a stage when mean g grew by less than stall_growth over this many iterations
     stall_growth: float = 0.0005  # relative growth of mean g over one stall window below which growth has stalled
+    time_probes: int = 1  # collision probes on every time edge between two slices (0: slice vertices only, as the paper)
+    growth_spread: float = 0.05  # a slice grows only while its g is within this fraction above its element's smallest g
     seed: int = 0
     loop: bool = True
     element_count: int = 0  # unguided elements to seed; 0 = fill by density
     density: float = 0.0  # unguided elements per unit container area (scene units), used when element_count == 0
     cell_size: float = 20.0
     mirror: str = "none"  # "none" | "x" (reflect across the vertical line through the container's centre) | "y"
-    boundary_samples: int = 14  # boundary vertices per slice
+    boundary_samples: int = 14  # boundary vertices per slice (the minimum, with auto_boundary_samples)
+    auto_boundary_samples: bool = True  # spiky art whose samples would cut into it gets more (up to 56)
     interior_spacing: float = 0.2  # interior sample spacing, relative to the element's unit square
     device: str = "cpu"
     # apak:force:*
@@ -151,8 +154,10 @@ class Options:
     k_time: float = 0.002
     k_target: float = 0.1
     k_overlap: float = 5.0
+    k_penetration: float = 5.0  # a point inside another element's envelope is pushed toward its nearest surface point
     k_boundary: float = 10.0
     k_torsion: float = 0.2
+    k_time_torsion: float = 1.0  # a slice turns toward its neighbours in time (steady sizes between slices)
     k_temporal: float = 1.0
 
 

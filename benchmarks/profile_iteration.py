@@ -1,7 +1,8 @@
 """Where one solver iteration goes: every kernel launch timed on its own, as shares of a step.
 
     python -m benchmarks.profile_iteration [--row NAME] [--device cpu|cuda] [--repeat 20] [--after N]
-                                           [--slices N] [--grown-from-slices N] [--json FILE]
+                                           [--slices N] [--grown-from-slices N] [--option NAME=VALUE ...]
+                                           [--json FILE]
 
 Runs `Solver.step` as the solver defines it, with timing wrappers put in for the duration: every
 `eval_*` function of solver.forces and every public function of solver.constraints (integrate,
@@ -397,21 +398,26 @@ def main(argv: list[str] | None = None) -> int:
                              "then carry it onto every slice (solver.coarse_to_fine)")
     parser.add_argument("--grow-max-iterations", type=int, help="cap the growing pack")
     parser.add_argument("--grown-cache", metavar="NPZ", help="keep the grown packing here and reuse it next time")
+    parser.add_argument("--option", action="append", metavar="NAME=VALUE",
+                        help="override a scene option (e.g. timeProbes=0 for the cost without collision between slices)")
     parser.add_argument("--json", help="write the profile here")
     args = parser.parse_args(argv)
     from benchmarks.provenance import machine
+    from benchmarks.table1 import parse_option_overrides
 
     provenance = machine(args.device)
     wp.config.log_level = wp.LOG_WARNING
     scene = build_scene(args.row)
     if args.slices:
         scene = replace(scene, options=replace(scene.options, slices=args.slices))
+    scene = replace(scene, options=replace(scene.options, **parse_option_overrides(args.option)))
     grown = None
     if args.grown_from_slices:
         grown = grown_start(scene, args.grown_from_slices, args.device, args.grow_max_iterations,
                             log=lambda m: print(m, file=sys.stderr, flush=True), cache=args.grown_cache)
     result = profile(scene, device=args.device, repeat=args.repeat, after=args.after, grown=grown, clock=args.clock)
     result["row"] = args.row
+    result["options_set"] = parse_option_overrides(args.option)
     result["machine"] = provenance
     print(markdown(result, f"Profile of one iteration, row {args.row}"))
     if args.json:

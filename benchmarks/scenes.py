@@ -4,7 +4,8 @@ Every row is built from `apak_scene.artwork` elements with `SceneBuilder`: the p
 count, 100 slices, the loop constraint on, animated unguided elements and two guided ones. The
 slice resolution (`apak:option:boundarySamples`, `apak:option:interiorSpacing`) is tuned per row so
 that vertices, springs and envelope triangles land within 15 % of the paper's row (checked with
-`solver.model.layout_scene(scene).sizes['total']`). The artwork is not the paper's (there is no
+`solver.model.layout_scene(scene).sizes['total']`), with `autoBoundarySamples` off so that they stay where
+they were tuned. The artwork is not the paper's (there is no
 giraffe or lion mane here); the rows reproduce the model sizes, not the pictures.
 
     python -m benchmarks.scenes --out DIR [--row NAME ...]
@@ -110,7 +111,7 @@ def aquatic(boundary_samples: int = 14, interior_spacing: float = 0.175, **optio
                  (artwork.star(5, +1, name="star"), 1.0)):
         b.add_element(e, weight=w)
     _swap_pair(b, artwork.penguin(), 150.0, "penguin", **UPRIGHT)
-    b.set_options(element_count=35, k_boundary=40.0, boundary_samples=boundary_samples,
+    b.set_options(element_count=35, k_boundary=40.0, boundary_samples=boundary_samples, auto_boundary_samples=False,
                   interior_spacing=interior_spacing, **options)
     return b.build(validate=False)
 
@@ -122,7 +123,7 @@ def snake_bird(boundary_samples: int = 8, interior_spacing: float = 0.2, **optio
     b.add_element(artwork.snake())
     b.add_guide(artwork.snake(), arc_targets(170.0, 0.0, -360.0, 13), name="snake_lead")
     b.add_guide(artwork.bird(), arc_targets(170.0, 180.0, -360.0, 13), name="bird_lead")
-    b.set_options(element_count=35, k_boundary=40.0, boundary_samples=boundary_samples,
+    b.set_options(element_count=35, k_boundary=40.0, boundary_samples=boundary_samples, auto_boundary_samples=False,
                   interior_spacing=interior_spacing, **options)
     return b.build(validate=False)
 
@@ -133,7 +134,7 @@ def penguin_giraffe(boundary_samples: int = 22, interior_spacing: float = 0.14, 
     b.add_element(artwork.penguin(), torsion=True, **UPRIGHT)
     b.add_element(_named(artwork.shark(), "giraffe"), torsion=True, orientation="preferred", preferred_angle=90.0)
     _swap_pair(b, artwork.penguin(), 150.0, "penguin", torsion=True, **UPRIGHT)
-    b.set_options(element_count=31, k_boundary=40.0, boundary_samples=boundary_samples,
+    b.set_options(element_count=31, k_boundary=40.0, boundary_samples=boundary_samples, auto_boundary_samples=False,
                   interior_spacing=interior_spacing, **options)
     return b.build(validate=False)
 
@@ -146,7 +147,7 @@ def heart_stars(boundary_samples: int = 17, interior_spacing: float = 0.147, **o
     b.add_element(artwork.star(6, +1, name="star6_ccw", pulsate=True), **UPRIGHT)
     b.add_element(artwork.star(4, -1, name="star4_cw"), **UPRIGHT)
     _swap_pair(b, artwork.star(5, +1, name="lead_star"), 80.0, "star", centre=(0.0, -20.0), **UPRIGHT)
-    b.set_options(element_count=24, k_boundary=40.0, boundary_samples=boundary_samples,
+    b.set_options(element_count=24, k_boundary=40.0, boundary_samples=boundary_samples, auto_boundary_samples=False,
                   interior_spacing=interior_spacing, **options)
     return b.build(validate=False)
 
@@ -158,7 +159,7 @@ def animals(boundary_samples: int = 10, interior_spacing: float = 0.16, **option
               artwork.snake(), artwork.star(5, +1, name="star")):
         b.add_element(e)
     _swap_pair(b, artwork.pacman_fish(), 150.0, "pacman")
-    b.set_options(element_count=32, k_boundary=40.0, boundary_samples=boundary_samples,
+    b.set_options(element_count=32, k_boundary=40.0, boundary_samples=boundary_samples, auto_boundary_samples=False,
                   interior_spacing=interior_spacing, **options)
     return b.build(validate=False)
 
@@ -171,7 +172,7 @@ def lion(boundary_samples: int = 13, interior_spacing: float = 0.14, **options) 
         b.add_element(e, torsion=True)
     b.add_guide(artwork.fish(), swing_targets(185.0, -60.0, -10.0), name="fish_low", torsion=True)
     b.add_guide(artwork.fish(), swing_targets(185.0, 60.0, 10.0), name="fish_high", torsion=True)
-    b.set_options(element_count=14, k_boundary=40.0, boundary_samples=boundary_samples,
+    b.set_options(element_count=14, k_boundary=40.0, boundary_samples=boundary_samples, auto_boundary_samples=False,
                   interior_spacing=interior_spacing, **options)
     return b.build(validate=False)
 
@@ -183,7 +184,7 @@ def tiny(boundary_samples: int = 10, interior_spacing: float = 0.3, **options) -
     b.add_element(artwork.star(5, +1, name="star"))
     _swap_pair(b, artwork.penguin(), 150.0, "penguin", **UPRIGHT)
     settings = dict(element_count=4, slices=8, frames=24, growth_rate=0.5, k_boundary=40.0,
-                    max_iterations=2000, boundary_samples=boundary_samples, interior_spacing=interior_spacing)
+                    max_iterations=2000, boundary_samples=boundary_samples, auto_boundary_samples=False, interior_spacing=interior_spacing)
     settings.update(options)
     b.set_options(**settings)
     return b.build(validate=False)

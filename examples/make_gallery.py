@@ -35,7 +35,9 @@ from exporters.usd_stage import write_packed_stage  # noqa: E402
 from solver.solver import pack  # noqa: E402
 
 HEADER = ("| example | frames 0, 1/4, 1/2, 3/4 | elements | vertices | springs | iterations | pack time "
-          "| coverage | overlap max | acceleration (L/s²) | loop error |")
+          "| coverage | overlap max | crossing frames (worst) | size steadiness median / max | acceleration (L/s²) "
+          "| loop error |")
+COLUMNS = 13
 
 
 def gallery_row(name: str, picture: str, packing, seconds: float, report: dict) -> dict:
@@ -44,6 +46,9 @@ def gallery_row(name: str, picture: str, packing, seconds: float, report: dict) 
         "name": name, "picture": picture, "elements": len(packing.elements), "vertices": sizes["vertices"],
         "springs": sizes["springs_total"], "iterations": packing.iterations, "stop_reason": packing.stop_reason,
         "seconds": seconds, "coverage": report["coverage"]["mean"], "overlap_max": report["overlap"]["max"],
+        "crossing_frames": report["crossing"]["frames_over"], "frames": report["frames"],
+        "crossing_max": report["crossing"]["max"], "size_median": report["size_steadiness"]["median"],
+        "size_max": report["size_steadiness"]["max"],
         "acceleration": report["temporal_coherence"]["acceleration"]["mean"],
         "loop_error": report["loop_error"]["value"],
     }
@@ -53,7 +58,9 @@ def markdown_row(r: dict) -> str:
     minutes = f"{r['seconds'] / 60:.1f} min" if r["seconds"] >= 120 else f"{r['seconds']:.0f} s"
     return (f"| {r['name']} | ![{r['name']}]({r['picture']}) | {r['elements']} | {r['vertices']:,} "
             f"| {r['springs']:,} | {r['iterations']:,} ({r['stop_reason']}) | {minutes} "
-            f"| {r['coverage']:.3f} | {r['overlap_max']:.4f} | {r['acceleration']:.2f} | {r['loop_error']:.4f} |")
+            f"| {r['coverage']:.3f} | {r['overlap_max']:.4f} "
+            f"| {r['crossing_frames']} of {r['frames']} ({r['crossing_max']:.2f}) "
+            f"| {r['size_median']:.2f} / {r['size_max']:.2f} | {r['acceleration']:.2f} | {r['loop_error']:.4f} |")
 
 
 def scenes_for(full: bool) -> dict:
@@ -92,7 +99,7 @@ def main(argv=None) -> int:
         rows[name] = gallery_row(name, f"{pictures}/{name}.png", packing, seconds, report)
         print(markdown_row(rows[name]), flush=True)
         write_text_atomic(results, json.dumps(rows, indent=1))
-    table = "\n".join([HEADER, "|" + "---|" * 11, *(markdown_row(rows[n]) for n in sorted(rows))])
+    table = "\n".join([HEADER, "|" + "---|" * COLUMNS, *(markdown_row(rows[n]) for n in sorted(rows))])
     if args.full:
         intro = ("Made by `.venv/bin/python examples/make_gallery.py --full`: every example as `examples/<name>.usda` "
                  "authors it (100 slices, 500 frames, packed coarse to fine: `coarseSlices` 10, `stallWindow` 200), "

@@ -62,12 +62,33 @@ def frame_times(frames: int, loop: bool) -> np.ndarray:
 
 def slice_vertices_at(element: PackedElement, t: float) -> np.ndarray:
     """The element's slice triangulation at time t: the two bounding slices, linearly interpolated."""
-    times = element.slice_times
+    return _interpolate_slices(element.slice_times, element.slice_vertices, t)
+
+
+def _interpolate_slices(times: np.ndarray, slices: np.ndarray, t: float) -> np.ndarray:
     upper = int(np.clip(np.searchsorted(times, t, side="right"), 1, len(times) - 1))
     lower = upper - 1
     span = times[upper] - times[lower]
     w = 0.0 if span <= 0.0 else float(np.clip((t - times[lower]) / span, 0.0, 1.0))
-    return (1.0 - w) * element.slice_vertices[lower] + w * element.slice_vertices[upper]
+    return (1.0 - w) * slices[lower] + w * slices[upper]
+
+
+def scripted_areas(element: PackedElement, times) -> list[float] | None:
+    """The area of the element's scripted animation alone at each time: the even-odd fill of its
+    silhouette replayed on its rest slices (`rest_slice_vertices`, growth 1), interpolated at t
+    as `slice_vertices_at` does for the packed slices, so interpolation shrinks both sides alike.
+    None when the element did not keep its rest slices."""
+    if element.rest_slice_vertices is None:
+        return None
+    from exporters.metrics import even_odd_shape  # here: the metrics module imports this one
+
+    rest = np.asarray(element.rest_slice_vertices, dtype=np.float64)
+    areas = []
+    for t in times:
+        vertices = _interpolate_slices(element.slice_times, rest, float(t))
+        loops = [loop.replay(vertices, element.triangles) for loop in element.silhouette]
+        areas.append(float(even_odd_shape(loops).area))
+    return areas
 
 
 def element_frame(element: PackedElement, t: float) -> ElementFrame:

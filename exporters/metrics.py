@@ -26,6 +26,21 @@ overlap                     summary of sum over pairs of area(S_i ∩ S_j) / A (
                             (ia < ib: element indices)
 containment                 summary of sum over elements of area(S_i − container) / A (fraction), plus
                             worst_element {frame, time, name, area, fraction} or None
+crossing                    summary of the largest area(S_i ∩ S_j) / min(area(S_i), area(S_j)) over the
+                            overlapping pairs of `overlap` (fraction of the smaller element, at most 1;
+                            0 for a frame without any): one element lying wholly on another gives 1, however
+                            small it is beside the container. Plus worst {frame, time, a, b, fraction}
+                            (the largest over all frames) or None, threshold 0.1, frames_over (how many
+                            frames have crossing > threshold) and frames_over_list [their indices]
+size_steadiness             per element, packed_ratio = max_k area(S_k) / min_k area(S_k) over the frames,
+                            scripted_ratio = the same ratio of its scripted animation alone (provenance
+                            scriptedArea; 1, a static script, without it), steadiness = packed_ratio /
+                            scripted_ratio (dimensionless; 1 = as steady as the script, a pulsating
+                            element judged against its own pulse; None when a shape has no area):
+                            elements {name: {packed_ratio, scripted_ratio, steadiness, scripted_from
+                            "provenance" | "static"}}, median and max of steadiness over elements, worst
+                            (the element of the largest steadiness) or None, per_frame_area {name:
+                            [area(S_k) per frame]} (scene units^2)
 evenness                    negative-space points: the cell centres of a square grid of spacing
                             `evenness_spacing` * L that lie in the container and outside every
                             shape; d = their distances to the nearest shape (scene units).
@@ -61,7 +76,10 @@ What the metrics read from info["provenance"] (all optional): "framesPerSecond",
 "sliceTimes" [t, ...] or "options": {"slices": n_s} (the frames at slice times); "guides":
 {name: {"targets": [[x, y, t], ...], "anchor": int | {"face", "bary"} | [face, b0, b1, b2],
 "loopTo": partner name}}; "loopTo": {name: partner name}; "restFill": {name: (P, 2) or
-(frames, P, 2) rest fill points}. Nested lists may be JSON text, as USD customData holds them.
+(frames, P, 2) rest fill points}; "scriptedArea": {name: [scripted area at each frame]}. Nested
+lists may be JSON text, as USD customData holds them.
+
+`parse_bounds` and `broken_bounds` turn a report into pass or fail (`apak check --fail-on`).
 """
 
 from __future__ import annotations
@@ -83,6 +101,7 @@ DEFAULT_EVENNESS_SPACING = 1.0 / 80.0  # grid spacing of the negative-space samp
 SLICE_TIME_TOLERANCE = 1.0e-6
 OVERLAP_AREA_FLOOR = 1.0e-12  # pairwise intersections below this fraction of the container are touching
 DEFAULT_MUJOCO_FRAMES = 8
+CROSSING_THRESHOLD = 0.1  # a frame whose worst pair shares more than this of the smaller element is "over"
 
 
 # --------------------------------------------------------------------------------------------
@@ -234,6 +253,81 @@ def _evenness(geo: _FrameGeometry, grid: np.ndarray) -> tuple[float | None, floa
     mean = float(dist.mean())
     cv = float(dist.std() / mean) if mean > 0.0 else None
     return mean, cv, int(len(free))
+
+
+def _frame_crossing(pairs: Sequence[tuple[int, int, float]], areas: Sequence[float]) -> tuple[float, tuple | None]:
+    """The frame's largest pairwise intersection as a share of the smaller element, and its pair
+    (i, j); (0, None) without overlapping pairs. Shared against the smaller element because a
+    share of the container hides a small element lying entirely on a big one."""
+    best, best_pair = 0.0, None
+    for i, j, a in pairs:
+        smaller = min(areas[i], areas[j])
+        if smaller > 0.0 and (best_pair is None or a / smaller > best):
+            best, best_pair = min(a / smaller, 1.0), (i, j)  # rounding may nudge a full cover past 1
+    return best, best_pair
+
+
+def _crossing_section(per_frame: Sequence[float], worst: dict | None) -> dict:
+    over = [k for k, v in enumerate(per_frame) if v > CROSSING_THRESHOLD]
+    return {**_summary(per_frame), "worst": worst, "threshold": CROSSING_THRESHOLD,
+            "frames_over": len(over), "frames_over_list": over}
+
+
+def _scripted_area_table(info: Mapping | None) -> Mapping:
+    provenance = (info or {}).get("provenance") or {}
+    table = provenance.get("scriptedArea")
+    if isinstance(table, str):
+        table = json.loads(table)
+    return table if isinstance(table, Mapping) else {}
+
+
+def _ratio(values) -> float | None:
+    """max / min of areas; None when there are none, or one is not finite or not positive."""
+    v = np.asarray(values, dtype=np.float64).reshape(-1)
+    if not len(v) or not np.all(np.isfinite(v)) or float(v.min()) <= 0.0:
+        return None
+    return float(v.max() / v.min())
+
+
+def _scripted_ratio(entry) -> float | None:
+    """The ratio of a scriptedArea entry; None (a static script) for a missing or unreadable one."""
+    if entry is None:
+        return None
+    try:
+        return _ratio(_as_array(entry))
+    except (TypeError, ValueError):  # hand-edited provenance: judge the element as static
+        return None
+
+
+def size_steadiness(frames: Sequence[Frame], names: Sequence[str], info: Mapping | None,
+                    areas: np.ndarray) -> dict:
+    """How much each element's size swings over the frames beyond what its script does.
+
+    areas: (frames, elements) shape areas. packed_ratio = max / min of the element's areas;
+    scripted_ratio = max / min of info["provenance"]["scriptedArea"][name] (the element's
+    scripted animation alone, at growth 1), or 1 without a usable entry (a static script);
+    steadiness = packed_ratio / scripted_ratio, so a star that pulses by its script scores 1.
+    """
+    table = _scripted_area_table(info)
+    elements = {}
+    for k, name in enumerate(names):
+        original = frames[0].elements[k].name
+        scripted = _scripted_ratio(table.get(name, table.get(original)))
+        packed = _ratio(areas[:, k])
+        elements[name] = {
+            "packed_ratio": packed,
+            "scripted_ratio": 1.0 if scripted is None else scripted,
+            "steadiness": None if packed is None else packed / (1.0 if scripted is None else scripted),
+            "scripted_from": "static" if scripted is None else "provenance",
+        }
+    measured = {n: v["steadiness"] for n, v in elements.items() if v["steadiness"] is not None}
+    return {
+        "elements": elements,
+        "median": float(np.median(list(measured.values()))) if measured else None,
+        "max": max(measured.values()) if measured else None,
+        "worst": max(measured, key=measured.get) if measured else None,
+        "per_frame_area": {name: [float(a) for a in areas[:, k]] for k, name in enumerate(names)},
+    }
 
 
 # --------------------------------------------------------------------------------------------
@@ -681,6 +775,8 @@ def check_frames(
     even_mean, even_cv, even_points = [], [], []
     pairs_per_frame = []
     worst_pair = worst_out = None
+    crossing, worst_crossing = [], None
+    shape_areas = np.zeros((len(frames), len(names)))
     centroids = np.zeros((len(frames), len(names), 2))
     for f, frame in enumerate(frames):
         # Shapes that only touch can leave rounding-sized slivers: those are no overlap.
@@ -693,6 +789,12 @@ def check_frames(
             if worst_pair is None or a > worst_pair["area"]:
                 worst_pair = {"frame": f, "time": float(frame.time), "a": names[i], "b": names[j], "area": a,
                               "fraction": a / area}
+        shape_areas[f] = [float(shape.area) for shape in geo.shapes]
+        value, pair = _frame_crossing(geo.pairs, shape_areas[f])
+        crossing.append(value)
+        if pair is not None and (worst_crossing is None or value > worst_crossing["fraction"]):
+            worst_crossing = {"frame": f, "time": float(frame.time), "a": names[pair[0]], "b": names[pair[1]],
+                              "fraction": value}
         outside = 0.0
         for k, shape in enumerate(geo.shapes):
             out_area = float(shapely.area(shapely.difference(shape, box))) if not shape.is_empty else 0.0
@@ -739,6 +841,8 @@ def check_frames(
             "pairs_per_frame": pairs_per_frame,
         },
         "containment": {**_summary(containment), "worst_element": worst_out},
+        "crossing": _crossing_section(crossing, worst_crossing),
+        "size_steadiness": size_steadiness(frames, names, info, shape_areas),
         "evenness": {
             "mean": _summary(even_mean),
             "cv": _summary(even_cv),
@@ -856,3 +960,102 @@ def check_packed_stage(path, mujoco: bool | Callable = False, mujoco_frames=None
         report["mujoco"] = mujoco_check(container, frames, report, mujoco_frames,
                                         overlaps=mujoco if callable(mujoco) else None)
     return report
+
+
+# --------------------------------------------------------------------------------------------
+# pass or fail: `apak check --fail-on`
+
+# name -> (what it bounds, "max" for an upper bound, "min" for a lower one)
+BOUNDS = {
+    "crossing": ("max over frames of the crossing figure", "max"),
+    "crossing_frames": ("number of frames whose crossing is over its threshold", "max"),
+    "overlap": ("max over frames of the overlap (share of the container)", "max"),
+    "containment": ("max over frames of the containment figure", "max"),
+    "size": ("median size steadiness over elements", "max"),
+    "size_max": ("max size steadiness over elements", "max"),
+    "coverage": ("mean coverage (a lower bound)", "min"),
+}
+
+
+def parse_bounds(text: str) -> dict[str, float]:
+    """NAME=BOUND[,NAME=BOUND...] (names: `BOUNDS`) as {name: bound}; ValueError with a
+    one-line reason for an empty item, a missing '=', an unknown or repeated name, or a bound
+    that is not a finite number."""
+    bounds: dict[str, float] = {}
+    for item in str(text).split(","):
+        item = item.strip()
+        if not item:
+            raise ValueError(f"an empty item in {text!r}; give NAME=BOUND[,NAME=BOUND...]")
+        name, sep, value = item.partition("=")
+        name, value = name.strip(), value.strip()
+        if not sep:
+            raise ValueError(f"{item!r} has no '='; give NAME=BOUND")
+        if name not in BOUNDS:
+            raise ValueError(f"unknown bound {name!r}; known: {', '.join(BOUNDS)}")
+        if name in bounds:
+            raise ValueError(f"bound {name!r} is given twice")
+        try:
+            bound = float(value)
+        except ValueError:
+            raise ValueError(f"{name}: bound {value!r} is not a number") from None
+        if not math.isfinite(bound):
+            raise ValueError(f"{name}: bound {value!r} is not a finite number")
+        bounds[name] = bound
+    return bounds
+
+
+def _extreme_frame(values: Sequence, lowest: bool = False) -> int | None:
+    """The first frame of the largest (or the lowest) value; None when there is none."""
+    measured = [v for v in values if v is not None]
+    if not measured:
+        return None
+    target = min(measured) if lowest else max(measured)
+    return next(k for k, v in enumerate(values) if v == target)
+
+
+def _frame_text(report: dict, k: int | None) -> str:
+    return "" if k is None else f"frame {k}, t = {report['times'][k]:.4g}"
+
+
+def _measure(report: dict, name: str) -> tuple[float | None, str]:
+    """The report's figure a bound of `name` judges, and where it is worst (text)."""
+    if name in ("crossing", "crossing_frames"):
+        section = report["crossing"]
+        worst = section["worst"]
+        where = "" if worst is None else f"{_frame_text(report, worst['frame'])}, pair {worst['a']} / {worst['b']}"
+        if name == "crossing_frames":
+            shown = ", ".join(str(k) for k in section["frames_over_list"][:10])
+            more = ", ..." if section["frames_over"] > 10 else ""
+            return float(section["frames_over"]), (f"frames {shown}{more}; worst {where}" if shown else "")
+        return section["max"], where
+    if name == "overlap":
+        section = report["overlap"]
+        k = _extreme_frame(section["per_frame"])
+        pairs = section["pairs_per_frame"][k] if k is not None else []
+        pair = max(pairs, key=lambda p: p["area"]) if pairs else None
+        return section["max"], _frame_text(report, k) + (f", largest pair {pair['a']} / {pair['b']}" if pair else "")
+    if name == "containment":
+        section = report["containment"]
+        worst = section["worst_element"]
+        where = "" if worst is None else f"{_frame_text(report, worst['frame'])}, element {worst['name']}"
+        return section["max"], where
+    if name in ("size", "size_max"):
+        section = report["size_steadiness"]
+        worst = section["worst"]
+        return section["median" if name == "size" else "max"], "" if worst is None else f"element {worst}"
+    section = report["coverage"]
+    return section["mean"], f"lowest at {_frame_text(report, _extreme_frame(section['per_frame'], lowest=True))}"
+
+
+def broken_bounds(report: dict, bounds: Mapping[str, float]) -> list[dict]:
+    """The bounds of `parse_bounds` the report breaks, in the order given: [{name, value, bound,
+    kind ("max" | "min"), where}]. An upper bound is broken when the figure is above it, a lower
+    one when below; a figure that could not be measured (None) breaks its bound."""
+    out = []
+    for name, bound in bounds.items():
+        kind = BOUNDS[name][1]
+        value, where = _measure(report, name)
+        broken = value is None or (value > bound if kind == "max" else value < bound)
+        if broken:
+            out.append({"name": name, "value": value, "bound": float(bound), "kind": kind, "where": where})
+    return out

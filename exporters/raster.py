@@ -17,6 +17,9 @@ container's holes; 1 inside the container), and where alpha is 0 the RGB channel
 the `background` colour, so that a viewer that ignores alpha shows the background there.
 `flatten` composites onto a background, `premultiply` gives the premultiplied form that
 EXR expects.
+
+Lines (the `--outlines` silhouettes, the `--meshes` slice meshes) go through the same
+scan conversion: each segment becomes a quad (`stroke_segments`), filled with the nonzero rule.
 """
 
 from __future__ import annotations
@@ -194,29 +197,77 @@ def _over(image: np.ndarray, window, cov: np.ndarray, color) -> None:
     region += a * src
 
 
-def stroke_loops(loops_px: list[np.ndarray], width_px: float = 1.0) -> list[np.ndarray]:
-    """Closed loops (pixel coordinates) turned into one quad per edge, each lengthened by half
-    the width at both ends so that corners close; to be filled with the nonzero rule."""
+def stroke_segments(starts: np.ndarray, ends: np.ndarray, width_px: float = 1.0) -> list[np.ndarray]:
+    """Line segments (pixel coordinates, rows start -> end) turned into one quad each, lengthened
+    by half the width at both ends so that joined segments close their corners; to be filled
+    with the nonzero rule."""
     hw = 0.5 * float(width_px)
-    quads = []
-    for loop in loops_px:
-        if len(loop) < 2:
-            continue
-        p = loop
-        q = np.roll(loop, -1, axis=0)
-        d = q - p
-        length = np.linalg.norm(d, axis=1)
-        ok = length > 1e-12
-        p, q, d, length = p[ok], q[ok], d[ok], length[ok]
-        u = d / length[:, None] * hw
-        nrm = np.stack([-u[:, 1], u[:, 0]], axis=1)
-        a = p - u
-        b = q + u
-        # Every quad is built the same way round, so their windings add instead of cancelling.
-        quads.append(np.stack([a + nrm, b + nrm, b - nrm, a - nrm], axis=1))
-    if not quads:
+    p = np.asarray(starts, dtype=np.float64).reshape(-1, 2)
+    q = np.asarray(ends, dtype=np.float64).reshape(-1, 2)
+    d = q - p
+    length = np.linalg.norm(d, axis=1)
+    ok = length > 1e-12
+    p, q, d, length = p[ok], q[ok], d[ok], length[ok]
+    if not len(p):
         return []
-    return list(np.concatenate(quads, axis=0))
+    u = d / length[:, None] * hw
+    nrm = np.stack([-u[:, 1], u[:, 0]], axis=1)
+    a = p - u
+    b = q + u
+    # Every quad is built the same way round, so their windings add instead of cancelling.
+    return list(np.stack([a + nrm, b + nrm, b - nrm, a - nrm], axis=1))
+
+
+def stroke_loops(loops_px: list[np.ndarray], width_px: float = 1.0) -> list[np.ndarray]:
+    """Closed loops (pixel coordinates) turned into one quad per edge (see `stroke_segments`)."""
+    loops = [np.asarray(loop, dtype=np.float64) for loop in loops_px if len(loop) >= 2]
+    if not loops:
+        return []
+    starts = np.concatenate(loops)
+    ends = np.concatenate([np.roll(loop, -1, axis=0) for loop in loops])
+    return stroke_segments(starts, ends, width_px)
+
+
+@dataclass
+class SliceMesh:
+    """An element's slice triangulation at one frame, to draw over the artwork (`--meshes`)."""
+
+    vertices: np.ndarray  # (nv, 2) scene units
+    triangles: np.ndarray  # (m, 3) into vertices; may be empty (a stage that did not keep them)
+    boundary: np.ndarray  # (nb,) outer boundary vertex loop
+    color: tuple  # linear RGB
+
+
+MESH_EDGE_WIDTH = 1.0  # pixels
+MESH_EDGE_ALPHA = 0.6  # the triangle edges let the artwork show through; the boundary does not
+MESH_BOUNDARY_WIDTH = 2.5  # pixels
+
+
+def mesh_edges(triangles: np.ndarray) -> np.ndarray:
+    """The triangulation's edges, each once, as (E, 2) vertex pairs: shared edges are not stroked twice."""
+    tris = np.asarray(triangles, dtype=np.int64).reshape(-1, 3)
+    pairs = np.concatenate([tris[:, [0, 1]], tris[:, [1, 2]], tris[:, [2, 0]]])
+    return np.unique(np.sort(pairs, axis=1), axis=0)
+
+
+def _paint_strokes(image: np.ndarray, quads: list[np.ndarray], color, alpha: float, supersample: int) -> None:
+    h, w = image.shape[:2]
+    got = coverage(quads, w, h, supersample, "nonzero")
+    if got is not None:
+        _over(image, got[0], alpha * got[1], color)
+
+
+def draw_slice_mesh(image: np.ndarray, view: View, mesh: SliceMesh, supersample: int = 4) -> None:
+    """Stroke the mesh's triangle edges thin and half transparent, then its boundary loop thick,
+    over `image` (premultiplied)."""
+    px = view.to_pixels(mesh.vertices)
+    edges = mesh_edges(mesh.triangles)
+    if len(edges):
+        quads = stroke_segments(px[edges[:, 0]], px[edges[:, 1]], MESH_EDGE_WIDTH)
+        _paint_strokes(image, quads, mesh.color, MESH_EDGE_ALPHA, supersample)
+    boundary = np.asarray(mesh.boundary, dtype=np.int64)
+    if len(boundary) >= 2:
+        _paint_strokes(image, stroke_loops([px[boundary]], MESH_BOUNDARY_WIDTH), mesh.color, 1.0, supersample)
 
 
 def rasterize_frame(
@@ -229,6 +280,7 @@ def rasterize_frame(
     supersample: int = 4,
     outline_color=DEFAULT_OUTLINE_COLOR,
     outline_width: float = 1.0,
+    meshes: list[SliceMesh] | None = None,
 ) -> np.ndarray:
     """Render one frame: (H, W, 4) float32, straight (un-premultiplied) linear RGBA.
 
@@ -237,8 +289,9 @@ def rasterize_frame(
     preserved; scene y up becomes rows downwards. Paint order: the container filled with
     `container_color` (its holes left transparent), then each element's paths in order,
     then, with `outlines`, each element's silhouette loops stroked `outline_width` pixels
-    wide. Colours are linear RGB. Alpha is 0 outside the container and the elements and 1
-    inside the container; fully transparent pixels carry `background` in RGB.
+    wide, then each of `meshes` (`draw_slice_mesh`) on top. Colours are linear RGB. Alpha
+    is 0 outside the container and the elements (and the meshes' lines) and 1 inside the
+    container; fully transparent pixels carry `background` in RGB.
     """
     view = make_view(container, size_px)
     w, h = view.width, view.height
@@ -261,6 +314,8 @@ def rasterize_frame(
             got = coverage(quads, w, h, supersample, "nonzero")
             if got is not None:
                 _over(image, got[0], got[1], outline_color)
+    for mesh in meshes or ():
+        draw_slice_mesh(image, view, mesh, supersample)
     return unpremultiply(image, background)
 
 

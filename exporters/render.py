@@ -1,14 +1,20 @@
 """`apak render`: every picture, video and vector output of a packed stage, from the stage alone.
 
 Each frame is rasterised once and shared by the PNG sequence, the GIF and the MP4.
+
+With `meshes`, every raster output (PNG, EXR, GIF, MP4, strip) also shows what the solver
+simulated: each element's slice triangulation, interpolated at the frame's time exactly as
+`exporters.frames.slice_vertices_at` does, drawn over the artwork; the spacetime envelopes of
+the stage (`read_spacetime`) hold the slices.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from exporters.frames import slice_vertices_at
 from exporters.images import LINEAR_COLORSPACE, SRGB_COLORSPACE, ensure_folder, ensure_parent, frame_name, write_image
-from exporters.raster import premultiply, rasterize_frame, to_uint8
+from exporters.raster import SliceMesh, premultiply, rasterize_frame, to_uint8
 from exporters.svg_export import write_svg_sequence
 from exporters.spacetime_view import render_spacetime_picture, write_envelope_mesh
 from exporters.usd_stage import read_packed_stage, read_spacetime
@@ -25,18 +31,57 @@ def pick_frames(frames: list, count: int | None) -> list:
     return [frames[i] for i in picks]
 
 
-def write_strip(frames: list, container, path, size: int, count: int = 4, outlines: bool = False) -> None:
-    """`count` evenly spaced frames side by side in one PNG: a quick picture of the whole animation."""
+MESH_DARKEN = 0.35  # the mesh is drawn in its element's colour times this: dark enough to stand out on the art
+MESH_LIGHTEN = 0.7  # ... or, for an element dark already, moved this far towards white
+DARK_LUMINANCE = 0.05  # linear luminance below which an element counts as dark
+NO_COLOR = (0.0, 0.0, 0.0)
+
+
+def frame_meshes(frame, tubes: list | None) -> list[SliceMesh] | None:
+    """Each element's slice mesh at the frame's time, coloured after the element; None without `tubes`.
+
+    `tubes` (from `read_spacetime`) come in the stage's element order, as do the frame's
+    elements; a colour is taken only where the names agree, so a hand-edited stage still draws."""
+    if tubes is None:
+        return None
+    meshes = []
+    for k, tube in enumerate(tubes):
+        art = frame.elements[k] if k < len(frame.elements) else None
+        color = _mesh_color(art) if art is not None and art.name == tube.name else NO_COLOR
+        meshes.append(SliceMesh(vertices=slice_vertices_at(tube, frame.time), triangles=tube.triangles,
+                                boundary=tube.boundary, color=color))
+    return meshes
+
+
+def _mesh_color(art) -> tuple:
+    """The element's mean colour darkened; lightened instead when it is dark already, so the
+    lines still show on the element's own art."""
+    colors = np.asarray(art.fill_colors, dtype=np.float64).reshape(-1, 3)
+    if not len(colors):
+        return NO_COLOR
+    mean = colors.mean(axis=0)
+    luminance = float(mean @ (0.2126, 0.7152, 0.0722))
+    shade = mean * MESH_DARKEN if luminance > DARK_LUMINANCE else mean + (1.0 - mean) * MESH_LIGHTEN
+    return tuple(float(c) for c in shade)
+
+
+def write_strip(frames: list, container, path, size: int, count: int = 4, outlines: bool = False,
+                tubes: list | None = None) -> None:
+    """`count` evenly spaced frames side by side in one PNG: a quick picture of the whole animation.
+    With `tubes` (`read_spacetime`), each frame's slice meshes are drawn over it."""
     picks = pick_frames(frames, count)
-    tiles = [to_uint8(rasterize_frame(f, container, size, outlines=outlines), alpha=True) for f in picks]
+    tiles = [to_uint8(rasterize_frame(f, container, size, outlines=outlines, meshes=frame_meshes(f, tubes)),
+                      alpha=True) for f in picks]
     ensure_parent(path)
     write_image(path, np.concatenate(tiles, axis=1), "uint8", SRGB_COLORSPACE)
 
 
 def render_packed_stage(stage_path, png=None, exr=None, svg=None, gif=None, mp4=None, size=512, frames=None,
-                        outlines=False, strip=None, envelopes=None, spacetime=None) -> dict:
-    """Write the requested outputs; returns {what: where}."""
+                        outlines=False, strip=None, envelopes=None, spacetime=None, meshes=False) -> dict:
+    """Write the requested outputs; returns {what: where}. `meshes` draws the slice meshes over
+    the raster outputs (not the SVG)."""
     container, all_frames, info = read_packed_stage(stage_path)
+    tubes = read_spacetime(stage_path)[1] if meshes else None
     chosen = pick_frames(all_frames, frames)
     fps = float(info.get("fps", 30.0))
     png_dir = ensure_folder(png) if png else None
@@ -49,7 +94,7 @@ def render_packed_stage(stage_path, png=None, exr=None, svg=None, gif=None, mp4=
     for i, frame in enumerate(chosen):
         if not (png_dir or exr_dir or gif or mp4):
             break
-        rgba = rasterize_frame(frame, container, size, outlines=outlines)
+        rgba = rasterize_frame(frame, container, size, outlines=outlines, meshes=frame_meshes(frame, tubes))
         if png_dir:
             write_image(png_dir / frame_name(i, "png"), to_uint8(rgba, alpha=True), "uint8", SRGB_COLORSPACE)
         if exr_dir:
@@ -71,10 +116,11 @@ def render_packed_stage(stage_path, png=None, exr=None, svg=None, gif=None, mp4=
         write_mp4(video_frames, mp4, fps)
         written["mp4"] = str(mp4)
     if strip:
-        write_strip(all_frames, container, strip, size)
+        write_strip(all_frames, container, strip, size, outlines=outlines, tubes=tubes)
         written["strip"] = str(strip)
     if envelopes or spacetime:
-        _, tubes = read_spacetime(stage_path)
+        if tubes is None:
+            tubes = read_spacetime(stage_path)[1]
         if envelopes:
             write_envelope_mesh(tubes, envelopes)
             written["envelopes"] = str(envelopes)

@@ -10,7 +10,12 @@ Layout (the packed-stage contract of DESIGN.md, plus the `Paths` prims):
     /Packing/Elements/<name>/Paths/<path>    BasisCurves per vector path (paint order), constant displayColor,
                                              points per frame; purpose "guide" (data for our own redraw)
     /Packing/Spacetime                       Xform; customData timeScale
-    /Packing/Spacetime/<name>                Mesh of the envelope in (x, y, t * timeScale), static, purpose "guide"
+    /Packing/Spacetime/<name>                Mesh of the envelope in (x, y, t * timeScale), static, purpose "guide";
+                                             its points are the slices, slice after slice, verticesPerSlice
+                                             each, the first boundaryCount of a slice its outer boundary in
+                                             order; customData sliceTriangles (int[], 3 per triangle, into
+                                             one slice's vertices) is the slice triangulation, absent in
+                                             stages written before it was kept
 
 Time codes run 0 … frames-1, one per frame, with framesPerSecond = timeCodesPerSecond = the
 playback rate, so a DCC app plays one frame per time code.
@@ -198,6 +203,7 @@ def _build_stage(packing: Packing, frames: list[Frame], fps: float, mpu: float, 
         "loopTo": dict(packing.loop_partners),
         "sliceTimes": [float(t) for t in np.mean([e.slice_times for e in packing.elements], axis=0)]
         if packing.elements else [],
+        "scriptedArea": _scripted_area_provenance(packing, frames),
     }
     root.GetPrim().SetCustomData(_usd_dict(provenance))
 
@@ -217,6 +223,23 @@ def _build_stage(packing: Packing, frames: list[Frame], fps: float, mpu: float, 
         _author_element(stage, f"{ELEMENTS}/{prim_name}", element, per_frame, width)
         _author_spacetime(stage, f"{SPACETIME}/{prim_name}", element, per_frame[0], time_scale)
     return stage
+
+
+def _scripted_area_provenance(packing: Packing, frames: list[Frame]) -> dict | None:
+    """{element name: JSON text of its scripted area at each frame} (`exporters.frames.scripted_areas`),
+    what the size-steadiness metric judges the packed areas against; only elements that kept
+    their rest slices; None when none did. Keyed as the metrics name elements (a repeated name
+    gets "#2", ...), so two elements of one name keep one entry each."""
+    from exporters.frames import scripted_areas
+    from exporters.metrics import _unique_names  # lazily: shapely is only needed here
+
+    times = [float(f.time) for f in frames]
+    out = {}
+    for name, element in zip(_unique_names([e.name for e in packing.elements]), packing.elements):
+        areas = scripted_areas(element, times)
+        if areas is not None:
+            out[name] = json.dumps(areas)  # JSON text, like the guides' targets: one plain string per element
+    return out or None
 
 
 def _author_element(stage: Usd.Stage, prim_path: str, element, per_frame: list[ElementFrame], width: float) -> None:
@@ -289,7 +312,17 @@ def _author_spacetime(stage: Usd.Stage, prim_path: str, element, first: ElementF
         "verticesPerSlice": int(nv),
         "boundaryCount": int(len(element.boundary)),
         "guided": bool(element.guided),
+        **_slice_triangles_data(element),
     })
+
+
+def _slice_triangles_data(element) -> dict:
+    """The slice triangulation as customData, flat int[]: the envelope's faces alone do not give
+    it back, and `apak render --meshes` draws it. Nothing for an element without one."""
+    tris = np.asarray(element.triangles, dtype=np.int64).reshape(-1, 3)
+    if not len(tris):
+        return {}
+    return {"sliceTriangles": Vt.IntArray.FromNumpy(tris.reshape(-1).astype(np.int32))}
 
 
 def _define_curves(stage: Usd.Stage, prim_path: str, loops, width: float, color, times) -> UsdGeom.BasisCurves:
@@ -331,8 +364,9 @@ def _export_atomically(layer: Sdf.Layer, target: str) -> None:
 
 
 def read_spacetime(path) -> tuple[ContainerShape, list[PackedElement]]:
-    """The envelopes of a packed stage as PackedElements that carry slices and envelope faces only
-    (no artwork): what the spacetime view needs."""
+    """The envelopes of a packed stage as PackedElements that carry slices, envelope faces and the
+    slice triangulation (empty from a stage written before it was kept), but no artwork: what the
+    spacetime view and `apak render --meshes` need."""
     file = os.path.abspath(os.fspath(path))
     stage = _open_stage(file)
     container = _read_container(stage, file)
@@ -354,11 +388,24 @@ def read_spacetime(path) -> tuple[ContainerShape, list[PackedElement]]:
         elements.append(PackedElement(
             name=str(data.get("elementName", prim.GetName())), source_prim="", guided=bool(data.get("guided", False)),
             slice_times=slices[:, 0, 2] / scale, slice_vertices=slices[:, :, :2],
-            triangles=np.zeros((0, 3), np.int64), boundary=np.arange(nb, dtype=np.int64), paths=[], silhouette=[],
+            triangles=_read_slice_triangles(prim, data, nv, file), boundary=np.arange(nb, dtype=np.int64),
+            paths=[], silhouette=[],
             fill=BoundFill(points=empty, faces=np.zeros((0, 3), np.int64), face_colors=np.zeros((0, 3))),
             envelope_faces=faces,
         ))
     return container, elements
+
+
+def _read_slice_triangles(prim: Usd.Prim, data: dict, nv: int, file: str) -> np.ndarray:
+    """customData sliceTriangles as (m, 3) int64; empty where the stage does not have it."""
+    value = data.get("sliceTriangles")
+    if value is None:
+        return np.zeros((0, 3), np.int64)
+    flat = np.asarray(list(value), dtype=np.int64)
+    if len(flat) % 3 or (len(flat) and (flat.min() < 0 or flat.max() >= nv)):
+        raise SceneError(f"{len(flat)} indices: not whole triangles into the {nv} vertices of a slice",
+                         file=file, prim=str(prim.GetPath()), attribute="customData:sliceTriangles")
+    return flat.reshape(-1, 3)
 
 
 def read_packed_stage(path) -> tuple[ContainerShape, list[Frame], dict]:

@@ -99,24 +99,54 @@ def mirror_kernel(axis: int, cut: float, positions: wp.array(dtype=wp.vec3)):
 
 
 @wp.kernel
+def element_min_scale_kernel(
+    element_first_slice: wp.array(dtype=wp.int32),
+    element_slice_count: wp.array(dtype=wp.int32),
+    slice_scale: wp.array(dtype=wp.float32),
+    element_min_scale: wp.array(dtype=wp.float32),
+):
+    e = wp.tid()
+    first = element_first_slice[e]
+    smallest = slice_scale[first]
+    for k in range(1, element_slice_count[e]):
+        smallest = wp.min(smallest, slice_scale[first + k])
+    element_min_scale[e] = smallest
+
+
+@wp.func
+def growth_cap(s: int, slice_element: wp.array(dtype=wp.int32), element_min_scale: wp.array(dtype=wp.float32),
+               growth_spread: float, max_scale: float) -> float:
+    """The largest g slice s may grow to now: its element's smallest g plus the allowed spread."""
+    return wp.min(element_min_scale[slice_element[s]] * (1.0 + growth_spread), max_scale)
+
+
+@wp.kernel
 def growth_kernel(
     slice_first_vertex: wp.array(dtype=wp.int32),
     slice_vertex_count: wp.array(dtype=wp.int32),
+    slice_element: wp.array(dtype=wp.int32),
+    element_min_scale: wp.array(dtype=wp.float32),
     vertex_gap: wp.array(dtype=wp.float32),
     vertex_overlap: wp.array(dtype=wp.int32),
     vertex_outside: wp.array(dtype=wp.int32),
     growth_step: float,
     growth_threshold: float,
+    growth_spread: float,
     max_scale: float,
     slice_scale: wp.array(dtype=wp.float32),
     slice_gap: wp.array(dtype=wp.float32),
 ):
-    """A slice grows while none of its vertices overlaps and its closest gap exceeds the threshold.
+    """A slice grows while none of its vertices overlaps and its closest gap exceeds the threshold,
+    up to `growth_cap`.
 
     A vertex outside the container counts as an overlap with the container: the paper pauses growth
     only on element overlaps, and then a slice pressed against the wall keeps growing through it
     until the boundary force balances its springs, poking out of the container. Such a slice is
-    also touching, so its gap is zero for the stop criterion."""
+    also touching, so its gap is zero for the stop criterion.
+
+    The cap couples growth along the tube: each slice growing on its own (the paper) lets slices
+    with room swell while their neighbours in time are held back, and the element pulses in size
+    over the loop."""
     s = wp.tid()
     first = slice_first_vertex[s]
     gap = float(NO_NEIGHBOUR)
@@ -129,7 +159,8 @@ def growth_kernel(
             gap = 0.0
     slice_gap[s] = gap
     if overlapping == 0 and gap > growth_threshold:
-        slice_scale[s] = wp.min(slice_scale[s] + growth_step, max_scale)
+        cap = growth_cap(s, slice_element, element_min_scale, growth_spread, max_scale)
+        slice_scale[s] = wp.max(slice_scale[s], wp.min(slice_scale[s] + growth_step, cap))
 
 
 @wp.kernel
@@ -164,7 +195,9 @@ def progress_kernel(
     figures: wp.array(dtype=wp.float32),
 ):
     """The few numbers the host reads: min, mean g; largest gap among slices still growing;
-    how many slices are still free to grow; and whether any velocity or position is not finite."""
+    how many slices are still free to grow; and whether any velocity or position is not finite.
+    A slice held at its growth cap with room around it counts as free: its element's tightest
+    slice may still be pushed clear and let the whole element grow on."""
     total = float(0.0)
     smallest = float(1.0e30)
     widest = float(0.0)
@@ -222,19 +255,29 @@ def apply_slice_constraints(model: Model, state: State) -> None:
         )
 
 
+def update_element_min_scale(model: Model, state: State, work: Workspace) -> None:
+    wp.launch(element_min_scale_kernel, dim=model.element_count,
+              inputs=[model.element_first_slice, model.element_slice_count, state.slice_scale],
+              outputs=[work.element_min_scale], device=model.device)
+
+
 def grow(model: Model, state: State, work: Workspace, slice_gap: wp.array, dt: float) -> None:
     o = model.options
+    update_element_min_scale(model, state, work)
     wp.launch(
         growth_kernel,
         dim=model.slice_count,
         inputs=[
             model.slice_first_vertex,
             model.slice_vertex_count,
+            model.slice_element,
+            work.element_min_scale,
             work.vertex_gap,
             work.vertex_overlap,
             work.vertex_outside,
             o.growth_rate * dt,
             o.growth_threshold,
+            o.growth_spread,
             o.max_scale,
         ],
         outputs=[state.slice_scale, slice_gap],

@@ -9,7 +9,8 @@ from __future__ import annotations
 
 import warp as wp
 
-from solver.model import CLEARANCE_CELL, CLEARANCE_ORIGIN, NOT_IN_FIELD, SPRING_CLASS_IDS, Model, State
+from solver.model import (CLEARANCE_CELL, CLEARANCE_ORIGIN, NOT_IN_FIELD, SLICE_FIRST, SLICE_LAST, SPRING_CLASS_IDS,
+                          Model, State)
 from solver.placement import BOX
 from solver.spatial import SHELL, CollisionGrid, cell_coords, cell_index
 
@@ -22,6 +23,8 @@ TIME = wp.constant(SPRING_CLASS_IDS["time"])
 NO_NEIGHBOUR = wp.constant(1.0e9)
 TORSION_BAND = wp.constant(0.1)  # radians
 NOT_IN_FIELD_ANGLE = wp.constant(NOT_IN_FIELD)
+FIRST_SLICE = wp.constant(SLICE_FIRST)
+LAST_SLICE = wp.constant(SLICE_LAST)
 
 
 @wp.func
@@ -68,11 +71,35 @@ def repulsion_term(u: wp.vec3, softness: float) -> wp.vec3:
     return u / (d * (softness + d * d))
 
 
+@wp.func
+def collision_point(
+    i: int,
+    positions: wp.array(dtype=wp.vec3),
+    vertex_element: wp.array(dtype=wp.int32),
+    boundary_vertices: wp.array(dtype=wp.int32),
+    probe_a: wp.array(dtype=wp.int32),
+    probe_b: wp.array(dtype=wp.int32),
+    probe_w: wp.array(dtype=wp.float32),
+):
+    """Collision point i: a slice-boundary vertex for i < B, else probe i - B on a time edge
+    ((1 - w) x_a + w x_b). Returns its position and its element."""
+    count = boundary_vertices.shape[0]
+    if i < count:
+        v = boundary_vertices[i]
+        return positions[v], vertex_element[v]
+    j = i - count
+    w = probe_w[j]
+    return (1.0 - w) * positions[probe_a[j]] + w * positions[probe_b[j]], vertex_element[probe_a[j]]
+
+
 @wp.kernel
 def collision_kernel(
     positions: wp.array(dtype=wp.vec3),
     vertex_element: wp.array(dtype=wp.int32),
     boundary_vertices: wp.array(dtype=wp.int32),
+    probe_a: wp.array(dtype=wp.int32),
+    probe_b: wp.array(dtype=wp.int32),
+    probe_w: wp.array(dtype=wp.float32),
     envelope: wp.array(dtype=wp.vec3i),
     sorted_triangles: wp.array(dtype=wp.int32),
     segment_start: wp.array(dtype=wp.int32),
@@ -89,29 +116,42 @@ def collision_kernel(
     dims: wp.vec3i,
     k_repulsion: float,
     softness: float,
+    k_penetration: float,
     forces: wp.array(dtype=wp.vec3),
     vertex_gap: wp.array(dtype=wp.float32),
     vertex_overlap: wp.array(dtype=wp.int32),
+    probe_force: wp.array(dtype=wp.vec3),
+    probe_overlap: wp.array(dtype=wp.int32),
 ):
     """Repulsion (Eq. 1) and overlap detection from other elements' envelopes (Sect. 5.1), for the
-    slice-boundary vertices (repulsion acts on them; the interior follows through the springs).
+    slice-boundary vertices (repulsion acts on them; the interior follows through the springs)
+    and for the probes on time edges (collision between slices; `gather_probes_kernel` hands
+    their results to their end vertices).
 
-    Triangles whose centroid lies in the 3x3x3 cell block around the vertex count exactly
-    (closest point on the triangle) and decide overlap; those in the outer shell of the
-    5x5x5 block count through their cell's weighted mean centroid (see solver.spatial).
-    A vertex inside another envelope gets no repulsion: the overlap force takes over.
+    Triangles whose centroid lies in the 3x3x3 cell block around the point count exactly
+    (closest point on the triangle) and decide overlap; for a vertex, those in the outer shell of
+    the 5x5x5 block count through their cell's weighted mean centroid (see solver.spatial).
+    A point inside another envelope gets no repulsion: it is pushed toward the nearest point of
+    that envelope's surface (in x and y), and a vertex also gets the overlap force of Eq. 3.
+    Probes only detect and push out: their repulsion would double the vertices', and their
+    closest gaps are no growth pause (slices would stop growing wherever a neighbour's tube passes
+    near between slices: 0.04 less coverage on the demo); an overlap between slices is.
     """
-    v = boundary_vertices[wp.tid()]
-    p = positions[v]
-    own = vertex_element[v]
+    i = wp.tid()
+    p, own = collision_point(i, positions, vertex_element, boundary_vertices, probe_a, probe_b, probe_w)
+    is_vertex = i < boundary_vertices.shape[0]
+    shell = int(1)
+    if is_vertex:
+        shell = SHELL_CELLS
     home = cell_coords(p, origin, inv_cell, dims)
     cell_width = 1.0 / inv_cell[0]  # x and y; the exact zone is a distance
     push = wp.vec3(0.0)
     nearest = float(NO_NEIGHBOUR)
     nearest_side = float(0.0)
-    for dz in range(-SHELL_CELLS, SHELL_CELLS + 1):
-        for dy in range(-SHELL_CELLS, SHELL_CELLS + 1):
-            for dx in range(-SHELL_CELLS, SHELL_CELLS + 1):
+    nearest_point = p
+    for dz in range(-shell, shell + 1):
+        for dy in range(-shell, shell + 1):
+            for dx in range(-shell, shell + 1):
                 c = wp.vec3i(home[0] + dx, home[1] + dy, home[2] + dz)
                 inside_grid = c[0] >= 0 and c[1] >= 0 and c[2] >= 0
                 inside_grid = inside_grid and c[0] < dims[0] and c[1] < dims[1] and c[2] < dims[2]
@@ -128,10 +168,11 @@ def collision_kernel(
                         gap = wp.max(wp.max(segment_lo[s] - p, p - segment_hi[s]), wp.vec3(0.0))
                         exact = wp.length(gap) <= cell_width
                     if not exact:
-                        push += segment_weight[s] * repulsion_term(p - segment_point[s], softness)
+                        if is_vertex:
+                            push += segment_weight[s] * repulsion_term(p - segment_point[s], softness)
                         continue
-                    for i in range(segment_start[s], segment_end[s]):
-                        tri = envelope[sorted_triangles[i]]
+                    for k in range(segment_start[s], segment_end[s]):
+                        tri = envelope[sorted_triangles[k]]
                         a = positions[tri[0]]
                         b = positions[tri[1]]
                         cc = positions[tri[2]]
@@ -145,16 +186,87 @@ def collision_kernel(
                         if d < nearest - 1.0e-6 or (d < nearest + 1.0e-6 and wp.abs(side) > wp.abs(nearest_side)):
                             nearest = wp.min(d, nearest)
                             nearest_side = side
+                            nearest_point = q
     inside = int(0)
     if nearest < NO_NEIGHBOUR and nearest_side < 0.0:
         inside = 1
-    vertex_overlap[v] = inside
-    # An overlapping vertex is touching: its gap is zero, whatever the distance to the surface.
+    out = k_penetration * (nearest_point - p)
+    out = wp.vec3(out[0], out[1], 0.0)
+    if is_vertex:
+        v = boundary_vertices[i]
+        vertex_overlap[v] = inside
+        # An overlapping vertex is touching: its gap is zero, whatever the distance to the surface.
+        if inside == 1:
+            vertex_gap[v] = 0.0
+            forces[v] = forces[v] + out
+        else:
+            vertex_gap[v] = nearest
+            forces[v] = forces[v] + k_repulsion * push
+        return
+    j = i - boundary_vertices.shape[0]
+    probe_overlap[j] = inside
+    probe_force[j] = wp.vec3(0.0)
     if inside == 1:
-        vertex_gap[v] = 0.0
-    else:
-        vertex_gap[v] = nearest
-        forces[v] = forces[v] + k_repulsion * push
+        probe_force[j] = out
+
+
+@wp.kernel
+def probe_boundary_kernel(
+    positions: wp.array(dtype=wp.vec3),
+    probe_a: wp.array(dtype=wp.int32),
+    probe_b: wp.array(dtype=wp.int32),
+    probe_w: wp.array(dtype=wp.float32),
+    container_a: wp.array(dtype=wp.vec2),
+    container_b: wp.array(dtype=wp.vec2),
+    clearance: wp.array2d(dtype=wp.float32),
+    clearance_origin: wp.vec2,
+    clearance_cell: float,
+    k_boundary: float,
+    probe_force: wp.array(dtype=wp.vec3),
+    probe_outside: wp.array(dtype=wp.int32),
+):
+    """Eq. 4 for the time-edge probes: in a container that is not convex, a tube can leave it
+    between two slices whose vertices are all inside."""
+    j = wp.tid()
+    w = probe_w[j]
+    x = (1.0 - w) * positions[probe_a[j]] + w * positions[probe_b[j]]
+    pull, outside = container_pull(wp.vec2(x[0], x[1]), container_a, container_b, clearance, clearance_origin,
+                                   clearance_cell, k_boundary)
+    probe_outside[j] = outside
+    probe_force[j] = probe_force[j] + wp.vec3(pull[0], pull[1], 0.0)
+
+
+@wp.kernel
+def gather_probes_kernel(
+    probe_a: wp.array(dtype=wp.int32),
+    probe_w: wp.array(dtype=wp.float32),
+    vertex_probe_offsets: wp.array(dtype=wp.int32),
+    vertex_probes: wp.array(dtype=wp.int32),
+    probe_force: wp.array(dtype=wp.vec3),
+    probe_overlap: wp.array(dtype=wp.int32),
+    probe_outside: wp.array(dtype=wp.int32),
+    forces: wp.array(dtype=wp.vec3),
+    vertex_overlap: wp.array(dtype=wp.int32),
+    vertex_outside: wp.array(dtype=wp.int32),
+):
+    """Every probe on a vertex's time edges hands it its share of the push (by the probe's
+    weight on it) and its overlap and outside flags: a tube crossing another between two slices
+    pauses both slices' growth, as an overlap at a slice does."""
+    v = wp.tid()
+    total = wp.vec3(0.0)
+    overlapping = vertex_overlap[v]
+    outside = vertex_outside[v]
+    for k in range(vertex_probe_offsets[v], vertex_probe_offsets[v + 1]):
+        j = vertex_probes[k]
+        share = probe_w[j]
+        if probe_a[j] == v:
+            share = 1.0 - share
+        total += share * probe_force[j]
+        overlapping = overlapping | probe_overlap[j]
+        outside = outside | probe_outside[j]
+    forces[v] = forces[v] + total
+    vertex_overlap[v] = overlapping
+    vertex_outside[v] = outside
 
 
 @wp.kernel
@@ -277,32 +389,26 @@ def closest_on_segment(p: wp.vec2, a: wp.vec2, b: wp.vec2) -> wp.vec2:
     return a + t * ab
 
 
-@wp.kernel
-def boundary_kernel(
-    positions: wp.array(dtype=wp.vec3),
+@wp.func
+def container_pull(
+    p: wp.vec2,
     container_a: wp.array(dtype=wp.vec2),
     container_b: wp.array(dtype=wp.vec2),
     clearance: wp.array2d(dtype=wp.float32),
     clearance_origin: wp.vec2,
     clearance_cell: float,
     k_boundary: float,
-    forces: wp.array(dtype=wp.vec3),
-    vertex_outside: wp.array(dtype=wp.int32),
 ):
-    """Eq. 4: a vertex outside the container (or inside a hole) moves toward the closest boundary point,
-    and is flagged: its slice pauses growth, as it would on an overlap (solver.constraints.growth_kernel).
+    """Eq. 4 at p: k times the way to the closest boundary point when p is outside the container
+    (or inside a hole), and 1 for outside; zero and 0 inside.
 
     `clearance` holds, per cell of a coarse 2D grid, how far the whole cell is inside the
-    container (<= 0 where it is not): most vertices are settled by that one look-up."""
-    v = wp.tid()
-    vertex_outside[v] = 0
-    x = positions[v]
-    p = wp.vec2(x[0], x[1])
+    container (<= 0 where it is not): most points are settled by that one look-up."""
     gx = int(wp.floor((p[0] - clearance_origin[0]) / clearance_cell))
     gy = int(wp.floor((p[1] - clearance_origin[1]) / clearance_cell))
     if gx >= 0 and gy >= 0 and gx < clearance.shape[0] and gy < clearance.shape[1]:
         if clearance[gx, gy] > 0.0:
-            return
+            return wp.vec2(0.0), int(0)
     crossings = int(0)
     best = float(1.0e30)
     closest = p
@@ -319,9 +425,29 @@ def boundary_kernel(
             best = d
             closest = q
     if crossings % 2 == 1:
-        return
-    vertex_outside[v] = 1
-    pull = k_boundary * (closest - p)
+        return wp.vec2(0.0), int(0)
+    return k_boundary * (closest - p), int(1)
+
+
+@wp.kernel
+def boundary_kernel(
+    positions: wp.array(dtype=wp.vec3),
+    container_a: wp.array(dtype=wp.vec2),
+    container_b: wp.array(dtype=wp.vec2),
+    clearance: wp.array2d(dtype=wp.float32),
+    clearance_origin: wp.vec2,
+    clearance_cell: float,
+    k_boundary: float,
+    forces: wp.array(dtype=wp.vec3),
+    vertex_outside: wp.array(dtype=wp.int32),
+):
+    """Eq. 4: a vertex outside the container (or inside a hole) moves toward the closest boundary point,
+    and is flagged: its slice pauses growth, as it would on an overlap (solver.constraints.growth_kernel)."""
+    v = wp.tid()
+    x = positions[v]
+    pull, outside = container_pull(wp.vec2(x[0], x[1]), container_a, container_b, clearance, clearance_origin,
+                                   clearance_cell, k_boundary)
+    vertex_outside[v] = outside
     forces[v] = forces[v] + wp.vec3(pull[0], pull[1], 0.0)
 
 
@@ -415,6 +541,74 @@ def torsion_kernel(
 
 
 @wp.kernel
+def slice_turn_kernel(
+    positions: wp.array(dtype=wp.vec3),
+    reference: wp.array(dtype=wp.vec3),
+    slice_first_vertex: wp.array(dtype=wp.int32),
+    slice_vertex_count: wp.array(dtype=wp.int32),
+    slice_reference_centroid: wp.array(dtype=wp.vec2),
+    slice_centroid: wp.array(dtype=wp.vec2),
+    slice_turn: wp.array(dtype=wp.float32),
+):
+    """How far each slice has turned from its scripted shape: the least-squares rotation angle
+    from x_r - c_r to x - c over its vertices."""
+    s = wp.tid()
+    first = slice_first_vertex[s]
+    c = slice_centroid[s]
+    cr = slice_reference_centroid[s]
+    cross_sum = float(0.0)
+    dot_sum = float(0.0)
+    for k in range(slice_vertex_count[s]):
+        x = positions[first + k]
+        r = reference[first + k]
+        u = wp.vec2(x[0] - c[0], x[1] - c[1])
+        ur = wp.vec2(r[0] - cr[0], r[1] - cr[1])
+        cross_sum += ur[0] * u[1] - ur[1] * u[0]
+        dot_sum += wp.dot(ur, u)
+    slice_turn[s] = wp.atan2(cross_sum, dot_sum)
+
+
+@wp.func
+def wrapped(angle: float) -> float:
+    return wp.atan2(wp.sin(angle), wp.cos(angle))
+
+
+@wp.kernel
+def time_torsion_kernel(
+    positions: wp.array(dtype=wp.vec3),
+    vertex_slice: wp.array(dtype=wp.int32),
+    slice_kind: wp.array(dtype=wp.int32),
+    slice_centroid: wp.array(dtype=wp.vec2),
+    slice_turn: wp.array(dtype=wp.float32),
+    k_time_torsion: float,
+    forces: wp.array(dtype=wp.vec3),
+):
+    """A slice turns toward the mean turn of its neighbours in time: k * dphi * u_perp, u = x - c.
+
+    Frames between two slices interpolate vertices linearly, and two slices turned apart by an
+    angle a are drawn shrunk by about cos^2(a / 2) halfway between them: an element that spins
+    from slice to slice pulses in size. The time springs hold slices together only weakly; this
+    holds their relative turn, whatever the element's absolute orientation (Eq. 5 holds that)."""
+    v = wp.tid()
+    s = vertex_slice[v]
+    kind = slice_kind[s]
+    total = float(0.0)
+    count = float(0.0)
+    if kind != FIRST_SLICE:
+        total += wrapped(slice_turn[s - 1] - slice_turn[s])
+        count += 1.0
+    if kind != LAST_SLICE:
+        total += wrapped(slice_turn[s + 1] - slice_turn[s])
+        count += 1.0
+    if count == 0.0:
+        return
+    x = positions[v]
+    c = slice_centroid[s]
+    push = k_time_torsion * (total / count) * wp.vec2(c[1] - x[1], x[0] - c[0])
+    forces[v] = forces[v] + wp.vec3(push[0], push[1], 0.0)
+
+
+@wp.kernel
 def temporal_kernel(
     positions: wp.array(dtype=wp.vec3),
     vertex_slice: wp.array(dtype=wp.int32),
@@ -440,22 +634,35 @@ class Workspace:
         self.vertex_overlap = wp.zeros(V, dtype=wp.int32, device=device)
         self.vertex_outside = wp.zeros(V, dtype=wp.int32, device=device)
         self.slice_centroid = wp.zeros(S, dtype=wp.vec2, device=device)
+        self.slice_turn = wp.zeros(S, dtype=wp.float32, device=device)
+        P = model.probe_a.shape[0]
+        self.probe_force = wp.zeros(P, dtype=wp.vec3, device=device)
+        self.probe_overlap = wp.zeros(P, dtype=wp.int32, device=device)
+        self.probe_outside = wp.zeros(P, dtype=wp.int32, device=device)
+        # Per element, the smallest g of its slices (solver.constraints.grow): the steady-size bound.
+        self.element_min_scale = wp.ones(model.element_count, dtype=wp.float32, device=device)
         cell = model.options.cell_size
         self.grid = CollisionGrid(model.envelope.shape[0], model.element_count, cell, BOX, model.time_extent, device,
                                   time_cell=max(cell, model.slice_spacing))
 
 
 def eval_collision_forces(model: Model, state: State, work: Workspace) -> None:
+    """Repulsion, penetration and overlap flags for slice vertices and time-edge probes; run after
+    `eval_boundary_forces`, whose outside flags the probes' add to."""
     o = model.options
     grid = work.grid
     grid.build(state.positions, model.envelope, model.envelope_element)
+    probes = model.probe_a.shape[0]
     wp.launch(
         collision_kernel,
-        dim=model.boundary_vertices.shape[0],
+        dim=model.boundary_vertices.shape[0] + probes,
         inputs=[
             state.positions,
             model.vertex_element,
             model.boundary_vertices,
+            model.probe_a,
+            model.probe_b,
+            model.probe_w,
             model.envelope,
             grid.values,
             grid.segment_start,
@@ -472,8 +679,28 @@ def eval_collision_forces(model: Model, state: State, work: Workspace) -> None:
             grid.dims,
             o.k_repulsion,
             o.repulsion_softness,
+            o.k_penetration,
         ],
-        outputs=[work.forces, work.vertex_gap, work.vertex_overlap],
+        outputs=[work.forces, work.vertex_gap, work.vertex_overlap, work.probe_force, work.probe_overlap],
+        device=model.device,
+    )
+    if probes == 0:
+        return
+    wp.launch(
+        probe_boundary_kernel,
+        dim=probes,
+        inputs=[state.positions, model.probe_a, model.probe_b, model.probe_w, model.container_a, model.container_b,
+                model.container_clearance, wp.vec2(CLEARANCE_ORIGIN, CLEARANCE_ORIGIN), CLEARANCE_CELL,
+                o.k_boundary],
+        outputs=[work.probe_force, work.probe_outside],
+        device=model.device,
+    )
+    wp.launch(
+        gather_probes_kernel,
+        dim=model.vertex_count,
+        inputs=[model.probe_a, model.probe_w, model.vertex_probe_offsets, model.vertex_probes, work.probe_force,
+                work.probe_overlap, work.probe_outside],
+        outputs=[work.forces, work.vertex_overlap, work.vertex_outside],
         device=model.device,
     )
 
@@ -573,6 +800,28 @@ def eval_torsion_forces(model: Model, state: State, work: Workspace) -> None:
     )
 
 
+def eval_time_torsion_forces(model: Model, state: State, work: Workspace) -> None:
+    """Run after `eval_torsion_forces`, which leaves the slice centroids in work.slice_centroid."""
+    if model.options.k_time_torsion == 0.0:
+        return
+    wp.launch(
+        slice_turn_kernel,
+        dim=model.slice_count,
+        inputs=[state.positions, model.reference, model.slice_first_vertex, model.slice_vertex_count,
+                model.slice_reference_centroid, work.slice_centroid],
+        outputs=[work.slice_turn],
+        device=model.device,
+    )
+    wp.launch(
+        time_torsion_kernel,
+        dim=model.vertex_count,
+        inputs=[state.positions, model.vertex_slice, model.slice_kind, work.slice_centroid, work.slice_turn,
+                model.options.k_time_torsion],
+        outputs=[work.forces],
+        device=model.device,
+    )
+
+
 def eval_temporal_forces(model: Model, state: State, work: Workspace) -> None:
     wp.launch(
         temporal_kernel,
@@ -586,10 +835,11 @@ def eval_temporal_forces(model: Model, state: State, work: Workspace) -> None:
 def eval_forces(model: Model, state: State, work: Workspace) -> None:
     """F_total of Eq. 7 into work.forces."""
     work.forces.zero_()
+    eval_boundary_forces(model, state, work)  # first: the collision probes add their outside flags to it
     eval_collision_forces(model, state, work)
     eval_overlap_forces(model, state, work)
     eval_spring_forces(model, state, work)
     eval_target_forces(model, state, work)
-    eval_boundary_forces(model, state, work)
     eval_torsion_forces(model, state, work)
+    eval_time_torsion_forces(model, state, work)
     eval_temporal_forces(model, state, work)

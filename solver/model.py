@@ -102,6 +102,16 @@ class Model:
     loop_b: wp.array  # int32 (L): its partner on a t = 0 slice
     loop_slice_a: wp.array  # int32 (P): a t = 1 slice under the loop constraint
     loop_slice_b: wp.array  # int32 (P): the t = 0 slice it meets (the same frame: they grow as one)
+    # Collision probes between slices: probe j sits at (1 - probe_w[j]) x_a + probe_w[j] x_b on the
+    # time edge from boundary vertex a to its copy b on the next slice (apak:option:timeProbes per edge).
+    probe_a: wp.array  # int32 (Q)
+    probe_b: wp.array  # int32 (Q)
+    probe_w: wp.array  # float32 (Q)
+    vertex_probe_offsets: wp.array  # int32 (V+1): CSR of the probes on each vertex's time edges
+    vertex_probes: wp.array  # int32 (2Q)
+    slice_element: wp.array  # int32 (S)
+    element_first_slice: wp.array  # int32 (E)
+    element_slice_count: wp.array  # int32 (E)
 
 
 @dataclass
@@ -131,9 +141,9 @@ def time_extent(options: Options) -> float:
 
 def _extrude(element, o: Options) -> SpacetimeElement:
     if not is_static(o):
-        return extrude(element, o.slices, o.boundary_samples, o.interior_spacing)
+        return extrude(element, o.slices, o.boundary_samples, o.interior_spacing, o.auto_boundary_samples)
     # A static packing: two copies of the t = 0 shape.
-    st = extrude(element, 2, o.boundary_samples, o.interior_spacing)
+    st = extrude(element, 2, o.boundary_samples, o.interior_spacing, o.auto_boundary_samples)
     st.rest_slices[1] = st.rest_slices[0]
     return st
 
@@ -212,6 +222,14 @@ def _csr(owner: np.ndarray, count: int) -> tuple[np.ndarray, np.ndarray]:
     return offsets, order.astype(np.int32)
 
 
+def time_edge_probes(base: int, n_s: int, nv: int, nb: int, per_edge: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """`per_edge` evenly spaced probes on each time edge of one element (boundary vertex i of slice j
+    to vertex i of slice j + 1): their two end vertices (global indices) and the weight of the second."""
+    a = (base + np.arange(n_s - 1)[:, None] * nv + np.arange(nb)[None, :]).reshape(-1)
+    weights = np.arange(1, per_edge + 1) / (per_edge + 1)
+    return np.repeat(a, per_edge), np.repeat(a + nv, per_edge), np.tile(weights, len(a))
+
+
 def layout_from_placed(frame: BoxFrame, placed: list[PlacedElement]) -> Layout:
     """Global vertex and slice numbering, and the `apak stats` sizes, of placed instances."""
     counts = np.array([p.spacetime.vertex_count for p in placed], dtype=np.int64)
@@ -238,6 +256,7 @@ def build_model(scene: Scene, device: str = "cpu", seed: int | None = None,
     springs, classes, tris, env, env_elem = [], [], [], [], []
     target_vertex, target_xyt = [], []
     loop_a, loop_b, loop_slice_a, loop_slice_b = [], [], [], []
+    probe_a, probe_b, probe_w = [], [], []
     for e, p in enumerate(placed):
         st = p.spacetime
         n_s, nv, nb = st.slices, st.vertices_per_slice, st.boundary_count
@@ -264,6 +283,10 @@ def build_model(scene: Scene, device: str = "cpu", seed: int | None = None,
         tris.append((st.mesh.triangles[None, :, :] + (np.arange(n_s) * nv)[:, None, None]).reshape(-1, 3) + base)
         env.append(st.envelope_faces + base)
         env_elem.append(np.full(len(st.envelope_faces), e))
+        a, b, w = time_edge_probes(base, n_s, nv, nb, o.time_probes)
+        probe_a.append(a)
+        probe_b.append(b)
+        probe_w.append(w)
         if p.guide is not None:
             target_vertex.append(base + np.arange(n_s) * nv + p.anchor)
             target_xyt.append(np.concatenate([p.targets, t_box[:, None]], axis=1))
@@ -293,6 +316,8 @@ def build_model(scene: Scene, device: str = "cpu", seed: int | None = None,
     field_grid, field_lo, field_span = sampled_field(scene, layout.frame)
     loops_a = cat(loop_a) if loop_a else np.zeros(0, dtype=np.int64)
     loops_b = cat(loop_b) if loop_b else np.zeros(0, dtype=np.int64)
+    probes_a, probes_b = cat(probe_a).astype(np.int64), cat(probe_b).astype(np.int64)
+    probe_offsets, probe_rows = _csr(cat([probes_a, probes_b]), vertex_count)
 
     def arr(values, dtype):
         return wp.array(np.ascontiguousarray(values), dtype=dtype, device=device)
@@ -344,6 +369,14 @@ def build_model(scene: Scene, device: str = "cpu", seed: int | None = None,
         loop_b=i32(loops_b),
         loop_slice_a=i32(loop_slice_a),
         loop_slice_b=i32(loop_slice_b),
+        probe_a=i32(probes_a),
+        probe_b=i32(probes_b),
+        probe_w=f32(cat(probe_w), wp.float32),
+        vertex_probe_offsets=i32(probe_offsets),
+        vertex_probes=i32(probe_rows % max(len(probes_a), 1)),
+        slice_element=i32(np.repeat(np.arange(len(placed)), [p.spacetime.slices for p in placed])),
+        element_first_slice=i32(layout.slice_base),
+        element_slice_count=i32([p.spacetime.slices for p in placed]),
     )
     state = State(
         positions=f32(reference, wp.vec3),

@@ -189,10 +189,19 @@ def unguided_count(scene: Scene, area_scene_units: float) -> int:
     return 0 if not scene.library else 30
 
 
+def swept_regions(positions: np.ndarray, nb: int) -> list[Polygon]:
+    """Per interval between two slices, the convex hull of both outlines: frames interpolate each
+    vertex linearly between its two slices, so the outline at any time of the interval lies in it."""
+    outlines = positions[:, :nb]
+    if len(outlines) == 1:
+        return [shapely.MultiPoint(outlines[0]).convex_hull]
+    return [shapely.MultiPoint(np.concatenate([outlines[i], outlines[i + 1]])).convex_hull
+            for i in range(len(outlines) - 1)]
+
+
 def _footprint(positions: np.ndarray, nb: int) -> Polygon:
-    """Everything an unguided element covers over the animation: the union of its slice outlines."""
-    # buffer(0) repairs an outline that a strong animation folded over itself.
-    return shapely.union_all([Polygon(positions[i, :nb]).buffer(0) for i in range(len(positions))])
+    """Everything an unguided element covers over the animation, in-between times included."""
+    return shapely.union_all(swept_regions(positions, nb))
 
 
 def place_unguided(
@@ -217,8 +226,7 @@ def place_unguided(
         float(np.linalg.norm((st.rest_slices[:, : st.boundary_count] - st.mesh.rest_centroid) * size, axis=2).min())
         for st in library
     )
-    guided_slices = [[Polygon(g.positions[i, : g.spacetime.boundary_count]) for i in range(g.spacetime.slices)]
-                     for g in guided]
+    guided_swept = [swept_regions(g.positions, g.spacetime.boundary_count) for g in guided]
     placed: list[PlacedElement] = []
     footprints: list[Polygon] = []
     radius = float(np.sqrt(region.area / count))
@@ -246,8 +254,8 @@ def place_unguided(
             footprint = _footprint(positions, st.boundary_count)
             if not region.contains(footprint) or any(footprint.intersects(f) for f in footprints):
                 continue
-            nb = st.boundary_count
-            if any(Polygon(positions[i, :nb]).intersects(g[i]) for g in guided_slices for i in range(st.slices)):
+            swept = swept_regions(positions, st.boundary_count)
+            if any(a.intersects(b) for g in guided_swept for a, b in zip(swept, g)):
                 continue
             placed.append(PlacedElement(name=f"{element.name}_{len(placed):03d}", spacetime=st, positions=positions))
             footprints.append(footprint)

@@ -25,6 +25,20 @@
   clearance is at least ``min_clearance`` (default Δs / 4). Otherwise d grows by ``offset_step``
   and we retry. The effective offset is stored (`effective_offset`) with the outline the samples
   were taken from (`offset_outline`); every boundary vertex lies on that outline.
+* **Boundary sample count.** ``boundary_samples`` is the minimum. Few samples on an outline with
+  spikes, thin limbs or ears cut chords through the artwork; the coverage strategy then has to
+  inflate the offset (1.9 times the area of the Δs-offset silhouette for a star of 8 thin spikes),
+  which is empty space in the packing. So the count is chosen first, once per element: the
+  *sampling outside share* is the share of the artwork's area (even-odd fill of its silhouette)
+  left outside the sample polygon of ``count`` samples on the outline at the requested offset Δs
+  (best of the ``phase_count`` phases, `sampling_outside_share`). While it exceeds
+  ``outside_threshold`` (default `DEFAULT_OUTSIDE_THRESHOLD`, 1 %) the count steps up by about √2
+  (14 -> 20 -> 28 -> 40 -> 56, `boundary_sample_ladder`) up to ``max_boundary_samples`` (default
+  56; never below the requested count). ``outside_threshold=None`` keeps the requested count. The
+  requested count, the count used (``boundary_count``) and the share at both are stored on the
+  mesh. Every slice of a spacetime element is a copy of this one slice, so all slices share the
+  count. `art_outside_share(mesh)` measures the built mesh itself: the coverage strategy makes it
+  0 (to round-off) for every mesh built here.
 * **Interior samples.** A hexagonal lattice of spacing ``interior_spacing`` with one lattice point
   at the slice polygon's area centroid; lattice points at least ``0.5 * interior_spacing`` from the
   slice boundary are kept (if none survives, the polygon's pole of inaccessibility is used).
@@ -66,6 +80,8 @@ if TYPE_CHECKING:  # only for annotations: importing apak_scene pulls in USD
     from apak_scene.scene import Element
 
 _AREA_TOL = 1e-10  # smallest triangle area accepted in a slice (unit-square units)
+DEFAULT_OUTSIDE_THRESHOLD = 0.01  # sampling outside share above which more boundary samples are used
+DEFAULT_MAX_BOUNDARY_SAMPLES = 56  # the automatic count's cap (the requested count wins if larger)
 
 
 @dataclass
@@ -90,6 +106,9 @@ class SliceMesh:
     boundary_clearance: float = 0.0  # distance from the artwork to the slice boundary
     silhouette_loops: list[np.ndarray] = field(default_factory=list)  # the silhouette rings, unit coords
     path_loops: list[list[np.ndarray]] = field(default_factory=list)  # the rest loops per path, unit coords
+    requested_boundary_samples: int = 0  # the count asked for (the minimum); boundary_count is the count used
+    sampling_outside_share: float = 0.0  # art share outside the samples on the Δs outline, at boundary_count
+    requested_outside_share: float = 0.0  # the same at requested_boundary_samples
 
     @property
     def vertex_count(self) -> int:
@@ -118,6 +137,11 @@ class SliceMesh:
 
     def slice_polygon(self) -> Polygon:
         return Polygon(self.rest_vertices[: self.boundary_count])
+
+    @property
+    def boundary_samples_raised(self) -> bool:
+        """Whether the automatic count used more boundary samples than requested."""
+        return self.boundary_count > self.requested_boundary_samples > 0
 
 
 # ---------------------------------------------------------------------------------------------
@@ -305,6 +329,95 @@ def negative_space_edges_of(vertices: np.ndarray, boundary_count: int, exclude: 
 
 
 # ---------------------------------------------------------------------------------------------
+# how much of the artwork a boundary polygon leaves out
+
+
+def art_region(path_loops: list[list[np.ndarray]]):
+    """The artwork's filled area: the union over paths of each path's even-odd fill."""
+    regions = [_even_odd_region([np.asarray(l, dtype=np.float64) for l in loops]) for loops in path_loops]
+    nonempty = [r for r in regions if not r.is_empty]
+    if not nonempty:
+        return Polygon()
+    return _as_area(shapely.union_all(nonempty))
+
+
+def outside_share(art, polygon) -> float:
+    """Share of the area of `art` (a shapely area) lying outside `polygon` (a Polygon or a ring's points)."""
+    if not isinstance(polygon, Polygon):
+        polygon = Polygon(np.asarray(polygon, dtype=np.float64))
+    if art.is_empty or art.area <= 0.0:
+        return 0.0
+    if not polygon.is_valid:
+        polygon = _as_area(shapely.make_valid(polygon))
+    return float(min(max(art.difference(polygon).area / art.area, 0.0), 1.0))
+
+
+def art_outside_share(mesh: SliceMesh) -> float:
+    """For an element at rest: the share of its art's area outside the slice's outer boundary polygon."""
+    return outside_share(art_region(mesh.path_loops), mesh.slice_polygon())
+
+
+def _requested_outline(silhouette, offset: float) -> np.ndarray:
+    """The canonical ring of the outline at offset Δs (as `_choose_boundary` builds it first)."""
+    geom = silhouette.buffer(offset, quad_segs=32) if offset > 0 else silhouette
+    return _canonical_ring(_single_outline(geom, max(offset, 1e-3)))
+
+
+def sampling_outside_share(silhouette, offset: float, count: int, phase_count: int = 32,
+                           ring: np.ndarray | None = None) -> float:
+    """Share of the silhouette's area outside the polygon of `count` samples evenly spaced on the
+    outline at offset Δs, for the best of `phase_count` phases (1.0 if no phase gives a simple CCW
+    polygon)."""
+    if ring is None:
+        ring = _requested_outline(silhouette, offset)
+    best = 1.0
+    for k in range(phase_count):
+        samples = _sample_ring(ring, count, k / phase_count)
+        if _signed_area(samples) <= 0.0:
+            continue
+        poly = Polygon(samples)
+        if not poly.is_valid:
+            continue
+        best = min(best, outside_share(silhouette, poly))
+        if best == 0.0:
+            break
+    return best
+
+
+def boundary_sample_ladder(requested: int, cap: int = DEFAULT_MAX_BOUNDARY_SAMPLES) -> list[int]:
+    """The counts tried: requested, then about √2 times more per step, capped (14, 20, 28, 40, 56)."""
+    ladder = [int(requested)]
+    k = 1
+    while ladder[-1] < cap:
+        ladder.append(min(int(cap), max(ladder[-1] + 1, int(round(requested * 2.0 ** (k / 2.0))))))
+        k += 1
+    return ladder
+
+
+def choose_boundary_count(
+    silhouette,
+    offset: float,
+    requested: int,
+    threshold: float | None,
+    cap: int = DEFAULT_MAX_BOUNDARY_SAMPLES,
+    phase_count: int = 32,
+) -> tuple[int, float, float]:
+    """The boundary sample count of an element: the first of `boundary_sample_ladder` whose sampling
+    outside share is at most `threshold` (the last one if none is); (count, share at count, share at
+    requested)."""
+    ring = _requested_outline(silhouette, offset)
+    first = sampling_outside_share(silhouette, offset, requested, phase_count, ring)
+    if threshold is None or first <= threshold:
+        return int(requested), first, first
+    count, share = int(requested), first
+    for n in boundary_sample_ladder(requested, cap)[1:]:
+        count, share = n, sampling_outside_share(silhouette, offset, n, phase_count, ring)
+        if share <= threshold:
+            break
+    return count, share, first
+
+
+# ---------------------------------------------------------------------------------------------
 # barycentric binding
 
 
@@ -481,10 +594,18 @@ def build_slice(
     min_clearance: float | None = None,
     phase_count: int = 32,
     offset_step: float | None = None,
+    outside_threshold: float | None = DEFAULT_OUTSIDE_THRESHOLD,
+    max_boundary_samples: int = DEFAULT_MAX_BOUNDARY_SAMPLES,
 ) -> SliceMesh:
-    """The slice of an element's rest artwork (module docstring explains every step)."""
+    """The slice of an element's rest artwork (module docstring explains every step).
+
+    `boundary_samples` is the minimum count; with `outside_threshold` set the count is raised (up
+    to `max_boundary_samples`) until the sampling outside share is at most that threshold.
+    """
     if boundary_samples < 3:
         raise ValueError("boundary_samples must be at least 3")
+    if outside_threshold is not None and not 0.0 <= outside_threshold < 1.0:
+        raise ValueError("outside_threshold must be in [0, 1) or None")
     if interior_spacing <= 0.0:
         raise ValueError("interior_spacing must be positive")
     rest = [[np.asarray(l, dtype=np.float64).reshape(-1, 2) for l in p.keys[0].loops] for p in element.paths]
@@ -514,9 +635,14 @@ def build_slice(
     clearance_req = 0.25 * offset if min_clearance is None else float(min_clearance)
     step = max(0.1 * offset, 0.004) if offset_step is None else float(offset_step)
 
+    requested = int(boundary_samples)
+    count, share_used, share_requested = choose_boundary_count(
+        silhouette, offset, requested, outside_threshold, max(int(max_boundary_samples), requested), phase_count
+    )
+
     chosen = None
     for samples, ring, d_eff, clearance in _choose_boundary(
-        silhouette, art_points, offset, boundary_samples, clearance_req, phase_count, step, max(2.0, 4 * offset)
+        silhouette, art_points, offset, count, clearance_req, phase_count, step, max(2.0, 4 * offset)
     ):
         poly = Polygon(samples)
         interior = _hex_lattice(poly, interior_spacing, 0.5 * interior_spacing)
@@ -591,4 +717,7 @@ def build_slice(
         boundary_clearance=float(clearance),
         silhouette_loops=sil_loops,
         path_loops=loops_unit,
+        requested_boundary_samples=requested,
+        sampling_outside_share=float(share_used),
+        requested_outside_share=float(share_requested),
     )

@@ -13,7 +13,7 @@ import numpy as np
 
 from apak_scene.scene import Element
 from solver.animation import animate_slices
-from solver.slice_mesh import SliceMesh, build_slice
+from solver.slice_mesh import DEFAULT_OUTSIDE_THRESHOLD, SliceMesh, build_slice
 
 SPRING_CLASSES = ("edge", "shear", "negative_space", "time")
 
@@ -104,8 +104,13 @@ def spring_pairs(mesh: SliceMesh, n_s: int) -> dict[str, np.ndarray]:
     }
 
 
-def extrude(element: Element, n_s: int, boundary_samples: int, interior_spacing: float) -> SpacetimeElement:
-    mesh = build_slice(element, boundary_samples=boundary_samples, interior_spacing=interior_spacing)
+def extrude(element: Element, n_s: int, boundary_samples: int, interior_spacing: float,
+            auto_boundary_samples: bool = True) -> SpacetimeElement:
+    """The element's tube of `n_s` slices; `auto_boundary_samples` lets spiky art get more boundary
+    samples than asked for (solver.slice_mesh, "Boundary sample count")."""
+    threshold = DEFAULT_OUTSIDE_THRESHOLD if auto_boundary_samples else None
+    mesh = build_slice(element, boundary_samples=boundary_samples, interior_spacing=interior_spacing,
+                       outside_threshold=threshold)
     times = slice_times(n_s)
     return SpacetimeElement(
         element=element,
@@ -141,6 +146,7 @@ def element_sizes(st: SpacetimeElement, guided: bool) -> dict:
         "springs": springs,
         "envelope_triangles": int(len(st.envelope_faces)),
         "slices": st.slices,
+        "boundary_samples": st.boundary_count,  # may exceed apak:option:boundarySamples (autoBoundarySamples)
     }
 
 

@@ -45,5 +45,8 @@ def small_scene(count: int = 6, slices: int = 16, guided: bool = True, **options
         ]
         for g in guides:
             g.element.prim_path = f"/Scene/Guides/{g.name}"
-    base = Options(slices=slices, frames=24, element_count=count, growth_rate=0.2, max_iterations=3000)
+    # Growth coupled along each tube rarely closes every gap at once: a stall window ends the pack once
+    # growth is down to 1 % per 200 iterations (a test-sized tail).
+    base = Options(slices=slices, frames=24, element_count=count, growth_rate=0.2, max_iterations=3000,
+                   stall_window=200, stall_growth=0.01)
     return Scene(path="", container=container, library=library, guides=guides, options=replace(base, **options))

@@ -12,7 +12,7 @@ from apak_scene.load import check_options
 from scenes import small_scene
 from solver.coarse_to_fine import coarse_layout, coarse_slice_indices, lift_positions
 from solver.model import build_model, layout_scene, time_extent
-from solver.solver import pack, plan_stages
+from solver.solver import FINISHED, pack, plan_stages
 from solver.spacetime import envelope_faces, time_edges
 from test_solver import assert_packing_bounds
 
@@ -110,8 +110,8 @@ def test_lifting_carries_the_deformation_along():
     for e, p in enumerate(fine.placed):
         nv = p.spacetime.vertices_per_slice
         block = difference[int(fine.vertex_base[e]): int(fine.vertex_base[e]) + 5 * nv].reshape(5, nv, 3)
-        # The bumped vertex stays about 3 units out on every slice (the fit soaks up a little of it).
-        assert np.all(block[:, 0, 0] > 2.5) and np.all(block[:, 0, 0] < 3.0 + 1e-9)
+        # The bumped vertex stays about 3 units out on every slice (the fit soaks up or adds a little).
+        np.testing.assert_allclose(block[:, 0, 0], 3.0, atol=0.05)
 
 
 def test_stages_follow_the_options():
@@ -137,7 +137,7 @@ def test_coarse_slices_out_of_range_is_a_clear_error():
 def test_coarse_to_fine_pack_meets_the_bounds():
     scene = small_scene(count=6, slices=16, k_boundary=40.0, coarse_slices=6, refine_iterations=200)
     packing = pack(scene)
-    assert packing.stop_reason == "stop-distance"
+    assert packing.stop_reason in FINISHED
     assert packing.iterations >= 200
     assert all(len(e.slice_times) == 16 for e in packing.elements)
     assert_packing_bounds(scene, packing)
@@ -145,11 +145,12 @@ def test_coarse_to_fine_pack_meets_the_bounds():
 
 @pytest.mark.parametrize("where", ["coarse", "full"])
 def test_interrupted_in_either_stage_resumes_bit_identical(tmp_path, where):
-    # Stops at stop-distance at full resolution; the full stage settles for 60 iterations first.
-    scene = small_scene(count=4, slices=9, coarse_slices=3, refine_iterations=60, max_iterations=3000)
+    # Ends at full resolution (its stop criteria or the iteration limit); the full stage settles for
+    # 60 iterations first.
+    scene = small_scene(count=4, slices=9, coarse_slices=3, refine_iterations=60, max_iterations=1500)
     stages = []
     whole = pack(scene, progress=lambda p: stages.append((p.stage, p.iteration)))
-    assert whole.stop_reason == "stop-distance"
+    assert whole.stop_reason in (*FINISHED, "max-iterations")
     full_start = min(i for s, i in stages if s == "full") - 10
     at = 40 if where == "coarse" else full_start + 30  # in the full stage: inside its settle period
     checkpoint = str(tmp_path / "run.npz")

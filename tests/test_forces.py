@@ -9,6 +9,7 @@ from solver import forces as F
 from shapely.geometry import Polygon
 
 from solver.model import CLEARANCE_CELL, CLEARANCE_ORIGIN, NOT_IN_FIELD, container_clearance
+from solver.spacetime import envelope_faces
 from solver.spatial import CollisionGrid
 
 wp.init()
@@ -22,24 +23,44 @@ def ints(values):
     return wp.array(np.asarray(values, dtype=np.int32), dtype=wp.int32)
 
 
-def run_collision(points, triangle, k=10.0, softness=1.0, cell=20.0):
+def floats(values):
+    return wp.array(np.asarray(values, dtype=np.float32), dtype=wp.float32)
+
+
+def launch_collision(positions, vertex_element, boundary, envelope, grid, k=10.0, softness=1.0, k_penetration=0.0,
+                     probes=((), (), ())):
+    """The collision kernel over `boundary` vertices and `probes` (a, b, w); returns the per-vertex
+    forces, gaps and overlap flags and the per-probe forces and overlap flags."""
+    n = positions.shape[0]
+    forces = wp.zeros(n, dtype=wp.vec3)
+    gap = wp.zeros(n, dtype=wp.float32)
+    overlap = wp.zeros(n, dtype=wp.int32)
+    probe_a, probe_b = ints(probes[0]), ints(probes[1])
+    probe_w = wp.array(np.asarray(probes[2], dtype=np.float32), dtype=wp.float32)
+    count = len(probes[0])
+    probe_force = wp.zeros(count, dtype=wp.vec3)
+    probe_overlap = wp.zeros(count, dtype=wp.int32)
+    wp.launch(
+        F.collision_kernel,
+        len(boundary) + count,
+        inputs=[positions, ints(vertex_element), ints(boundary), probe_a, probe_b, probe_w, envelope, grid.values,
+                grid.segment_start, grid.segment_end, grid.segment_point, grid.segment_weight, grid.segment_element,
+                grid.segment_lo, grid.segment_hi, grid.cell_first, grid.cell_last, grid.origin, grid.inv_cell,
+                grid.dims, k, softness, k_penetration],
+        outputs=[forces, gap, overlap, probe_force, probe_overlap],
+    )
+    return (forces.numpy(), gap.numpy(), overlap.numpy()), (probe_force.numpy(), probe_overlap.numpy())
+
+
+def run_collision(points, triangle, k=10.0, softness=1.0, cell=20.0, k_penetration=0.0):
     """Vertex 0 belongs to element 0; the triangle (vertices 1..3) to element 1."""
     positions = vec3s(points)
     envelope = wp.array(np.array([triangle], dtype=np.int32), dtype=wp.vec3i)
     grid = CollisionGrid(1, 2, cell, 500.0, 500.0, "cpu")
     grid.build(positions, envelope, ints([1]))
-    forces = wp.zeros(len(points), dtype=wp.vec3)
-    gap = wp.zeros(len(points), dtype=wp.float32)
-    overlap = wp.zeros(len(points), dtype=wp.int32)
-    wp.launch(
-        F.collision_kernel,
-        1,
-        inputs=[positions, ints([0, 1, 1, 1]), ints([0]), envelope, grid.values, grid.segment_start, grid.segment_end,
-                grid.segment_point, grid.segment_weight, grid.segment_element, grid.segment_lo, grid.segment_hi,
-                grid.cell_first, grid.cell_last, grid.origin, grid.inv_cell, grid.dims, k, softness],
-        outputs=[forces, gap, overlap],
-    )
-    return forces.numpy()[0], gap.numpy()[0], overlap.numpy()[0]
+    (forces, gap, overlap), _ = launch_collision(positions, [0, 1, 1, 1], [0], envelope, grid, k, softness,
+                                                 k_penetration)
+    return forces[0], gap[0], overlap[0]
 
 
 # A triangle in the plane x = 13 whose outward normal (counter-clockwise order) points to -x.
@@ -320,10 +341,10 @@ def test_growth_pauses_on_overlap_and_near_neighbours():
     scale = wp.array(np.ones(3, np.float32), dtype=wp.float32)
     gap_out = wp.zeros(3, dtype=wp.float32)
     # Slice 0 free (gap 10), slice 1 overlapping, slice 2 too close (gap 2 < 3).
+    # Each slice its own element, so the steady-size cap does not bind.
     wp.launch(C.growth_kernel, 3,
-              inputs=[ints([0, 2, 4]), ints([2, 2, 2]),
-                      wp.array(np.array([10, 20, 10, 20, 2, 20], np.float32), dtype=wp.float32),
-                      ints([0, 0, 1, 0, 0, 0]), ints([0] * 6), 0.01, 3.0, 15.0],
+              inputs=[ints([0, 2, 4]), ints([2, 2, 2]), ints([0, 1, 2]), floats([1, 1, 1]),
+                      floats([10, 20, 10, 20, 2, 20]), ints([0, 0, 1, 0, 0, 0]), ints([0] * 6), 0.01, 3.0, 0.05, 15.0],
               outputs=[scale, gap_out])
     np.testing.assert_allclose(scale.numpy(), [1.01, 1.0, 1.0], rtol=1e-6)
     np.testing.assert_allclose(gap_out.numpy(), [10, 10, 2])
@@ -334,8 +355,8 @@ def test_growth_pauses_for_a_slice_outside_the_container():
     gap_out = wp.zeros(2, dtype=wp.float32)
     # Both slices far from any neighbour; one vertex of slice 1 lies outside the container.
     wp.launch(C.growth_kernel, 2,
-              inputs=[ints([0, 2]), ints([2, 2]), wp.array(np.full(4, 50, np.float32), dtype=wp.float32),
-                      ints([0, 0, 0, 0]), ints([0, 0, 0, 1]), 0.01, 3.0, 15.0],
+              inputs=[ints([0, 2]), ints([2, 2]), ints([0, 1]), floats([1, 1]), floats(np.full(4, 50)),
+                      ints([0, 0, 0, 0]), ints([0, 0, 0, 1]), 0.01, 3.0, 0.05, 15.0],
               outputs=[scale, gap_out])
     np.testing.assert_allclose(scale.numpy(), [1.01, 1.0], rtol=1e-6)
     # The slice against the wall is touching: it no longer counts as open for the stop criterion.
@@ -349,17 +370,9 @@ def test_far_cell_counts_once_with_the_weight_of_its_triangles():
     envelope = wp.array(np.array([[1, 2, 3], [4, 5, 6]], dtype=np.int32), dtype=wp.vec3i)
     grid = CollisionGrid(2, 2, 20.0, 500.0, 500.0, "cpu")
     grid.build(positions, envelope, ints([1, 1]))
-    forces = wp.zeros(len(points), dtype=wp.vec3)
-    gap = wp.zeros(len(points), dtype=wp.float32)
-    overlap = wp.zeros(len(points), dtype=wp.int32)
-    wp.launch(F.collision_kernel, 1,
-              inputs=[positions, ints([0] + [1] * 6), ints([0]), envelope, grid.values, grid.segment_start,
-                      grid.segment_end, grid.segment_point, grid.segment_weight, grid.segment_element, grid.segment_lo,
-                      grid.segment_hi, grid.cell_first, grid.cell_last, grid.origin, grid.inv_cell, grid.dims,
-                      10.0, 1.0],
-              outputs=[forces, gap, overlap])
+    (forces, _, _), _ = launch_collision(positions, [0] + [1] * 6, [0], envelope, grid)
     u = np.array([10, 10, 10]) - np.array([52, 10, 10])
-    np.testing.assert_allclose(forces.numpy()[0], 2 * 10.0 * u / np.linalg.norm(u) / (1 + u @ u), rtol=1e-5)
+    np.testing.assert_allclose(forces[0], 2 * 10.0 * u / np.linalg.norm(u) / (1 + u @ u), rtol=1e-5)
 
 
 def test_own_element_is_ignored():
@@ -368,17 +381,9 @@ def test_own_element_is_ignored():
     envelope = wp.array(np.array([[1, 2, 3]], dtype=np.int32), dtype=wp.vec3i)
     grid = CollisionGrid(1, 2, 20.0, 500.0, 500.0, "cpu")
     grid.build(positions, envelope, ints([0]))  # the triangle belongs to the vertex's own element
-    forces = wp.zeros(4, dtype=wp.vec3)
-    gaps = wp.zeros(4, dtype=wp.float32)
-    overlaps = wp.zeros(4, dtype=wp.int32)
-    wp.launch(F.collision_kernel, 1,
-              inputs=[positions, ints([0, 0, 0, 0]), ints([0]), envelope, grid.values, grid.segment_start,
-                      grid.segment_end, grid.segment_point, grid.segment_weight, grid.segment_element, grid.segment_lo,
-                      grid.segment_hi, grid.cell_first, grid.cell_last, grid.origin, grid.inv_cell, grid.dims,
-                      10.0, 1.0],
-              outputs=[forces, gaps, overlaps])
-    np.testing.assert_array_equal(forces.numpy()[0], 0.0)
-    assert gaps.numpy()[0] > 1e8 and gap == pytest.approx(3.0)
+    (forces, gaps, _), _ = launch_collision(positions, [0, 0, 0, 0], [0], envelope, grid)
+    np.testing.assert_array_equal(forces[0], 0.0)
+    assert gaps[0] > 1e8 and gap == pytest.approx(3.0)
 
 
 
@@ -389,3 +394,97 @@ def test_loop_partner_slices_keep_one_scale_and_one_gap():
     wp.launch(C.loop_growth_kernel, 1, inputs=[ints([1]), ints([2])], outputs=[scale, gap])
     np.testing.assert_allclose(scale.numpy(), [1.5, 1.2, 1.2])
     np.testing.assert_allclose(gap.numpy(), [9.0, 2.5, 2.5])
+
+
+def test_penetration_pushes_an_inside_vertex_to_the_nearest_surface_point():
+    # Inside (reversed winding), 3 units behind the face: nearest point (13, 10, 10), push 5 * (3, 0, 0).
+    force, gap, overlap = run_collision(FACING_VERTEX, [1, 3, 2], k_penetration=5.0)
+    assert overlap == 1 and gap == 0.0
+    np.testing.assert_allclose(force, [15.0, 0.0, 0.0], rtol=1e-6, atol=1e-6)
+
+
+def test_a_probe_between_slices_finds_what_both_end_vertices_miss():
+    # Element 1 is a static tube over the rectangle [6, 14] x [9, 12], slices at t = 0 and 20.
+    # Element 0's time edge teleports across it, from (4, 10, 0) to (16, 10, 20): both ends lie
+    # outside, its midpoint (10, 10, 10) inside, 1 unit from the face y = 9 (the nearest).
+    rectangle = [[6, 9], [14, 9], [14, 12], [6, 12]]
+    tube = [[x, y, t] for t in (0, 20) for x, y in rectangle]
+    positions = vec3s([[4, 10, 0], [16, 10, 20]] + tube)
+    faces = envelope_faces(4, 2, 4) + 2
+    envelope = wp.array(faces.astype(np.int32), dtype=wp.vec3i)
+    grid = CollisionGrid(len(faces), 2, 20.0, 500.0, 500.0, "cpu")
+    grid.build(positions, envelope, ints([1] * len(faces)))
+    (_, gaps, overlaps), (probe_force, probe_overlap) = launch_collision(
+        positions, [0, 0] + [1] * 8, [0, 1], envelope, grid, k_penetration=5.0, probes=([0], [1], [0.5]))
+    assert list(overlaps[:2]) == [0, 0] and min(gaps[:2]) > 1.0  # the vertices alone see no overlap
+    assert probe_overlap[0] == 1
+    np.testing.assert_allclose(probe_force[0], [0.0, -5.0, 0.0], rtol=1e-6, atol=1e-6)
+
+
+def test_gather_hands_each_end_vertex_its_share_of_a_probe():
+    # Probe 0 at w = 0.25 on the edge 0 -> 1; probe 1 at w = 0.5 on the edge 1 -> 2.
+    probe_a, probe_b, probe_w = ints([0, 1]), ints([1, 2]), floats([0.25, 0.5])
+    offsets, rows = np.array([0, 1, 3, 4]), np.array([0, 0, 1, 1])
+    forces = vec3s([[1, 0, 0], [0, 0, 0], [0, 0, 0]])
+    overlap, outside = ints([0, 0, 0]), ints([0, 0, 0])
+    wp.launch(F.gather_probes_kernel, 3,
+              inputs=[probe_a, probe_w, ints(offsets), ints(rows), vec3s([[8, 0, 0], [0, 4, 0]]), ints([1, 0]),
+                      ints([0, 1])],
+              outputs=[forces, overlap, outside])
+    np.testing.assert_allclose(forces.numpy(), [[1 + 0.75 * 8, 0, 0], [0.25 * 8, 0.5 * 4, 0], [0, 0.5 * 4, 0]])
+    assert list(overlap.numpy()) == [1, 1, 0] and list(outside.numpy()) == [0, 1, 1]
+
+
+def test_growth_cap_holds_a_slice_near_its_elements_smallest_scale():
+    # One element of three slices at g = 1.0, 1.04, 1.06 with spread 0.05: the cap is 1.05. Slice 0
+    # grows by the step, slice 1 only to the cap, slice 2 is above it and keeps its g.
+    scale = floats([1.0, 1.04, 1.06])
+    minimum = wp.zeros(1, dtype=wp.float32)
+    wp.launch(C.element_min_scale_kernel, 1, inputs=[ints([0]), ints([3]), scale], outputs=[minimum])
+    assert minimum.numpy()[0] == pytest.approx(1.0)
+    gap_out = wp.zeros(3, dtype=wp.float32)
+    wp.launch(C.growth_kernel, 3,
+              inputs=[ints([0, 2, 4]), ints([2, 2, 2]), ints([0, 0, 0]), minimum, floats(np.full(6, 50)),
+                      ints([0] * 6), ints([0] * 6), 0.02, 3.0, 0.05, 15.0],
+              outputs=[scale, gap_out])
+    np.testing.assert_allclose(scale.numpy(), [1.02, 1.05, 1.06], rtol=1e-6)
+
+
+def test_time_torsion_turns_a_slice_toward_its_neighbour_in_time():
+    # One element, two slices of two vertices each, scripted alike; slice 1 has turned a quarter turn.
+    reference = vec3s([[1, 0, 0], [-1, 0, 0], [1, 0, 500], [-1, 0, 500]])
+    positions = vec3s([[1, 0, 0], [-1, 0, 0], [0, 1, 500], [0, -1, 500]])
+    centroids = wp.array(np.zeros((2, 2), np.float32), dtype=wp.vec2)
+    turn = wp.zeros(2, dtype=wp.float32)
+    wp.launch(F.slice_turn_kernel, 2, inputs=[positions, reference, ints([0, 2]), ints([2, 2]), centroids, centroids],
+              outputs=[turn])
+    np.testing.assert_allclose(turn.numpy(), [0.0, np.pi / 2], atol=1e-6)
+    forces = wp.zeros(4, dtype=wp.vec3)
+    wp.launch(F.time_torsion_kernel, 4, inputs=[positions, ints([0, 0, 1, 1]), ints([0, 2]), centroids, turn, 2.0],
+              outputs=[forces])
+    # Slice 0 is pushed a quarter turn forward (counter-clockwise), slice 1 as far back:
+    # k * dphi * u_perp with u_perp = (-u_y, u_x).
+    q = 2.0 * np.pi / 2
+    np.testing.assert_allclose(forces.numpy(), [[0, q, 0], [0, -q, 0], [q, 0, 0], [-q, 0, 0]], atol=1e-5)
+
+
+def test_a_probe_sees_a_tube_leave_the_container_between_two_slices():
+    # A square container with a square hole [40, 60]^2; a time edge from (30, 50, 0) to (70, 50, 20)
+    # has both ends inside, its midpoint (50, 50, 10) in the hole, 10 from each of the hole's sides:
+    # pulled k * 10 toward one of them (which one is a tie). A second probe sits well inside.
+    loops = [square(0, 100), square(40, 60, clockwise=True)]
+    a = np.concatenate(loops)
+    b = np.concatenate([np.roll(loop, -1, axis=0) for loop in loops])
+    clearance = container_clearance(Polygon(loops[0], loops[1:]))
+    force = vec3s([[1, 2, 0], [0, 0, 0]])  # what the collision kernel left: added to, not replaced
+    outside = wp.full(2, 7, dtype=wp.int32)
+    wp.launch(F.probe_boundary_kernel, 2,
+              inputs=[vec3s([[30, 50, 0], [70, 50, 20], [10, 10, 0]]), ints([0, 2]), ints([1, 2]),
+                      floats([0.5, 0.5]), wp.array(a, dtype=wp.vec2), wp.array(b, dtype=wp.vec2),
+                      wp.array(clearance.astype(np.float32), dtype=wp.float32),
+                      wp.vec2(CLEARANCE_ORIGIN, CLEARANCE_ORIGIN), CLEARANCE_CELL, 10.0],
+              outputs=[force, outside])
+    np.testing.assert_array_equal(outside.numpy(), [1, 0])
+    pull = force.numpy()[0] - np.array([1, 2, 0])
+    assert np.linalg.norm(pull) == pytest.approx(100.0, rel=1e-6) and pull[2] == 0.0
+    np.testing.assert_array_equal(force.numpy()[1], [0, 0, 0])

@@ -10,6 +10,7 @@ from pxr import Usd, UsdGeom
 from apak_scene.author import write_scene
 from apak_scene.cli import main
 from exporters.frames import element_frame, frame_times
+from exporters.plots import PLOT_NAMES
 from exporters.video import count_gif_frames, count_mp4_frames
 from scenes import small_scene
 from solver.packing import PackedElement
@@ -113,10 +114,10 @@ def test_check_writes_json_plots_and_mjcf(packed_stage, capsys):
     assert main(["check", out, "--json", report_path, "--plots", plots, "--mujoco", "--export-mjcf", "0", mjcf]) == 0
     report = json.load(open(report_path))
     for name in ("coverage", "evenness", "overlap", "containment", "temporal_coherence", "deformation", "guides",
-                 "loop_error"):
+                 "loop_error", "crossing", "size_steadiness"):
         assert name in report
     assert report["loop_error"]["value"] < 1e-6  # the loop constraint closes every loop exactly
     assert set(report["guides"]["elements"]) == {"guide_a", "guide_b"}
-    assert len(os.listdir(plots)) == 4
+    assert sorted(os.listdir(plots)) == sorted(f"{name}.png" for name in PLOT_NAMES)
     assert mujoco.MjModel.from_xml_path(mjcf).nbody == 7  # world + 6 elements
     assert "coverage" in capsys.readouterr().out

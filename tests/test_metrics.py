@@ -287,7 +287,8 @@ def test_plots_written(tmp_path):
     frames, _ = _orbit(10)
     report = check_frames(box_container(), frames, {"loop": True, "fps": 12})
     paths = write_metric_plots(report, tmp_path / "plots")
-    assert [os.path.basename(p) for p in paths] == ["coverage.png", "overlap.png", "containment.png", "evenness.png"]
+    assert [os.path.basename(p) for p in paths] == ["coverage.png", "overlap.png", "containment.png", "evenness.png",
+                                                    "crossing.png", "size_steadiness.png"]
     for p in paths:
         with open(p, "rb") as fh:
             assert fh.read(8) == b"\x89PNG\r\n\x1a\n"
@@ -352,3 +353,71 @@ def test_check_packed_stage_round_trip(tmp_path):
     layer.Save()
     guides = check_packed_stage(path)["guides"]
     assert guides["elements"]["c"]["distances"] == pytest.approx([0.0, 0.0], abs=1e-6)
+
+
+# --------------------------------------------------------------------------------------------
+# crossing and size steadiness
+
+
+def test_a_square_lying_on_a_bigger_one_crosses_fully():
+    # A unit square inside a 4 x 4 one: the whole small square is covered (crossing 1), while
+    # the pair's overlap is only 1 / 100 of the container.
+    frames = single([element("big", square(5, 5, 4)), element("small", square(5.5, 4.5, 1))])
+    report = check_frames(box_container(), frames, {})
+    assert report["overlap"]["per_frame"][0] == pytest.approx(0.01)
+    crossing = report["crossing"]
+    assert crossing["per_frame"] == pytest.approx([1.0])
+    assert crossing["worst"] == {"frame": 0, "time": 0.0, "a": "big", "b": "small", "fraction": pytest.approx(1.0)}
+    assert crossing["threshold"] == 0.1
+    assert crossing["frames_over"] == 1 and crossing["frames_over_list"] == [0]
+
+
+def test_crossing_is_a_share_of_the_smaller_element():
+    # 2 x 2 at (3, 3) and 1 x 1 at (4, 3.5): they share [3.5, 4] x [3, 4], area 0.5, which is
+    # half of the small square (and 1/8 of the big one). Far apart: no pair, crossing 0.
+    frames = frames_of([[square(3, 3, 2), square(4, 3.5, 1)], [square(2, 2, 2), square(8, 8, 1)]], [0.0, 1.0])
+    crossing = check_frames(box_container(), frames, {})["crossing"]
+    assert crossing["per_frame"] == pytest.approx([0.5, 0.0])
+    assert crossing["mean"] == pytest.approx(0.25) and crossing["max"] == pytest.approx(0.5)
+    assert crossing["min"] == 0.0
+    assert (crossing["worst"]["a"], crossing["worst"]["b"], crossing["worst"]["frame"]) == ("e0", "e1", 0)
+    assert crossing["frames_over"] == 1 and crossing["frames_over_list"] == [0]
+
+
+def test_touching_squares_do_not_cross():
+    frames = single([element("a", rect(1, 1, 2, 2)), element("b", rect(2, 1, 3, 2))])
+    crossing = check_frames(box_container(), frames, {})["crossing"]
+    assert crossing["per_frame"] == [0.0] and crossing["worst"] is None and crossing["frames_over"] == 0
+
+
+def _pulse_frames():
+    """e0 grows from side 1 to 1.2 and back (areas 1, 1.44, 1); e1 stays a unit square."""
+    sides = [1.0, 1.2, 1.0]
+    return frames_of([[square(3, 3, s), square(8, 8, 1.0)] for s in sides], [0.0, 0.5, 1.0])
+
+
+def test_size_steadiness_against_a_static_script():
+    size = check_frames(box_container(), _pulse_frames(), {})["size_steadiness"]
+    e0, e1 = size["elements"]["e0"], size["elements"]["e1"]
+    assert e0 == {"packed_ratio": pytest.approx(1.44), "scripted_ratio": 1.0, "steadiness": pytest.approx(1.44),
+                  "scripted_from": "static"}
+    assert e1["steadiness"] == pytest.approx(1.0) and e1["scripted_from"] == "static"
+    assert size["median"] == pytest.approx((1.44 + 1.0) / 2)
+    assert size["max"] == pytest.approx(1.44) and size["worst"] == "e0"
+    assert size["per_frame_area"]["e0"] == pytest.approx([1.0, 1.44, 1.0])
+
+
+def test_size_steadiness_against_a_pulsating_script():
+    # A script that pulses the same way (any scale: only its ratio counts), as a list or as JSON text.
+    for scripted in ([2.0, 2.88, 2.0], json.dumps([1.0, 1.44, 1.0])):
+        info = {"provenance": {"scriptedArea": {"e0": scripted}}}
+        size = check_frames(box_container(), _pulse_frames(), info)["size_steadiness"]
+        assert size["elements"]["e0"]["scripted_ratio"] == pytest.approx(1.44)
+        assert size["elements"]["e0"]["steadiness"] == pytest.approx(1.0)
+        assert size["elements"]["e0"]["scripted_from"] == "provenance"
+        assert size["elements"]["e1"]["scripted_from"] == "static"
+        assert size["max"] == pytest.approx(1.0)
+    # A script that pulses twice as much as the packing (ratio 2.0736 = 1.44^2): steadier than 1.
+    info = {"provenance": {"scriptedArea": json.dumps({"e0": [1.0, 1.44 ** 2, 1.0]})}}
+    e0 = check_frames(box_container(), _pulse_frames(), info)["size_steadiness"]["elements"]["e0"]
+    assert e0["steadiness"] == pytest.approx(1.0 / 1.44)

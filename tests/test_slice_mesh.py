@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 import shapely
@@ -9,7 +11,19 @@ from shapely.geometry import LineString, LinearRing, Point, Polygon
 
 from apak_scene.scene import Element, PathKey, VectorPath
 
-from solver.slice_mesh import SliceMesh, bind_points, build_slice, shear_edges_of
+from solver.slice_mesh import (
+    DEFAULT_OUTSIDE_THRESHOLD,
+    SliceMesh,
+    art_outside_share,
+    art_region,
+    bind_points,
+    boundary_sample_ladder,
+    build_slice,
+    outside_share,
+    sampling_outside_share,
+    shear_edges_of,
+)
+from solver.spacetime import end_caps, extrude
 
 
 # --------------------------------------------------------------------------------------------- shapes
@@ -93,6 +107,8 @@ def all_points(mesh: SliceMesh):
 # --------------------------------------------------------------------------------------------- tests
 
 NAMES = list(SHAPES)
+# 14 samples on the Δs outline leave more than 1 % of these artworks outside: the count is raised
+AUTO_COUNT = {"star": 20, "u": 20}
 
 
 @pytest.mark.parametrize("name", NAMES)
@@ -110,7 +126,8 @@ def test_triangles_ccw_and_not_degenerate(meshes, name):
 def test_boundary_first_ccw_and_tiles_polygon(meshes, name):
     m = meshes[name]
     nb = m.boundary_count
-    assert nb == 14
+    assert nb == AUTO_COUNT.get(name, 14)
+    assert m.requested_boundary_samples == 14
     poly = Polygon(m.rest_vertices[:nb])
     assert poly.is_valid
     assert poly.exterior.is_ccw
@@ -291,7 +308,7 @@ def test_counts_near_paper(meshes, capsys):
     for name in ("circle", "fish", "star"):
         m = meshes[name]
         rows.append((name, m.vertex_count, m.boundary_count, len(m.triangles), m.spring_count, m.effective_offset))
-        assert m.boundary_count == 14
+        assert m.boundary_count == AUTO_COUNT.get(name, 14)
         assert 16 <= m.vertex_count <= 40
         assert 40 <= m.spring_count <= 220
     with capsys.disabled():
@@ -299,9 +316,10 @@ def test_counts_near_paper(meshes, capsys):
             print("\n%-7s vertices=%d boundary=%d triangles=%d springs=%d effective_offset=%.3f" % r, end="")
 
 
-def test_star_coverage_needs_larger_offset(meshes):
-    m = meshes["star"]
+def test_star_coverage_needs_larger_offset():
+    m = build_slice(element(SHAPES["star"], name="star"), outside_threshold=None)
     # 14 samples on the 0.04 outline cut the tips: the effective offset grew, and the slice covers
+    assert m.boundary_count == 14
     assert m.effective_offset > m.offset
     cover = shapely.union_all([Polygon(p) for p in m.rest_vertices[m.triangles]])
     assert cover.covers(Polygon(m.path_loops[0][0]))
@@ -328,3 +346,118 @@ def test_degenerate_input_rejected():
         build_slice(element([np.array([[0.0, 0.0], [1.0, 1.0], [2.0, 2.0]])]))
     with pytest.raises(ValueError):
         build_slice(Element(name="x", prim_path="/x", paths=[]))
+
+
+# --------------------------------------------------------------------------------------------- art outside the slice
+
+
+def square_at(lo, hi):
+    return np.array([[lo, lo], [hi, lo], [hi, hi], [lo, hi]], float)
+
+
+def spiky_star():
+    return star(8, 1.0, 0.25)  # 8 thin spikes
+
+
+def test_outside_share_hand_computed():
+    # a unit-square artwork and the square of half its side at its centre: 1 - 1/4 of the art is outside
+    art = art_region([[square_at(0.0, 1.0)]])
+    assert outside_share(art, square_at(0.25, 0.75)) == pytest.approx(0.75, abs=1e-12)
+    assert outside_share(art, square_at(-1.0, 2.0)) == 0.0
+    assert outside_share(art, square_at(3.0, 4.0)) == pytest.approx(1.0)
+    # even-odd fill: a 2x2 square with a 1x1 hole (area 3); the left half-plane keeps half of it
+    ring = art_region([[square_at(0.0, 2.0), square_at(0.5, 1.5)[::-1]]])
+    assert ring.area == pytest.approx(3.0)
+    left = np.array([[-1.0, -1.0], [1.0, -1.0], [1.0, 3.0], [-1.0, 3.0]])
+    assert outside_share(ring, left) == pytest.approx(1.5 / 3.0, abs=1e-12)
+    # the hole lies inside a polygon around it only: that polygon leaves the whole ring outside
+    assert outside_share(ring, square_at(0.6, 1.4)) == pytest.approx(1.0)
+
+
+def test_art_outside_share_of_a_mesh_with_a_known_smaller_boundary():
+    # the square artwork fills [-0.5, 0.5]^2 in unit coordinates; put the mesh's boundary on [-0.25, 0.25]^2
+    m = build_slice(element([square()], name="sq"))
+    assert art_outside_share(m) == pytest.approx(0.0, abs=1e-12)
+    verts = np.vstack([square_at(-0.25, 0.25), [[0.0, 0.0]]])
+    fan = np.array([[0, 1, 4], [1, 2, 4], [2, 3, 4], [3, 0, 4]])
+    small = replace(m, rest_vertices=verts, boundary_count=4, triangles=fan)
+    assert art_outside_share(small) == pytest.approx(0.75, abs=1e-12)
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_built_slices_leave_no_art_outside(meshes, name):
+    assert art_outside_share(meshes[name]) < 1e-9
+
+
+def test_sample_ladder():
+    assert boundary_sample_ladder(14) == [14, 20, 28, 40, 56]
+    assert boundary_sample_ladder(10) == [10, 14, 20, 28, 40, 56]
+    assert boundary_sample_ladder(56) == [56]
+    assert boundary_sample_ladder(80) == [80]
+    lad = boundary_sample_ladder(3)
+    assert lad[0] == 3 and lad[-1] == 56 and all(b > a for a, b in zip(lad, lad[1:]))
+
+
+def test_spiky_star_gets_more_samples():
+    e = element([spiky_star()], name="spiky")
+    fixed = build_slice(e, outside_threshold=None)
+    auto = build_slice(e)
+    sil = art_region(fixed.path_loops)
+    # 14 samples on the Δs outline cut the spikes: well above the threshold
+    cut14 = sampling_outside_share(sil, fixed.offset, 14)
+    assert cut14 > 3 * DEFAULT_OUTSIDE_THRESHOLD
+    assert fixed.boundary_count == 14 and fixed.requested_outside_share == pytest.approx(cut14)
+    assert not fixed.boundary_samples_raised
+    # the automatic count steps up the ladder until the share is under the threshold
+    assert auto.requested_boundary_samples == 14
+    assert auto.boundary_count in boundary_sample_ladder(14)[1:]
+    assert auto.boundary_samples_raised
+    assert auto.requested_outside_share == pytest.approx(cut14)
+    assert auto.sampling_outside_share <= DEFAULT_OUTSIDE_THRESHOLD
+    assert sampling_outside_share(sil, auto.offset, auto.boundary_count) == pytest.approx(auto.sampling_outside_share)
+    previous = boundary_sample_ladder(14)[boundary_sample_ladder(14).index(auto.boundary_count) - 1]
+    assert sampling_outside_share(sil, auto.offset, previous) > DEFAULT_OUTSIDE_THRESHOLD  # the first that fits
+    # both cover the art; the raised count needs less offset inflation, so less empty space
+    assert art_outside_share(fixed) < 1e-9 and art_outside_share(auto) < 1e-9
+    assert auto.effective_offset < fixed.effective_offset
+    assert auto.slice_polygon().area < fixed.slice_polygon().area
+    # and the mesh is valid: CCW boundary of that count, tiling triangles, every point bound
+    nb = auto.boundary_count
+    poly = Polygon(auto.rest_vertices[:nb])
+    assert poly.is_valid and poly.exterior.is_ccw
+    a = tri_areas(auto.rest_vertices, auto.triangles)
+    assert np.all(a > 1e-12) and abs(a.sum() - poly.area) < 1e-12
+    for bp, loops in zip(auto.paths, auto.path_loops):
+        for b, l in zip(bp.loops, loops):
+            assert np.abs(b.replay(auto.rest_vertices, auto.triangles) - l).max() < 1e-9
+
+
+@pytest.mark.parametrize("name", ["square", "circle"])
+def test_round_and_square_art_keep_the_requested_count(meshes, name):
+    m = meshes[name]
+    assert m.boundary_count == 14 and not m.boundary_samples_raised
+    assert m.sampling_outside_share == m.requested_outside_share <= DEFAULT_OUTSIDE_THRESHOLD
+
+
+def test_requested_count_is_the_minimum_and_the_cap_holds():
+    e = element([spiky_star()], name="spiky")
+    assert build_slice(e, boundary_samples=40).boundary_count == 40  # under the threshold at 40 already
+    assert build_slice(e, boundary_samples=60).boundary_count == 60  # above the cap: kept
+    capped = build_slice(e, max_boundary_samples=20)
+    assert capped.boundary_count == 20 and capped.sampling_outside_share > DEFAULT_OUTSIDE_THRESHOLD
+    assert build_slice(e, outside_threshold=0.5).boundary_count == 14
+    with pytest.raises(ValueError):
+        build_slice(e, outside_threshold=1.5)
+
+
+def test_every_slice_of_an_extruded_element_has_the_raised_count():
+    e = element([spiky_star()], name="spiky")
+    n_s = 5
+    st = extrude(e, n_s, boundary_samples=14, interior_spacing=0.2)
+    nb, nv = st.boundary_count, st.vertices_per_slice
+    assert nb == build_slice(e).boundary_count > 14
+    assert st.rest_slices.shape == (n_s, nv, 2)
+    assert len(st.springs["time"]) == 3 * nb * (n_s - 1)
+    assert len(st.envelope_faces) == 2 * nb * (n_s - 1)
+    assert st.vertex_count == n_s * nv
+    assert end_caps(st.mesh, n_s).shape == (2 * len(st.mesh.triangles), 3)

@@ -15,7 +15,7 @@ from exporters.frames import element_frame
 from scenes import small_scene
 from solver.model import build_model, layout_scene
 from solver.placement import BOX, PlacementError
-from solver.solver import Solver, SolverError, pack
+from solver.solver import FINISHED, Solver, SolverError, pack
 
 wp.init()
 
@@ -90,7 +90,7 @@ def assert_packing_bounds(scene, packing):
 def test_small_scene_packs_within_bounds():
     scene = small_scene(count=6, slices=16, k_boundary=40.0)
     packing = pack(scene, check_every=10)
-    assert packing.stop_reason == "stop-distance"
+    assert packing.stop_reason in FINISHED
     assert_packing_bounds(scene, packing)
 
 
@@ -98,7 +98,7 @@ def test_small_scene_packs_within_bounds():
 def test_demo_scene_packs_within_bounds():
     scene = demo_scene()
     packing = pack(scene)
-    assert packing.stop_reason == "stop-distance"
+    assert packing.stop_reason in FINISHED
     assert_packing_bounds(scene, packing)
 
 
@@ -132,7 +132,7 @@ def test_checkpoint_from_another_scene_is_refused(tmp_path):
 
 
 def test_sigint_writes_a_checkpoint_and_resume_finishes(tmp_path):
-    scene = small_scene(count=4, slices=8, max_iterations=100000, growth_rate=1e-4)
+    scene = small_scene(count=4, slices=8, max_iterations=100000, growth_rate=1e-4, stall_window=0)
     checkpoint = str(tmp_path / "run.npz")
     timer = threading.Timer(3.0, lambda: os.kill(os.getpid(), signal.SIGINT))
     timer.start()
@@ -164,7 +164,7 @@ def test_static_packing_with_one_slice():
     scene = small_scene(count=12, slices=1, guided=False, k_boundary=40.0)
     scene = replace(scene, library=[element("disc", circle(1.0, 24)), element("star", star())])
     packing = pack(scene)
-    assert packing.stop_reason == "stop-distance"
+    assert packing.stop_reason in FINISHED
     for e in packing.elements:
         np.testing.assert_array_equal(e.slice_vertices[0], e.slice_vertices[1])
     container = Polygon(scene.container.outer)
@@ -195,7 +195,7 @@ def test_resuming_a_finished_run_returns_it_without_stepping(tmp_path):
     scene = small_scene(count=3, slices=6, max_iterations=3000)
     checkpoint = str(tmp_path / "run.npz")
     done = pack(scene, checkpoint=checkpoint)
-    assert done.stop_reason == "stop-distance"
+    assert done.stop_reason in FINISHED
     again = pack(scene, resume=checkpoint)
     assert (again.iterations, again.stop_reason) == (done.iterations, done.stop_reason)
     for a, b in zip(done.elements, again.elements):
