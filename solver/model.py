@@ -40,6 +40,10 @@ STATIC_THICKNESS = 10.0
 NOT_IN_FIELD = 1.0e9
 # Samples per side of the orientation-field grid the torsion kernel reads.
 FIELD_GRID = 64
+# Time-edge probes: at most this far apart along an element's fastest step between two slices (box
+# units, half a collision cell), and at most this many per edge.
+PROBE_SPACING = 10.0
+MAX_PROBES_PER_EDGE = 8
 # The coarse grid of container clearance the boundary force looks up first (box units).
 CLEARANCE_CELL = 10.0
 CLEARANCE_ORIGIN = -60.0
@@ -222,6 +226,16 @@ def _csr(owner: np.ndarray, count: int) -> tuple[np.ndarray, np.ndarray]:
     return offsets, order.astype(np.int32)
 
 
+def probes_per_edge(positions: np.ndarray, requested: int) -> int:
+    """Probes on each time edge of an element placed at `positions` (n_s, nv, 2): at least the requested
+    count (0 keeps it at 0), and one per PROBE_SPACING of the longest step its slices take from one slice
+    to the next, so that a guide sweeping along its targets cannot slip a neighbour between two probes."""
+    if requested == 0 or len(positions) < 2:
+        return requested
+    steps = np.linalg.norm(np.diff(positions.mean(axis=1), axis=0), axis=1)
+    return int(min(max(requested, np.ceil(steps.max() / PROBE_SPACING) - 1), MAX_PROBES_PER_EDGE))
+
+
 def time_edge_probes(base: int, n_s: int, nv: int, nb: int, per_edge: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """`per_edge` evenly spaced probes on each time edge of one element (boundary vertex i of slice j
     to vertex i of slice j + 1): their two end vertices (global indices) and the weight of the second."""
@@ -283,7 +297,7 @@ def build_model(scene: Scene, device: str = "cpu", seed: int | None = None,
         tris.append((st.mesh.triangles[None, :, :] + (np.arange(n_s) * nv)[:, None, None]).reshape(-1, 3) + base)
         env.append(st.envelope_faces + base)
         env_elem.append(np.full(len(st.envelope_faces), e))
-        a, b, w = time_edge_probes(base, n_s, nv, nb, o.time_probes)
+        a, b, w = time_edge_probes(base, n_s, nv, nb, probes_per_edge(p.positions, o.time_probes))
         probe_a.append(a)
         probe_b.append(b)
         probe_w.append(w)

@@ -488,3 +488,20 @@ def test_a_probe_sees_a_tube_leave_the_container_between_two_slices():
     pull = force.numpy()[0] - np.array([1, 2, 0])
     assert np.linalg.norm(pull) == pytest.approx(100.0, rel=1e-6) and pull[2] == 0.0
     np.testing.assert_array_equal(force.numpy()[1], [0, 0, 0])
+
+
+def test_fast_elements_get_more_probes_per_time_edge():
+    from solver.model import MAX_PROBES_PER_EDGE, PROBE_SPACING, probes_per_edge, time_edge_probes
+
+    still = np.zeros((4, 3, 2))
+    # A guide stepping 67 units from slice to slice (the reduced snake chasing the bird) needs probes
+    # at most 10 apart: 6 between the ends of each time edge.
+    moving = still.copy()
+    moving[:, :, 0] += (np.arange(4) * 67.0)[:, None]
+    assert probes_per_edge(still, 1) == 1 and probes_per_edge(still, 0) == 0
+    assert probes_per_edge(moving, 1) == int(np.ceil(67.0 / PROBE_SPACING)) - 1 == 6
+    assert probes_per_edge(moving * 10, 1) == MAX_PROBES_PER_EDGE
+    a, b, w = time_edge_probes(100, 3, 5, 2, 3)  # 2 boundary vertices of 5, 3 slices, 3 probes per edge
+    assert list(a) == [100] * 3 + [101] * 3 + [105] * 3 + [106] * 3
+    np.testing.assert_array_equal(b, a + 5)
+    np.testing.assert_allclose(w, [0.25, 0.5, 0.75] * 4)
