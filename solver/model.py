@@ -228,8 +228,9 @@ def _csr(owner: np.ndarray, count: int) -> tuple[np.ndarray, np.ndarray]:
 
 def probes_per_edge(positions: np.ndarray, requested: int) -> int:
     """Probes on each time edge of an element placed at `positions` (n_s, nv, 2): at least the requested
-    count (0 keeps it at 0), and one per PROBE_SPACING of the longest step its slices take from one slice
-    to the next, so that a guide sweeping along its targets cannot slip a neighbour between two probes."""
+    count (0 keeps it at 0), and one per PROBE_SPACING of the longest step its slice centroid takes from
+    one slice to the next, so that a guide sweeping along its targets cannot slip a neighbour between
+    two probes. (A guide turning in place, the blender's beam, keeps the requested count.)"""
     if requested == 0 or len(positions) < 2:
         return requested
     steps = np.linalg.norm(np.diff(positions.mean(axis=1), axis=0), axis=1)

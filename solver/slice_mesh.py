@@ -363,6 +363,18 @@ def _requested_outline(silhouette, offset: float) -> np.ndarray:
     return _canonical_ring(_single_outline(geom, max(offset, 1e-3)))
 
 
+def _sample_polygons(ring: np.ndarray, count: int, phase_count: int):
+    """(phase index, samples, polygon) for each of `phase_count` phases of `count` samples on the
+    ring whose polygon is simple and counter-clockwise."""
+    for k in range(phase_count):
+        samples = _sample_ring(ring, count, k / phase_count)
+        if _signed_area(samples) <= 0.0:
+            continue
+        poly = Polygon(samples)
+        if poly.is_valid:
+            yield k, samples, poly
+
+
 def sampling_outside_share(silhouette, offset: float, count: int, phase_count: int = 32,
                            ring: np.ndarray | None = None) -> float:
     """Share of the silhouette's area outside the polygon of `count` samples evenly spaced on the
@@ -371,13 +383,7 @@ def sampling_outside_share(silhouette, offset: float, count: int, phase_count: i
     if ring is None:
         ring = _requested_outline(silhouette, offset)
     best = 1.0
-    for k in range(phase_count):
-        samples = _sample_ring(ring, count, k / phase_count)
-        if _signed_area(samples) <= 0.0:
-            continue
-        poly = Polygon(samples)
-        if not poly.is_valid:
-            continue
+    for _, _, poly in _sample_polygons(ring, count, phase_count):
         best = min(best, outside_share(silhouette, poly))
         if best == 0.0:
             break
@@ -558,13 +564,7 @@ def _choose_boundary(
         outline_poly = _single_outline(silhouette.buffer(d, quad_segs=32) if d > 0 else silhouette, max(d, 1e-3))
         ring = _canonical_ring(outline_poly)
         cands = []
-        for k in range(phase_count):
-            samples = _sample_ring(ring, count, k / phase_count)
-            if _signed_area(samples) <= 0.0:
-                continue
-            poly = Polygon(samples)
-            if not poly.is_valid:
-                continue
+        for k, samples, poly in _sample_polygons(ring, count, phase_count):
             if poly.covers(cover):
                 clearance = float(poly.exterior.distance(cover))
             else:
