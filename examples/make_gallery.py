@@ -58,9 +58,16 @@ def markdown_row(r: dict) -> str:
     minutes = f"{r['seconds'] / 60:.1f} min" if r["seconds"] >= 120 else f"{r['seconds']:.0f} s"
     return (f"| {r['name']} | ![{r['name']}]({r['picture']}) | {r['elements']} | {r['vertices']:,} "
             f"| {r['springs']:,} | {r['iterations']:,} ({r['stop_reason']}) | {minutes} "
-            f"| {r['coverage']:.3f} | {r['overlap_max']:.4f} "
-            f"| {r['crossing_frames']} of {r['frames']} ({r['crossing_max']:.2f}) "
-            f"| {r['size_median']:.2f} / {r['size_max']:.2f} | {r['acceleration']:.2f} | {r['loop_error']:.4f} |")
+            f"| {r['coverage']:.3f} | {r['overlap_max']:.4f} | {frame_columns(r)} "
+            f"| {r['acceleration']:.2f} | {r['loop_error']:.4f} |")
+
+
+def frame_columns(r: dict) -> str:
+    """The crossing and size-steadiness cells; rows kept from a solver before those figures say so."""
+    if "crossing_frames" not in r:
+        return "not re-measured | not re-measured"
+    return (f"{r['crossing_frames']} of {r['frames']} ({r['crossing_max']:.2f}) "
+            f"| {r['size_median']:.2f} / {r['size_max']:.2f}")
 
 
 def scenes_for(full: bool) -> dict:

@@ -14,8 +14,9 @@ from exporters.usd_stage import write_packed_stage
 from solver.solver import pack
 
 # Fewer slices and elements than the examples, but the default boundary sampling: coarser slices
-# leave too little channel between the artwork and the slice outline to keep the bounds.
-REDUCED = {name: replace(scene, options=replace(scene.options, slices=16, boundary_samples=14, max_iterations=2500))
+# leave too little channel between the artwork and the slice outline to keep the bounds. 1,500
+# iterations keep the suite short; the bounds are those of every frame, not of a finished pack.
+REDUCED = {name: replace(scene, options=replace(scene.options, slices=16, boundary_samples=14, max_iterations=1500))
            for name, scene in example_scenes(reduced=True).items()}
 
 
@@ -53,7 +54,7 @@ def test_every_frame_is_clear(name):
 @pytest.mark.parametrize("name", [
     pytest.param(n, marks=pytest.mark.xfail(strict=True, reason=(
         "the guided snake, dragged 67 box units a slice by its anchor at 16 slices, turns 47 degrees between "
-        "slices and is squeezed: its area ranges 1.58 times over the loop"))) if n == "snake_bird" else n
+        "slices and is squeezed: its area ranges about twice over the loop (1.58 at 2,500 iterations, 2.18 at 1,500)"))) if n == "snake_bird" else n
     for n in BOUNDED])
 def test_every_element_keeps_its_size(name):
     size = frame_report(name)["size_steadiness"]
