@@ -11,7 +11,8 @@ far-field point) and counts instead of pushing. It applies the per-segment test 
 describes, to every segment; the kernel's source (as of this writing) overwrites its inner-block flag
 with the first segment's result, so later segments of that cell go far-field and it does slightly
 fewer exact tests than counted here (see benchmarks/experiments/collision_whatif.py). If the solver's
-traversal changes, update `count_kernel` with it.
+traversal changes, update `count_kernel` with it. It counts the slice-boundary vertices only, not the
+time-edge probes the kernel also serves (`apak:option:timeProbes`; they search the inner 3x3x3 block only).
 """
 
 from __future__ import annotations
