@@ -422,8 +422,9 @@ def test_a_probe_between_slices_finds_what_both_end_vertices_miss():
 
 
 def test_gather_hands_each_end_vertex_its_share_of_a_probe():
-    # Probe 0 at w = 0.25 on the edge 0 -> 1; probe 1 at w = 0.5 on the edge 1 -> 2.
-    probe_a, probe_b, probe_w = ints([0, 1]), ints([1, 2]), floats([0.25, 0.5])
+    # Probe 0 at w = 0.25 on the edge 0 -> 1; probe 1 at w = 0.5 on the edge 1 -> 2 (the gather needs
+    # only each probe's first vertex: the other end takes the weight w).
+    probe_a, probe_w = ints([0, 1]), floats([0.25, 0.5])
     offsets, rows = np.array([0, 1, 3, 4]), np.array([0, 0, 1, 1])
     forces = vec3s([[1, 0, 0], [0, 0, 0], [0, 0, 0]])
     overlap, outside = ints([0, 0, 0]), ints([0, 0, 0])
