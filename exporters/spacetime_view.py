@@ -233,7 +233,9 @@ def render_spacetime_picture(
         edge = face.copy()
         edge[face[:, 3] < 1.0, 3] = 0.0
         collection = Poly3DCollection(polys, facecolors=face, edgecolors=edge, linewidths=0.3)
-        ax.add_collection3d(collection)
+        # The limits are the container's and are set below: autoscaling to the tubes only costs time,
+        # and matplotlib's 3D autoscale can overflow to NaN limits on some collections.
+        ax.add_collection3d(collection, autolim=False)
     for loop in [container.outer, *container.holes]:
         closed = np.vstack([loop, loop[:1]])
         for z in (0.0, scale):
