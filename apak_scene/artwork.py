@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .load import signed_area
+from .polygon import signed_area
 from .scene import Container, Element, PathKey, TransformKeys, VectorPath
 
 # Key times for cyclic outline animation; the last equals the first.

@@ -39,8 +39,8 @@ from .load import (
     load,
     load_stage,
     option_attributes,
-    signed_area,
 )
+from .polygon import signed_area
 from .scene import Container, Element, Guide, Options, PathKey, Scene, TransformKeys, VectorPath
 
 DEFAULT_TIME_CODES = 100.0

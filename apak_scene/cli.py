@@ -110,7 +110,7 @@ def run_pack(scene, out: str, args, progress_stream=None):
     """Pack a scene and write the packed stage; returns the Packing, or None when interrupted."""
     from apak_scene.errors import SceneError
     from apak_scene.progress import ProgressLine
-    from exporters.frames import frames_from_packing
+    from solver.frames import frames_from_packing
     from exporters.usd_stage import write_packed_stage
     from solver.solver import pack
 

@@ -84,6 +84,7 @@ import numpy as np
 from pxr import Sdf, Tf, Usd, UsdGeom
 
 from .errors import SceneError
+from .polygon import signed_area
 from .scene import Container, Element, Guide, Options, PathKey, Scene, TransformKeys, VectorPath
 
 SCENE_API = "ApakSceneAPI"
@@ -353,9 +354,6 @@ def _finite(a) -> bool:
     return bool(np.all(np.isfinite(np.asarray(a, dtype=np.float64))))
 
 
-def signed_area(loop: np.ndarray) -> float:
-    x, y = loop[:, 0], loop[:, 1]
-    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
 
 
 class _Loader:

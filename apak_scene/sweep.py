@@ -412,7 +412,7 @@ def measure(packed_path: str) -> dict:
 def run_variant(scene_path, overrides: dict, out_dir) -> dict:
     """Load the scene, override its options, pack, and write packed.usda, check.json,
     thumbnail.png and lastly done.json into `out_dir`; return the row done.json holds."""
-    from exporters.frames import container_shape, frames_from_packing
+    from solver.frames import container_shape, frames_from_packing
     from exporters.render import write_strip
     from exporters.usd_stage import write_packed_stage
     from solver.solver import pack

@@ -16,7 +16,7 @@ from dataclasses import replace
 
 import apak_scene  # noqa: F401  (registers the schema before any stage opens)
 from apak_scene.load import load
-from exporters.frames import frames_from_packing
+from solver.frames import frames_from_packing
 from exporters.metrics import check_packed_stage
 from exporters.usd_stage import write_packed_stage
 from solver.baselines import METHODS

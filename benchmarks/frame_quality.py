@@ -55,7 +55,7 @@ def largest_turn(packing) -> float:
 
 def measure(scene, overrides: dict) -> dict:
     """Pack with the overrides, write the stage, and read back `apak check`'s figures."""
-    from exporters.frames import frames_from_packing
+    from solver.frames import frames_from_packing
     from exporters.metrics import check_packed_stage
     from exporters.usd_stage import write_packed_stage
     from solver.solver import pack

@@ -80,7 +80,7 @@ def contact_timings(packing, device: str, frames: int = 4) -> dict:
     overlap detection (solver.frame_contacts, the kernel's inside test) against MuJoCo's collision
     detection (mj_collision on the prism model of solver.mujoco_reference); medians in ms."""
     from benchmarks.quality import quality_times
-    from exporters.frames import Frame, container_shape, element_frame
+    from solver.frames import Frame, container_shape, element_frame
     from solver.frame_contacts import compare_overlaps
 
     container = container_shape(packing)

@@ -28,7 +28,7 @@ sys.path.insert(0, os.path.dirname(HERE))
 import apak_scene  # noqa: E402,F401  (registers the schema)
 from apak_scene.atomic import write_text_atomic  # noqa: E402
 from apak_scene.examples import example_scenes  # noqa: E402
-from exporters.frames import frames_from_packing  # noqa: E402
+from solver.frames import frames_from_packing  # noqa: E402
 from exporters.metrics import check_packed_stage  # noqa: E402
 from exporters.render import render_packed_stage  # noqa: E402
 from exporters.usd_stage import write_packed_stage  # noqa: E402

@@ -21,7 +21,7 @@ import OpenImageIO as oiio
 
 from apak_scene.atomic import atomic_path
 from apak_scene.errors import SceneError
-from exporters.frames import ContainerShape, Frame
+from solver.frames import ContainerShape, Frame
 from exporters.raster import DEFAULT_CONTAINER_COLOR, premultiply, rasterize_frame, to_uint8
 
 SRGB_COLORSPACE = "srgb_rec709_scene"  # OIIO 3 name (the colour interop ID) for "sRGB"

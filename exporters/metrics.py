@@ -87,14 +87,15 @@ from __future__ import annotations
 import json
 import math
 import os
-from collections.abc import Callable, Iterable, Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
 import shapely
 from shapely.geometry import Polygon
 
 from apak_scene.errors import SceneError
-from exporters.frames import ContainerShape, ElementFrame, Frame
+from apak_scene.polygon import areal, even_odd_shape
+from solver.frames import ContainerShape, ElementFrame, Frame
 from solver.packing import PackedElement
 
 DEFAULT_EVENNESS_SPACING = 1.0 / 80.0  # grid spacing of the negative-space sample, relative to L
@@ -108,34 +109,17 @@ CROSSING_THRESHOLD = 0.1  # a frame whose worst pair shares more than this of th
 # shapes and small helpers
 
 
-def even_odd_shape(loops: Iterable[np.ndarray]) -> shapely.Geometry:
-    """The even-odd fill of closed loops: a loop inside another is a hole, one inside that an island."""
-    shape = Polygon()
-    for loop in loops:
-        pts = np.asarray(loop, dtype=np.float64).reshape(-1, 2)
-        if len(pts) < 3:
-            continue
-        shape = shapely.symmetric_difference(shape, _polygonal(shapely.make_valid(Polygon(pts))))
-    return _polygonal(shape)
 
 
 def container_polygon(container: ContainerShape) -> shapely.Geometry:
-    outer = _polygonal(shapely.make_valid(Polygon(np.asarray(container.outer, dtype=np.float64).reshape(-1, 2))))
+    outer = areal(shapely.make_valid(Polygon(np.asarray(container.outer, dtype=np.float64).reshape(-1, 2))))
     for hole in container.holes:
         pts = np.asarray(hole, dtype=np.float64).reshape(-1, 2)
         if len(pts) >= 3:
-            outer = shapely.difference(outer, _polygonal(shapely.make_valid(Polygon(pts))))
-    return _polygonal(outer)
+            outer = shapely.difference(outer, areal(shapely.make_valid(Polygon(pts))))
+    return areal(outer)
 
 
-def _polygonal(geom: shapely.Geometry) -> shapely.Geometry:
-    """Only the areal part of a geometry (make_valid and overlays may add lines and points)."""
-    if geom.is_empty or geom.geom_type in ("Polygon", "MultiPolygon"):
-        return geom
-    if geom.geom_type == "GeometryCollection":
-        parts = [g for g in shapely.get_parts(geom) if g.geom_type in ("Polygon", "MultiPolygon")]
-        return shapely.union_all(parts) if parts else Polygon()
-    return Polygon()
 
 
 def _f(value) -> float | None:
@@ -199,7 +183,7 @@ class _FrameGeometry:
 
     def __init__(self, frame: Frame, min_area: float = 0.0):
         self.shapes = [even_odd_shape(e.silhouette) for e in frame.elements]
-        self.union = _polygonal(shapely.union_all(self.shapes)) if self.shapes else Polygon()
+        self.union = areal(shapely.union_all(self.shapes)) if self.shapes else Polygon()
         self.tree = shapely.STRtree(self.shapes)
         left, right = self.tree.query(self.shapes, predicate="intersects") if self.shapes else ([], [])
         self.pairs: list[tuple[int, int, float]] = []

@@ -28,7 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from exporters.frames import ContainerShape, Frame
+from solver.frames import ContainerShape, Frame
 
 DEFAULT_CONTAINER_COLOR = (0.80, 0.80, 0.80)  # linear light grey
 DEFAULT_OUTLINE_COLOR = (0.0, 0.0, 0.0)

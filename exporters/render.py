@@ -4,7 +4,7 @@ Each frame is rasterised once and shared by the PNG sequence, the GIF and the MP
 
 With `meshes`, every raster output (PNG, EXR, GIF, MP4, strip) also shows what the solver
 simulated: each element's slice triangulation, interpolated at the frame's time exactly as
-`exporters.frames.slice_vertices_at` does, drawn over the artwork; the spacetime envelopes of
+`solver.frames.slice_vertices_at` does, drawn over the artwork; the spacetime envelopes of
 the stage (`read_spacetime`) hold the slices.
 """
 
@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from exporters.frames import slice_vertices_at
+from solver.frames import slice_vertices_at
 from exporters.images import LINEAR_COLORSPACE, SRGB_COLORSPACE, ensure_folder, ensure_parent, frame_name, write_image
 from exporters.raster import SliceMesh, premultiply, rasterize_frame, to_uint8
 from exporters.svg_export import write_svg_sequence

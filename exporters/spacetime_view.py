@@ -19,7 +19,7 @@ from typing import Sequence
 import numpy as np
 import trimesh
 
-from exporters.frames import ContainerShape
+from solver.frames import ContainerShape
 from apak_scene.atomic import write_bytes_atomic
 from exporters.images import SRGB_COLORSPACE, ensure_parent, write_image
 from solver.packing import PackedElement

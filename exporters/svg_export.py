@@ -15,7 +15,7 @@ from xml.sax.saxutils import escape
 
 import numpy as np
 
-from exporters.frames import ContainerShape, Frame
+from solver.frames import ContainerShape, Frame
 from apak_scene.atomic import write_bytes_atomic
 from exporters.images import ensure_folder, frame_name
 from exporters.raster import DEFAULT_CONTAINER_COLOR, linear_to_srgb

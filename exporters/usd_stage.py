@@ -49,7 +49,7 @@ from apak_scene.atomic import atomic_path  # isort: skip
 from apak_scene.errors import SceneError  # isort: skip
 from pxr import Sdf, Tf, Usd, UsdGeom, Vt  # isort: skip
 
-from exporters.frames import ContainerShape, ElementFrame, Frame, PathFrame, frame_times, frames_from_packing
+from solver.frames import ContainerShape, ElementFrame, Frame, PathFrame, frame_times, frames_from_packing
 from solver.packing import BoundFill, BoundPoints, PackedElement, Packing
 
 ROOT = "/Packing"
@@ -226,11 +226,11 @@ def _build_stage(packing: Packing, frames: list[Frame], fps: float, mpu: float, 
 
 
 def _scripted_area_provenance(packing: Packing, frames: list[Frame]) -> dict | None:
-    """{element name: JSON text of its scripted area at each frame} (`exporters.frames.scripted_areas`),
+    """{element name: JSON text of its scripted area at each frame} (`solver.frames.scripted_areas`),
     what the size-steadiness metric judges the packed areas against; only elements that kept
     their rest slices; None when none did. Keyed as the metrics name elements (a repeated name
     gets "#2", ...), so two elements of one name keep one entry each."""
-    from exporters.frames import scripted_areas
+    from solver.frames import scripted_areas
     from exporters.metrics import _unique_names  # lazily: shapely is only needed here
 
     times = [float(f.time) for f in frames]

@@ -24,20 +24,18 @@ polygon intersection (shapely, even-odd fill of the silhouette loops) on one fra
 from __future__ import annotations
 
 import time
-from typing import TYPE_CHECKING
 
 import numpy as np
 import shapely
 import triangle as tr
 import warp as wp
-from shapely.geometry import Polygon
 
+from apak_scene.polygon import even_odd_shape
 from solver.forces import NO_NEIGHBOUR, closest_point_on_triangle
 from solver.mujoco_reference import DEFAULT_TOLERANCE, length_scale, mujoco_overlaps
 from solver.placement import BOX
+from solver.frames import ContainerShape, Frame
 
-if TYPE_CHECKING:  # the types only: the solver never imports the exporters at run time
-    from exporters.frames import ContainerShape, Frame
 
 wp.config.log_level = wp.LOG_WARNING
 _WARMED: set[str] = set()  # devices whose kernel is compiled and loaded
@@ -131,7 +129,7 @@ def slab_triangles(loop: np.ndarray, half_height: float) -> np.ndarray:
     return np.concatenate([walls, cap_top, cap_bottom])
 
 
-def _frame_box(frame: "Frame", container: "ContainerShape | None"):
+def _frame_box(frame: Frame, container: ContainerShape | None):
     """Origin and factor that take scene units into the solver's box (larger side BOX)."""
     scale = length_scale(frame, container)
     if container is not None and len(container.outer):
@@ -145,9 +143,9 @@ def _frame_box(frame: "Frame", container: "ContainerShape | None"):
 
 
 def solver_overlaps(
-    frame: "Frame",
+    frame: Frame,
     *,
-    container: "ContainerShape | None" = None,
+    container: ContainerShape | None = None,
     device: str | None = None,
     tolerance: float = DEFAULT_TOLERANCE,
 ) -> dict:
@@ -234,25 +232,16 @@ def solver_overlaps(
     }
 
 
-def _even_odd(loops) -> shapely.Geometry:
-    shape = Polygon()
-    for loop in loops:
-        pts = np.asarray(loop, dtype=np.float64).reshape(-1, 2)
-        if len(pts) < 3:
-            continue
-        piece = shapely.make_valid(Polygon(pts))
-        shape = shapely.symmetric_difference(shape, piece)
-    return shape
 
 
-def polygon_overlaps(frame: "Frame", *, container: "ContainerShape | None" = None,
+def polygon_overlaps(frame: Frame, *, container: ContainerShape | None = None,
                      tolerance: float = DEFAULT_TOLERANCE) -> dict:
     """Ground truth: pairs whose even-odd silhouette shapes intersect in more than (tolerance * L)^2.
 
     Returns {pairs: [{a, b, ia, ib, area}] (scene units^2, largest first), tolerance_area}.
     """
     scale = length_scale(frame, container)
-    shapes = [_even_odd(e.silhouette) for e in frame.elements]
+    shapes = [even_odd_shape(e.silhouette) for e in frame.elements]
     tree = shapely.STRtree(shapes)
     left, right = tree.query(shapes, predicate="intersects")
     min_area = (float(tolerance) * scale) ** 2
@@ -278,9 +267,9 @@ def agreement(found: set, truth: set) -> float:
 
 
 def compare_overlaps(
-    frame: "Frame",
+    frame: Frame,
     *,
-    container: "ContainerShape | None" = None,
+    container: ContainerShape | None = None,
     device: str | None = None,
     tolerance: float = DEFAULT_TOLERANCE,
     truth: bool = True,

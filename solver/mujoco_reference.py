@@ -26,9 +26,8 @@ for two overlapping convex pieces that is exact, for a pair of non-convex elemen
 deepest overlap of one triangle against one triangle, a lower bound on the true minimum
 translation distance of the two shapes.
 
-The functions read a frame by duck typing (`frame.elements[k].name`, `.fill_points`,
-`.fill_faces`, `.fill_colors`), the `exporters.frames.Frame` layout; the solver does not
-import the exporters.
+The functions read `solver.frames.Frame`s: each element's `.name`, `.fill_points`, `.fill_faces`
+and `.fill_colors`.
 """
 
 from __future__ import annotations
@@ -37,21 +36,19 @@ import os
 import re
 import time
 from collections.abc import Sequence
-from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
 
 from apak_scene.atomic import write_text_atomic
+from solver.frames import ContainerShape, Frame
 
-if TYPE_CHECKING:  # the types only: the solver never imports the exporters at run time
-    from exporters.frames import ContainerShape, Frame
 
 DEFAULT_TOLERANCE = 1.0e-5  # depths at or below this fraction of the length scale count as touching
 DEFAULT_MIN_ALTITUDE = 1.0e-5  # triangles thinner than this fraction of the length scale are left out
 
 
-def length_scale(frame: "Frame", container: "ContainerShape | None" = None) -> float:
+def length_scale(frame: Frame, container: ContainerShape | None = None) -> float:
     """The container's larger bounding-box side, or, without a container, that of all fill points."""
     if container is not None and len(container.outer):
         pts = np.asarray(container.outer, dtype=np.float64).reshape(-1, 2)
@@ -65,7 +62,7 @@ def length_scale(frame: "Frame", container: "ContainerShape | None" = None) -> f
     return side if side > 0.0 and np.isfinite(side) else 1.0
 
 
-def _element_triangles(frame: "Frame", triangles) -> list[tuple[np.ndarray, np.ndarray]]:
+def _element_triangles(frame: Frame, triangles) -> list[tuple[np.ndarray, np.ndarray]]:
     if triangles is not None:
         out = [(np.asarray(p, dtype=np.float64).reshape(-1, 2), np.asarray(f, dtype=np.int64).reshape(-1, 3))
                for p, f in triangles]
@@ -112,10 +109,10 @@ class ReferenceModel:
 
 
 def build_spec(
-    frame: "Frame",
+    frame: Frame,
     triangles: Sequence[tuple[np.ndarray, np.ndarray]] | None = None,
     *,
-    container: "ContainerShape | None" = None,
+    container: ContainerShape | None = None,
     height: float | None = None,
     min_altitude: float = DEFAULT_MIN_ALTITUDE,
     visual_container: bool = False,
@@ -183,10 +180,10 @@ def build_spec(
 
 
 def mujoco_overlaps(
-    frame: "Frame",
+    frame: Frame,
     triangles: Sequence[tuple[np.ndarray, np.ndarray]] | None = None,
     *,
-    container: "ContainerShape | None" = None,
+    container: ContainerShape | None = None,
     height: float | None = None,
     tolerance: float = DEFAULT_TOLERANCE,
     min_altitude: float = DEFAULT_MIN_ALTITUDE,
@@ -262,11 +259,11 @@ def mujoco_overlaps(
 
 
 def export_mjcf(
-    frame: "Frame",
+    frame: Frame,
     path,
     triangles: Sequence[tuple[np.ndarray, np.ndarray]] | None = None,
     *,
-    container: "ContainerShape | None" = None,
+    container: ContainerShape | None = None,
     height: float | None = None,
     min_altitude: float = DEFAULT_MIN_ALTITUDE,
 ) -> str:

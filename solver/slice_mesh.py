@@ -74,6 +74,7 @@ from shapely.geometry import MultiPoint, Polygon
 from shapely.geometry.polygon import orient
 from shapely.ops import polylabel
 
+from apak_scene.polygon import areal, even_odd_shape, polygon_parts, signed_area
 from solver.packing import BoundFill, BoundPath, BoundPoints
 
 if TYPE_CHECKING:  # only for annotations: importing apak_scene pulls in USD
@@ -148,51 +149,6 @@ class SliceMesh:
 # geometry helpers
 
 
-def _loop_polygon(loop: np.ndarray):
-    """The region enclosed by one closed loop (self-intersections resolved by make_valid)."""
-    loop = np.asarray(loop, dtype=np.float64)
-    if len(loop) < 3:
-        return None
-    poly = Polygon(loop)
-    if not poly.is_valid:
-        poly = shapely.make_valid(poly)
-        poly = shapely.union_all([g for g in _polygons_of(poly)])
-    if poly.is_empty or poly.area <= 0.0:
-        return None
-    return poly
-
-
-def _polygons_of(geom) -> list[Polygon]:
-    """The polygonal parts of a geometry (drops points and lines)."""
-    if geom is None or geom.is_empty:
-        return []
-    if geom.geom_type == "Polygon":
-        return [geom]
-    if hasattr(geom, "geoms"):
-        out: list[Polygon] = []
-        for g in geom.geoms:
-            out.extend(_polygons_of(g))
-        return out
-    return []
-
-
-def _as_area(geom):
-    parts = [p for p in _polygons_of(geom) if p.area > 0.0]
-    if not parts:
-        return Polygon()
-    return shapely.union_all(parts) if len(parts) > 1 else parts[0]
-
-
-def _even_odd_region(loops: list[np.ndarray]):
-    region = Polygon()
-    for loop in loops:
-        poly = _loop_polygon(loop)
-        if poly is None:
-            continue
-        region = _as_area(region.symmetric_difference(poly))
-    return region
-
-
 def _ring_coords(ring) -> np.ndarray:
     """Coordinates of a shapely ring without the closing duplicate."""
     c = np.asarray(ring.coords, dtype=np.float64)
@@ -201,19 +157,14 @@ def _ring_coords(ring) -> np.ndarray:
     return c
 
 
-def _signed_area(poly: np.ndarray) -> float:
-    x, y = poly[:, 0], poly[:, 1]
-    return 0.5 * float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y))
-
-
 def _single_outline(geom, start: float) -> Polygon:
     """One polygon (outer ring filled) from a possibly multi-part area: morphological closing."""
-    parts = _polygons_of(geom)
+    parts = polygon_parts(geom)
     if len(parts) == 1:
         return Polygon(parts[0].exterior)
     r = max(start, 1e-3)
     while r <= 1.0:
-        closed = _polygons_of(geom.buffer(r, quad_segs=16).buffer(-r, quad_segs=16))
+        closed = polygon_parts(geom.buffer(r, quad_segs=16).buffer(-r, quad_segs=16))
         if len(closed) == 1:
             return Polygon(closed[0].exterior)
         r *= 1.5
@@ -334,11 +285,11 @@ def negative_space_edges_of(vertices: np.ndarray, boundary_count: int, exclude: 
 
 def art_region(path_loops: list[list[np.ndarray]]):
     """The artwork's filled area: the union over paths of each path's even-odd fill."""
-    regions = [_even_odd_region([np.asarray(l, dtype=np.float64) for l in loops]) for loops in path_loops]
+    regions = [even_odd_shape([np.asarray(l, dtype=np.float64) for l in loops]) for loops in path_loops]
     nonempty = [r for r in regions if not r.is_empty]
     if not nonempty:
         return Polygon()
-    return _as_area(shapely.union_all(nonempty))
+    return areal(shapely.union_all(nonempty))
 
 
 def outside_share(art, polygon) -> float:
@@ -348,7 +299,7 @@ def outside_share(art, polygon) -> float:
     if art.is_empty or art.area <= 0.0:
         return 0.0
     if not polygon.is_valid:
-        polygon = _as_area(shapely.make_valid(polygon))
+        polygon = areal(shapely.make_valid(polygon))
     return float(min(max(art.difference(polygon).area / art.area, 0.0), 1.0))
 
 
@@ -368,7 +319,7 @@ def _sample_polygons(ring: np.ndarray, count: int, phase_count: int):
     ring whose polygon is simple and counter-clockwise."""
     for k in range(phase_count):
         samples = _sample_ring(ring, count, k / phase_count)
-        if _signed_area(samples) <= 0.0:
+        if signed_area(samples) <= 0.0:
             continue
         poly = Polygon(samples)
         if poly.is_valid:
@@ -526,8 +477,8 @@ def _build_fill(regions: list, colors: list[np.ndarray]) -> tuple[np.ndarray, np
         if region.is_empty:
             continue
         later = [r for r in regions[i + 1 :] if not r.is_empty]
-        visible = region if not later else _as_area(region.difference(shapely.union_all(later)))
-        for part in _polygons_of(visible):
+        visible = region if not later else areal(region.difference(shapely.union_all(later)))
+        for part in polygon_parts(visible):
             if part.area <= 1e-14:
                 continue
             v, t = _triangulate_region(part)
@@ -624,11 +575,11 @@ def build_slice(
         return (p - unit_offset) * unit_scale
 
     loops_unit = [[to_unit(l) for l in loops] for loops in rest]
-    regions = [_even_odd_region(loops) for loops in loops_unit]
+    regions = [even_odd_shape(loops) for loops in loops_unit]
     nonempty = [r for r in regions if not r.is_empty]
     if not nonempty:
         raise ValueError(f"element {element.name!r} encloses no area")
-    silhouette = _as_area(shapely.union_all(nonempty))
+    silhouette = areal(shapely.union_all(nonempty))
     art_points = np.vstack([l for loops in loops_unit for l in loops if len(l)])
 
     offset = float(element.offset)
@@ -689,7 +640,7 @@ def build_slice(
                 loops=[bind_points(l, verts, tris) for l in loops],
             )
         )
-    parts = sorted(_polygons_of(silhouette), key=lambda g: -g.area)
+    parts = sorted(polygon_parts(silhouette), key=lambda g: -g.area)
     sil_loops = [_ring_coords(orient(g, 1.0).exterior) for g in parts]
     sil_loops += [_ring_coords(r) for g in parts for r in orient(g, 1.0).interiors]
     silhouette_bound = [bind_points(l, verts, tris) for l in sil_loops]

@@ -193,7 +193,7 @@ NEEDS_LEAD_FIX = {
     "pack--slices-0": "needs lead fix: cli._apply_overrides must check --slices/--frames "
                       "(apak_scene.load.check_options) before packing; now a ValueError traceback",
     "pack--frames-0": "needs lead fix: cli._apply_overrides must check --frames (apak_scene.load.check_options); "
-                      "now the whole pack runs, then a ValueError traceback from exporters.frames",
+                      "now the whole pack runs, then a ValueError traceback from solver.frames",
     "pack--seed-negative": "needs lead fix: cli must refuse --seed < 0 (UsageError); now a numpy ValueError traceback",
     "pack--max-iterations-0": "needs lead fix: cli must refuse --max-iterations < 1; now a 0-iteration 'packing' "
                               "is written with exit 0",

@@ -5,7 +5,7 @@ import pytest
 import shapely
 from shapely.geometry import Polygon
 
-from exporters.frames import element_frame
+from solver.frames import element_frame
 from scenes import small_scene
 from solver.solver import SolverError, pack
 

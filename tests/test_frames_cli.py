@@ -9,7 +9,7 @@ from pxr import Usd, UsdGeom
 
 from apak_scene.author import write_scene
 from apak_scene.cli import main
-from exporters.frames import element_frame, frame_times
+from solver.frames import element_frame, frame_times
 from exporters.plots import PLOT_NAMES
 from exporters.video import count_gif_frames, count_mp4_frames
 from scenes import small_scene

@@ -8,7 +8,7 @@ from dataclasses import replace
 import pytest
 
 from apak_scene.examples import example_scenes
-from exporters.frames import frames_from_packing
+from solver.frames import frames_from_packing
 from exporters.metrics import check_packed_stage
 from exporters.usd_stage import write_packed_stage
 from solver.solver import pack

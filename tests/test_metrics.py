@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from apak_scene.errors import SceneError  # isort: skip  (registers the schema before pxr is used)
-from exporters.frames import ContainerShape, ElementFrame, Frame
+from solver.frames import ContainerShape, ElementFrame, Frame
 from exporters.metrics import check_frames, check_packed_stage, even_odd_shape
 from exporters.plots import write_metric_plots
 

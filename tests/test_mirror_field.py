@@ -6,7 +6,7 @@ import numpy as np
 import shapely
 from shapely.geometry import Polygon
 
-from exporters.frames import element_frame
+from solver.frames import element_frame
 from scenes import circle, element, small_scene
 from solver.mirror import half_container, mirror_line
 from solver.model import layout_scene

@@ -10,7 +10,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from exporters.frames import ContainerShape, ElementFrame, Frame
+from solver.frames import ContainerShape, ElementFrame, Frame
 from solver.frame_contacts import agreement, compare_overlaps, polygon_overlaps, slab_triangles, solver_overlaps
 from solver.mujoco_reference import build_spec, export_mjcf, mujoco_overlaps
 

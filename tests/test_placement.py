@@ -5,7 +5,7 @@ import pytest
 import shapely
 
 from apak_scene.load import load
-from exporters.frames import element_frame
+from solver.frames import element_frame
 from exporters.metrics import even_odd_shape
 from solver.model import build_model
 from solver.placement import swept_regions

@@ -12,7 +12,7 @@ from shapely.geometry import Polygon
 
 from apak_scene.errors import SceneError
 from exporters import images as images_mod
-from exporters.frames import ContainerShape, ElementFrame, Frame, PathFrame
+from solver.frames import ContainerShape, ElementFrame, Frame, PathFrame
 from exporters.images import write_exr_sequence, write_png_sequence
 from exporters.raster import (
     coverage,

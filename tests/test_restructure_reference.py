@@ -26,7 +26,7 @@ def reference_scene():
 
 
 def write_reference(path: str) -> None:
-    from exporters.frames import frames_from_packing
+    from solver.frames import frames_from_packing
     from exporters.usd_stage import write_packed_stage
     from solver.solver import pack
 

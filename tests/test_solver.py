@@ -11,7 +11,7 @@ import warp as wp
 from shapely.geometry import Polygon
 
 from apak_scene.examples import demo_scene
-from exporters.frames import element_frame
+from solver.frames import element_frame
 from scenes import small_scene
 from solver.model import build_model, layout_scene
 from solver.placement import BOX, PlacementError

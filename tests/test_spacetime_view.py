@@ -9,7 +9,7 @@ import OpenImageIO as oiio
 import pytest
 import trimesh
 
-from exporters.frames import ContainerShape
+from solver.frames import ContainerShape
 from exporters.spacetime_view import element_color, envelope_meshes, render_spacetime_picture, write_envelope_mesh
 from solver.packing import BoundFill, BoundPoints, PackedElement
 

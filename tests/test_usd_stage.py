@@ -10,7 +10,7 @@ import pytest
 from apak_scene.errors import SceneError  # isort: skip  (registers the schema before pxr is used)
 from pxr import Sdf, Usd, UsdGeom  # isort: skip
 from exporters import usd_stage
-from exporters.frames import frames_from_packing
+from solver.frames import frames_from_packing
 from exporters.usd_stage import read_packed_stage, unique_identifiers, validate_stage, write_packed_stage
 from solver.packing import BoundFill, BoundPath, BoundPoints, PackedElement, Packing
 

@@ -11,7 +11,7 @@ import pytest
 from PIL import Image
 from shapely.geometry import Polygon
 
-from exporters.frames import ContainerShape, ElementFrame, Frame, PathFrame
+from solver.frames import ContainerShape, ElementFrame, Frame, PathFrame
 from exporters.images import write_png_sequence
 from exporters.raster import rasterize_frame, to_uint8
 from exporters.svg_export import frame_to_svg, hex_color, write_svg_sequence

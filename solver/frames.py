@@ -10,6 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from apak_scene.polygon import even_odd_shape
 from solver.packing import PackedElement, Packing
 
 
@@ -80,7 +81,6 @@ def scripted_areas(element: PackedElement, times) -> list[float] | None:
     None when the element did not keep its rest slices."""
     if element.rest_slice_vertices is None:
         return None
-    from exporters.metrics import even_odd_shape  # here: the metrics module imports this one
 
     rest = np.asarray(element.rest_slice_vertices, dtype=np.float64)
     areas = []
