@@ -18,6 +18,7 @@ demo: install
 	$(VENV)/bin/apak demo --out demo_out
 
 test: install
+	$(VENV)/bin/lint-imports --no-cache
 	$(VENV)/bin/python -m pytest -q
 
 clean:

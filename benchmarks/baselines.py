@@ -14,13 +14,9 @@ import os
 import tempfile
 from dataclasses import replace
 
-import apak_scene  # noqa: F401  (registers the schema before any stage opens)
+from apak.pipeline import run
 from apak_scene.load import load
-from solver.frames import frames_from_packing
-from exporters.metrics import check_packed_stage
-from exporters.usd_stage import write_packed_stage
 from solver.baselines import METHODS
-from solver.solver import pack
 
 
 def compare(scene_path: str, slices: int, frames: int, growth_rate: float) -> list[dict]:
@@ -29,10 +25,8 @@ def compare(scene_path: str, slices: int, frames: int, growth_rate: float) -> li
     rows = []
     with tempfile.TemporaryDirectory() as folder:
         for method in METHODS:
-            packing = pack(scene, method=method)
-            stage = os.path.join(folder, f"{method}.usda")
-            write_packed_stage(packing, stage, frames=frames_from_packing(packing))
-            report = check_packed_stage(stage)
+            result = run(scene, os.path.join(folder, f"{method}.usda"), measured=True, method=method)
+            packing, report = result.packing, result.report
             coherence = report["temporal_coherence"]
             rows.append({
                 "method": method,

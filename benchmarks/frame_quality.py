@@ -55,18 +55,14 @@ def largest_turn(packing) -> float:
 
 def measure(scene, overrides: dict) -> dict:
     """Pack with the overrides, write the stage, and read back `apak check`'s figures."""
-    from solver.frames import frames_from_packing
-    from exporters.metrics import check_packed_stage
-    from exporters.usd_stage import write_packed_stage
-    from solver.solver import pack
+    from apak.pipeline import run
 
     started = time.perf_counter()
-    packing = pack(replace(scene, options=replace(scene.options, **overrides)))
-    seconds = time.perf_counter() - started
     with tempfile.TemporaryDirectory() as folder:
-        stage = os.path.join(folder, "packed.usda")
-        write_packed_stage(packing, stage, frames=frames_from_packing(packing))
-        report = check_packed_stage(stage)
+        result = run(replace(scene, options=replace(scene.options, **overrides)),
+                     os.path.join(folder, "packed.usda"), measured=True)
+    seconds = time.perf_counter() - started
+    packing, report = result.packing, result.report
     return {
         "coverage": report["coverage"]["mean"], "crossing_max": report["crossing"]["max"],
         "crossing_frames": report["crossing"]["frames_over"], "frames": report["frames"],

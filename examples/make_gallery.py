@@ -19,20 +19,14 @@ import json
 import os
 import sys
 import tempfile
-import time
 from dataclasses import replace
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.dirname(HERE))
 
-import apak_scene  # noqa: E402,F401  (registers the schema)
+from apak.pipeline import run  # noqa: E402
 from apak_scene.atomic import write_text_atomic  # noqa: E402
 from apak_scene.examples import example_scenes  # noqa: E402
-from solver.frames import frames_from_packing  # noqa: E402
-from exporters.metrics import check_packed_stage  # noqa: E402
-from exporters.render import render_packed_stage  # noqa: E402
-from exporters.usd_stage import write_packed_stage  # noqa: E402
-from solver.solver import pack  # noqa: E402
 
 HEADER = ("| example | frames 0, 1/4, 1/2, 3/4 | elements | vertices | springs | iterations | pack time "
           "| coverage | overlap max | crossing frames (worst) | size steadiness median / max | acceleration (L/s²) "
@@ -94,23 +88,19 @@ def main(argv=None) -> int:
     for name, scene in sorted(scenes_for(args.full).items()):
         if args.only and name not in args.only:
             continue
-        started = time.perf_counter()
-        packing = pack(scene)
-        seconds = time.perf_counter() - started
+        os.makedirs(os.path.join(args.out, pictures), exist_ok=True)
         with tempfile.TemporaryDirectory() as folder:
-            stage = os.path.join(folder, f"{name}.usda")
-            write_packed_stage(packing, stage, frames=frames_from_packing(packing))
-            os.makedirs(os.path.join(args.out, pictures), exist_ok=True)
-            render_packed_stage(stage, strip=os.path.join(args.out, pictures, f"{name}.png"), size=200)
-            report = check_packed_stage(stage)
-        rows[name] = gallery_row(name, f"{pictures}/{name}.png", packing, seconds, report)
+            result = run(scene, os.path.join(folder, f"{name}.usda"), measured=True,
+                         render_outputs=dict(strip=os.path.join(args.out, pictures, f"{name}.png"), size=200))
+        packing = result.packing
+        rows[name] = gallery_row(name, f"{pictures}/{name}.png", packing, packing.wall_time_s, result.report)
         print(markdown_row(rows[name]), flush=True)
         write_text_atomic(results, json.dumps(rows, indent=1))
     table = "\n".join([HEADER, "|" + "---|" * COLUMNS, *(markdown_row(rows[n]) for n in sorted(rows))])
     if args.full:
         intro = ("Made by `.venv/bin/python examples/make_gallery.py --full`: every example as `examples/<name>.usda` "
                  "authors it (100 slices, 500 frames, packed coarse to fine: `coarseSlices` 10, `stallWindow` 200), "
-                 "the same as `apak pack examples/<name>.usda -o <name>.usda`. Pack time is the whole `pack` call on "
+                 "the same as `apak pack examples/<name>.usda -o <name>.usda`. Pack time is the run's own (model builds included) on "
                  "this 2-core machine's CPU device.")
     else:
         intro = ("Made by `.venv/bin/python examples/make_gallery.py` (16 slices, 48 frames, half the element counts "

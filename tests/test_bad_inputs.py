@@ -2,7 +2,7 @@
 
 The corpus is tests/data/bad/ (made by tests/data/bad/make_corpus.py); manifest.json names,
 for each file, the `apak` command it is given to and a fragment of the error it must end in.
-Every case runs `python -m apak_scene.cli` in a subprocess, in an output folder that already
+Every case runs `python -m apak.cli` in a subprocess, in an output folder that already
 holds a file of the name the command would write, and checks:
 
 * exit status 2, no traceback, and exactly one line on stderr besides Warp's CUDA notice
@@ -44,7 +44,7 @@ TIMEOUT_S = 120
 
 
 def apak(*args: str) -> list[str]:
-    return [sys.executable, "-m", "apak_scene.cli", *args]
+    return [sys.executable, "-m", "apak.cli", *args]
 
 
 def run_apak(argv: list[str], cwd, timeout: float = TIMEOUT_S) -> subprocess.CompletedProcess:
@@ -167,7 +167,7 @@ def missing_input_cases(tmp: Path) -> dict[str, tuple[list[str], str]]:
 
 
 # Command-line values the CLI passes on unchecked (see the xfail reasons below). These run
-# in-process through apak_scene.cli.main: the same code, without a process start each.
+# in-process through apak.cli.main: the same code, without a process start each.
 def override_cases(packed: Path, tmp: Path) -> dict[str, tuple[list[str], str]]:
     scene = str(GOOD / "scene.usda")
     blocked = tmp / "a_regular_file"
@@ -312,7 +312,7 @@ def test_missing_or_wrong_input(cli, name):
 
 
 def run_main(argv: list[str], cwd: Path, capfd) -> tuple[int, str]:
-    """apak_scene.cli.main in this process: (exit status, stderr). An exception escaping main
+    """apak.cli.main in this process: (exit status, stderr). An exception escaping main
     is what a user would see as a traceback, so it fails the calling test."""
     from apak_scene import cli as apak_cli
 

@@ -8,7 +8,7 @@ import json
 import numpy as np
 import pytest
 
-from apak_scene.cli import main  # isort: skip  (registers the schema before pxr is used)
+from apak.cli import main  # isort: skip  (registers the schema before pxr is used)
 from solver.frames import container_shape, frames_from_packing, scripted_areas
 from exporters.metrics import broken_bounds, check_frames, check_packed_stage, parse_bounds
 from exporters.usd_stage import read_packed_stage, write_packed_stage

@@ -172,7 +172,7 @@ def test_interrupted_in_either_stage_resumes_bit_identical(tmp_path, where):
 def test_progress_line_names_the_coarse_stage():
     import io
 
-    from apak_scene.progress import ProgressLine
+    from apak.progress import ProgressLine
     from solver.solver import Progress
 
     out = io.StringIO()

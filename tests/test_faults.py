@@ -35,7 +35,7 @@ def user_lines(stderr: str) -> list[str]:
 
 
 def apak(*args) -> list[str]:
-    return [sys.executable, "-m", "apak_scene.cli", *map(str, args)]
+    return [sys.executable, "-m", "apak.cli", *map(str, args)]
 
 
 def running_scene():
@@ -168,7 +168,7 @@ def test_nan_at_a_check_iteration_is_rolled_back_too(monkeypatch):
 
 
 def test_a_run_that_keeps_diverging_stops_and_keeps_the_last_good_checkpoint(monkeypatch, tmp_path, capfd):
-    from apak_scene import cli
+    from apak import cli
 
     scene_path = write_scene(running_scene(), tmp_path / "scene.usda")
     poison_step(monkeypatch, lambda n: n > 25)  # every step from the 26th on
@@ -211,7 +211,8 @@ def _pack_args(scene_path, out, checkpoint, *extra):
 
 
 def test_full_disk_at_write_time(monkeypatch, tmp_path, capfd):
-    from apak_scene import atomic, cli
+    from apak import cli
+    from apak_scene import atomic
 
     scene_path = write_scene(running_scene(), tmp_path / "scene.usda")
     out_dir = tmp_path / "out"
@@ -234,7 +235,7 @@ def test_full_disk_at_write_time(monkeypatch, tmp_path, capfd):
 
 def test_output_folder_removed_before_the_write(monkeypatch, tmp_path, capfd):
     import exporters.usd_stage as usd_stage
-    from apak_scene import cli
+    from apak import cli
 
     scene_path = write_scene(running_scene(), tmp_path / "scene.usda")
     out_dir = tmp_path / "out"
@@ -259,7 +260,8 @@ def test_output_folder_removed_before_the_write(monkeypatch, tmp_path, capfd):
 
 
 def test_full_disk_keeps_the_finished_run_for_resume(monkeypatch, tmp_path, capfd):
-    from apak_scene import atomic, cli
+    from apak import cli
+    from apak_scene import atomic
 
     scene_path = write_scene(running_scene(), tmp_path / "scene.usda")
     out = tmp_path / "packed.usda"
@@ -277,7 +279,7 @@ def test_full_disk_keeps_the_finished_run_for_resume(monkeypatch, tmp_path, capf
 
 def test_full_disk_while_writing_a_checkpoint(monkeypatch, tmp_path, capfd):
     import solver.checkpoint as checkpoint_module
-    from apak_scene import cli
+    from apak import cli
 
     scene_path = write_scene(running_scene(), tmp_path / "scene.usda")
     out = tmp_path / "packed.usda"

@@ -8,7 +8,7 @@ import pytest
 from pxr import Usd, UsdGeom
 
 from apak_scene.author import write_scene
-from apak_scene.cli import main
+from apak.cli import main
 from solver.frames import element_frame, frame_times
 from exporters.plots import PLOT_NAMES
 from exporters.video import count_gif_frames, count_mp4_frames

@@ -8,10 +8,7 @@ from dataclasses import replace
 import pytest
 
 from apak_scene.examples import example_scenes
-from solver.frames import frames_from_packing
-from exporters.metrics import check_packed_stage
-from exporters.usd_stage import write_packed_stage
-from solver.solver import pack
+from apak.pipeline import run
 
 # Fewer slices and elements than the examples, but the default boundary sampling: coarser slices
 # leave too little channel between the artwork and the slice outline to keep the bounds. 1,500
@@ -24,11 +21,9 @@ REDUCED = {name: replace(scene, options=replace(scene.options, slices=16, bounda
 def frame_report(name: str) -> dict:
     """Pack the reduced example once, write its stage and check it as `apak check` does: every output
     frame, in-between frames included, pair by pair."""
-    packing = pack(REDUCED[name])
     with tempfile.TemporaryDirectory() as folder:
-        stage = os.path.join(folder, f"{name}.usda")
-        write_packed_stage(packing, stage, frames=frames_from_packing(packing))
-        report = check_packed_stage(stage)
+        result = run(REDUCED[name], os.path.join(folder, f"{name}.usda"), measured=True)
+    packing, report = result.packing, result.report
     crossing, size = report["crossing"], report["size_steadiness"]
     print(f"{name}: {len(packing.elements)} elements, {packing.iterations} iterations ({packing.stop_reason}), "
           f"coverage {report['coverage']['mean']:.3f}, overlap {report['overlap']['max']:.4%}, "

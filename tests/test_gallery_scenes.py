@@ -20,7 +20,7 @@ from shapely.geometry import Polygon
 from apak_scene import Options, SceneBuilder, load, write_scene
 from apak_scene import artwork
 from apak_scene.author import validate_scene
-from apak_scene.cli import main as cli_main
+from apak.cli import main as cli_main
 from apak_scene.examples import REDUCED, USES_LIBRARY, example_scenes
 
 EXAMPLES = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "examples")

@@ -9,7 +9,7 @@ import pytest
 
 from apak_scene.errors import SceneError  # isort: skip  (registers the schema before pxr is used)
 from pxr import Sdf, Usd, Vt  # isort: skip
-from apak_scene import cli
+from apak import cli
 from solver.frames import container_shape, frames_from_packing, slice_vertices_at
 from exporters.images import read_image
 from exporters.raster import MESH_BOUNDARY_WIDTH, SliceMesh, make_view, mesh_edges, rasterize_frame

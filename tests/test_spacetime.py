@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import trimesh
 
-from apak_scene.cli import main
+from apak.cli import main
 from scenes import circle, element, rotating_star, star
 from solver.spacetime import end_caps, extrude, slice_times
 

@@ -1,4 +1,4 @@
-"""`apak sweep` (apak_scene.sweep): parsing --set and --seeds, and sweeps on a local Ray cluster."""
+"""`apak sweep` (apak.sweep): parsing --set and --seeds, and sweeps on a local Ray cluster."""
 
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ import pytest
 
 from apak_scene.author import write_scene
 from apak_scene.errors import SceneError
-from apak_scene.sweep import (
+from apak.sweep import (
     DONE,
     TAIL_COLUMNS,
     check_overrides,
@@ -227,8 +227,9 @@ def test_rerun_skips_completed_variants(tiny, tmp_path, no_ray_left):
     assert {r["variant"]: r for r in wider}["kTime=0.002_seed=0"] == first[0]
 
 
-def test_run_variant_in_process_and_fallback_metrics(tiny, tmp_path):
-    from apak_scene.sweep import fallback_metrics, summary_metrics
+def test_run_variant_in_process_measures_its_packed_stage(tiny, tmp_path):
+    from apak.sweep import summary_metrics
+    from exporters.metrics import check_packed_stage
 
     folder = tmp_path / "kTime=0.01_seed=2"
     row = run_variant(tiny, {"k_time": 0.01, "seed": 2}, folder)
@@ -236,9 +237,9 @@ def test_run_variant_in_process_and_fallback_metrics(tiny, tmp_path):
     assert json.loads((folder / DONE).read_text()) == row
     for name in ("packed.usda", "check.json", "thumbnail.png"):
         assert os.stat(folder / name).st_mtime_ns <= os.stat(folder / DONE).st_mtime_ns
-    fallback = summary_metrics(fallback_metrics(str(folder / "packed.usda")))
-    assert set(fallback) == {"coverage", "overlap", "containment", "temporal"}
-    assert all(v is not None and v >= 0.0 for v in fallback.values())
-    # Where exporters.metrics made check.json, the area figures agree with the fallback's.
-    for col in ("coverage", "overlap", "containment"):
-        assert fallback[col] == pytest.approx(row[col], rel=1e-6, abs=1e-9)
+    # The row's figures are `apak check`'s of the variant's own packed stage, measured afresh here.
+    again = summary_metrics(check_packed_stage(str(folder / "packed.usda")))
+    assert set(again) == {"coverage", "overlap", "containment", "temporal"}
+    assert all(v is not None and v >= 0.0 for v in again.values())
+    for col, value in again.items():
+        assert row[col] == pytest.approx(value, rel=1e-9, abs=1e-12)

@@ -13,7 +13,7 @@ import pytest
 from pxr import Sdf, Usd, UsdGeom, UsdPhysics, Vt
 
 from apak_scene import SceneError, load
-from apak_scene.cli import main as cli_main
+from apak.cli import main as cli_main
 
 SETTINGS = "/World/physicsScene"
 CONTAINER = "/World/Container"
