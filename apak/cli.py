@@ -1,4 +1,4 @@
-"""`apak`: the command line, and the one place that wires scene, solver and exporters together.
+"""`apak`: the command line over the front's pipeline (apak.pipeline).
 
 Every bad input ends as one line on stderr naming the file (and the prim and attribute where
 there is one) and exit status 2, with no traceback and no partial output file.
@@ -80,19 +80,10 @@ def cmd_stats(args) -> int:
 
 
 def _apply_overrides(scene, args):
-    from dataclasses import replace
+    from apak.api import with_options
 
-    from apak_scene.load import check_options
-
-    changes = {}
-    if getattr(args, "slices", None) is not None:
-        changes["slices"] = args.slices
-    if getattr(args, "frames", None) is not None:
-        changes["frames"] = args.frames
-    if changes:
-        scene = replace(scene, options=replace(scene.options, **changes))
-        check_options(scene.options, file=scene.path, prim=scene.settings_prim)
-    return scene
+    changes = {name: getattr(args, name) for name in ("slices", "frames") if getattr(args, name, None) is not None}
+    return with_options(scene, **changes)
 
 
 def _check_pack_flags(args) -> None:
@@ -106,13 +97,11 @@ def _check_pack_flags(args) -> None:
         raise UsageError(f"--device must be cpu, cuda or cuda:N, got {args.device!r}")
 
 
-def run_pack(scene, out: str, args, progress_stream=None):
-    """Pack a scene and write the packed stage; returns the Packing, or None when interrupted."""
-    from apak_scene.errors import SceneError
-    from apak_scene.progress import ProgressLine
-    from solver.frames import frames_from_packing
-    from exporters.usd_stage import write_packed_stage
-    from solver.solver import pack
+def run_pack(scene, out: str, args, progress_stream=None, render_outputs=None):
+    """Pack a scene, write the packed stage and render `render_outputs` from it; returns the
+    pipeline's result, or None when interrupted."""
+    from apak.pipeline import StageWriteError, run
+    from apak.progress import ProgressLine
 
     _output_folder_ok(out, "packed stage")
     _check_pack_flags(args)
@@ -120,53 +109,32 @@ def run_pack(scene, out: str, args, progress_stream=None):
     _output_folder_ok(checkpoint, "checkpoint")
     line = None if args.quiet else ProgressLine(progress_stream)
     try:
-        packing = pack(
-            scene,
-            device=args.device,
-            seed=args.seed,
-            max_iterations=args.max_iterations,
-            checkpoint=checkpoint,
-            checkpoint_every=args.checkpoint_every,
-            resume=args.resume,
-            progress=line,
-            method=getattr(args, "method", "animationpak"),
-        )
+        result = run(scene, out, render_outputs=render_outputs, progress=line, device=args.device, seed=args.seed,
+                     max_iterations=args.max_iterations, checkpoint=checkpoint,
+                     checkpoint_every=args.checkpoint_every, resume=args.resume,
+                     method=getattr(args, "method", "animationpak"))
+    except StageWriteError as exc:
+        raise UsageError(f"{exc}; the finished run is kept: continue with --resume {checkpoint}") from None
     finally:
         if line is not None:
             line.close()
-    if packing.stop_reason == "interrupted":
+    packing = result.packing
+    if result.interrupted:
         print(f"apak: interrupted at iteration {packing.iterations}; checkpoint written to {checkpoint}; "
               f"continue with --resume {checkpoint}", file=sys.stderr)
         return None
-    frames = frames_from_packing(packing)
-    try:
-        write_packed_stage(packing, out, frames=frames)
-    except (SceneError, OSError) as exc:
-        reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
-        raise UsageError(f"{out}: the packed stage could not be written ({reason}); the finished run is kept: "
-                         f"continue with --resume {checkpoint}") from None
     if not args.checkpoint and os.path.exists(checkpoint):
         os.unlink(checkpoint)  # the default checkpoint has done its job once the result is written
     if not args.quiet:
         print(f"{out}: {len(packing.elements)} elements, {packing.iterations} iterations, "
               f"stopped by {packing.stop_reason}, {packing.wall_time_s:.1f} s on {packing.device}")
-    return packing
+    return result
 
 
 def cmd_pack(args) -> int:
     scene = _apply_overrides(_load(args.scene), args)
-    packing = run_pack(scene, args.output, args)
-    if packing is None:
-        return EXIT_INTERRUPTED
-    if args.render:
-        render_outputs(args.output, png=args.render, size=args.size)
-    return 0
-
-
-def render_outputs(stage_path: str, **outputs):
-    from exporters.render import render_packed_stage
-
-    return render_packed_stage(stage_path, **outputs)
+    outputs = dict(png=args.render, size=args.size) if args.render else None
+    return EXIT_INTERRUPTED if run_pack(scene, args.output, args, render_outputs=outputs) is None else 0
 
 
 def cmd_render(args) -> int:
@@ -183,7 +151,9 @@ def cmd_render(args) -> int:
         raise UsageError(f"{args.strip}: --strip writes a .png")
     if args.envelopes and not args.envelopes.lower().endswith((".glb", ".ply")):
         raise UsageError(f"{args.envelopes}: --envelopes writes .glb or .ply")
-    written = render_outputs(args.stage, size=args.size, frames=args.frames, outlines=args.outlines,
+    from apak.pipeline import render
+
+    written = render(args.stage, size=args.size, frames=args.frames, outlines=args.outlines,
                              meshes=args.meshes, **outputs)
     for what, where in written.items():
         print(f"{what}: {where}")
@@ -198,7 +168,8 @@ def _write_json_atomically(data: dict, path: str) -> None:
 
 
 def cmd_check(args) -> int:
-    from exporters.metrics import broken_bounds, check_packed_stage, parse_bounds
+    from apak.pipeline import measure
+    from exporters.metrics import broken_bounds, parse_bounds
     from exporters.plots import write_metric_plots
 
     bounds = {}
@@ -213,7 +184,7 @@ def cmd_check(args) -> int:
         from solver.mujoco_reference import mujoco_overlaps
 
         mujoco = mujoco_overlaps
-    report = check_packed_stage(args.stage, mujoco=mujoco)
+    report = measure(args.stage, mujoco=mujoco)
     if args.json:
         _write_json_atomically(report, args.json)
     if args.plots:
@@ -263,7 +234,7 @@ def cmd_check(args) -> int:
 
 
 def cmd_sweep(args) -> int:
-    from apak_scene.sweep import parse_seeds, parse_set, run_sweep
+    from apak.sweep import parse_seeds, parse_set, run_sweep
 
     rows = run_sweep(args.scene, [parse_set(text) for text in args.sets],
                      parse_seeds(args.seeds) if args.seeds else None, args.out, address=args.address,
@@ -308,12 +279,12 @@ def cmd_demo(args) -> int:
     stage = os.path.join(out, "demo_packed.usda")
     pack_args = argparse.Namespace(device=args.device, seed=None, max_iterations=None, checkpoint=None,
                                    checkpoint_every=0, resume=None, quiet=args.quiet)
-    packing = run_pack(scene, stage, pack_args)
-    if packing is None:
+    outputs = dict(png=os.path.join(out, "frames"), gif=os.path.join(out, "demo.gif"),
+                   mp4=os.path.join(out, "demo.mp4"), strip=os.path.join(out, "demo_strip.png"), size=args.size)
+    result = run_pack(scene, stage, pack_args, render_outputs=outputs)
+    if result is None:
         return EXIT_INTERRUPTED
-    written = render_outputs(stage, png=os.path.join(out, "frames"), gif=os.path.join(out, "demo.gif"),
-                             mp4=os.path.join(out, "demo.mp4"), strip=os.path.join(out, "demo_strip.png"),
-                             size=args.size)
+    written = result.rendered
     print(f"scene: {scene_path}\npacked stage: {stage}")
     for what, where in written.items():
         print(f"{what}: {where}")

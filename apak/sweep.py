@@ -34,8 +34,8 @@ once, and leaves the cluster running. Every node of such a cluster needs this pa
 version, with its dependencies) installed in the Python that Ray runs, and must see the scene,
 the files it references and the output folder at the same absolute paths (a shared file system).
 
-Metrics come from `exporters.metrics.check_packed_stage` when that module is present; otherwise
-from `fallback_metrics` here (shapely over the frames read back from the packed stage).
+Each variant runs the front's one pipeline (apak.pipeline.run): pack, write the packed stage,
+render the thumbnail from it and measure it with `apak check`'s metrics.
 """
 
 from __future__ import annotations
@@ -53,8 +53,9 @@ import sys
 import time
 from dataclasses import replace
 
-from .errors import SceneError
-from .scene import Options
+from apak_scene.atomic import write_text_atomic
+from apak_scene.errors import SceneError
+from apak_scene.scene import Options
 
 # The summary table's columns, after `variant` and one column per swept option (see SUMMARY_PATHS).
 METRIC_COLUMNS = ("coverage", "overlap", "containment", "temporal")
@@ -78,7 +79,7 @@ _FALSE = {"0", "false", "no", "off"}
 
 def _attribute_names() -> dict[str, str]:
     """Attribute name without namespace (`kTime`) -> Options field (`k_time`)."""
-    from .load import option_attributes
+    from apak_scene.load import option_attributes
 
     return {full.split(":")[-1]: fname for full, fname in option_attributes().items()}
 
@@ -236,7 +237,7 @@ def check_overrides(scene_path: str, overrides: dict) -> None:
         return
     from pxr import Usd
 
-    from .load import SCENE_API, load_stage, open_stage, option_attributes
+    from apak_scene.load import SCENE_API, load_stage, open_stage, option_attributes
 
     stage = open_stage(scene_path)
     prims = [p for p in stage.Traverse() if SCENE_API in p.GetAppliedSchemas()]
@@ -260,30 +261,7 @@ def check_overrides(scene_path: str, overrides: dict) -> None:
 
 
 def _write_json_atomic(path: str, data) -> None:
-    tmp = os.path.join(os.path.dirname(path), f".{os.path.basename(path)}.tmp{os.getpid()}")
-    try:
-        with open(tmp, "w") as f:
-            json.dump(data, f, indent=2, default=_json_default)
-            f.write("\n")
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp)
-        raise
-
-
-def _write_text_atomic(path: str, text: str) -> None:
-    tmp = os.path.join(os.path.dirname(path), f".{os.path.basename(path)}.tmp{os.getpid()}")
-    try:
-        with open(tmp, "w", newline="") as f:
-            f.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp)
-        raise
+    write_text_atomic(path, json.dumps(data, indent=2, default=_json_default) + "\n")
 
 
 def _json_default(o):
@@ -294,87 +272,6 @@ def _json_default(o):
     if isinstance(o, np.ndarray):
         return o.tolist()
     return str(o)
-
-
-def _stats(values) -> dict:
-    import numpy as np
-
-    v = np.asarray(values, dtype=np.float64)
-    if v.size == 0:
-        return {"mean": None, "min": None, "max": None}
-    return {"mean": float(v.mean()), "min": float(v.min()), "max": float(v.max())}
-
-
-def fallback_metrics(packed_path: str) -> dict:
-    """A minimal report of a packed stage, laid out as `exporters.metrics.check_packed_stage`'s
-    (the same names, definitions and units, a subset of them), for when that module is absent.
-
-    With S_i an element's silhouette (outer loop minus holes) at a frame, A the container's
-    area, L its larger bounding-box side and fps the playback rate:
-    coverage = area(union S_i ∩ container) / A; overlap = (sum area S_i - area union S_i) / A
-    (the pairwise sum where no three shapes meet); containment = sum area(S_i - container) / A;
-    temporal_coherence.acceleration = mean |c_{k+1} - 2 c_k + c_{k-1}| fps^2 / L of each shape's
-    area centroid c (container sizes per s^2), over the interior frames only: a looping guide's
-    seam leads into its loop partner's first frame, which only the metrics module knows.
-    """
-    import numpy as np
-    from shapely.geometry import Polygon
-    from shapely.ops import unary_union
-
-    from exporters.usd_stage import read_packed_stage
-
-    file = os.path.abspath(os.fspath(packed_path))
-    container, frames, info = read_packed_stage(file)
-    region = Polygon(container.outer, container.holes).buffer(0)
-    area = region.area
-    size = float(np.ptp(container.outer, axis=0).max())
-    fps = float(info.get("fps", 30.0))
-    loop = bool(info.get("loop", False))
-    names = [e.name for e in frames[0].elements] if frames else []
-    coverage, overlap, containment, centroids = [], [], [], []
-    for frame in frames:
-        shapes = []
-        for e in frame.elements:
-            loops = [np.asarray(lp, dtype=np.float64) for lp in e.silhouette if len(lp) >= 3]
-            shape = Polygon(loops[0], loops[1:]).buffer(0) if loops else Polygon()
-            shapes.append(shape)
-        union = unary_union(shapes) if shapes else Polygon()
-        coverage.append(union.intersection(region).area / area)
-        overlap.append(max(sum(p.area for p in shapes) - union.area, 0.0) / area)
-        containment.append(sum(p.difference(region).area for p in shapes) / area)
-        centroids.append([(p.centroid.x, p.centroid.y) if not p.is_empty else (np.nan, np.nan) for p in shapes])
-    c = np.asarray(centroids, dtype=np.float64).reshape(len(frames), len(names), 2)
-    accel = {}
-    for k, name in enumerate(names):
-        ck = c[:, k]
-        if len(ck) < 3:
-            accel[name] = None
-            continue
-        second = ck[2:] - 2 * ck[1:-1] + ck[:-2]
-        value = float(np.nanmean(np.linalg.norm(second, axis=1))) * fps * fps / size
-        accel[name] = value if math.isfinite(value) else None
-
-    def summary(per_frame):
-        return {"per_frame": [float(x) for x in per_frame], **_stats(per_frame)}
-
-    return {
-        "file": file,
-        "metrics_source": "apak_scene.sweep.fallback_metrics",
-        "frames": len(frames),
-        "elements": len(names),
-        "container_area": area,
-        "container_size": size,
-        "fps": fps,
-        "loop": loop,
-        "coverage": summary(coverage),
-        "overlap": summary(overlap),
-        "containment": summary(containment),
-        "temporal_coherence": {
-            "elements": {n: {"acceleration": a} for n, a in accel.items()},
-            "acceleration": _stats([a for a in accel.values() if a is not None]),
-            "units": {"acceleration": "container sizes per second^2"},
-        },
-    }
 
 
 # The table's metric columns: where each is found in a check report, and what it is.
@@ -397,27 +294,11 @@ def summary_metrics(check: dict) -> dict:
     return out
 
 
-def measure(packed_path: str) -> dict:
-    """The check dict of a packed stage: exporters.metrics.check_packed_stage if importable,
-    else `fallback_metrics`."""
-    try:
-        from exporters.metrics import check_packed_stage
-    except ImportError:
-        return fallback_metrics(packed_path)
-    check = dict(check_packed_stage(packed_path))
-    check.setdefault("metrics_source", "exporters.metrics.check_packed_stage")
-    return check
-
-
 def run_variant(scene_path, overrides: dict, out_dir) -> dict:
     """Load the scene, override its options, pack, and write packed.usda, check.json,
     thumbnail.png and lastly done.json into `out_dir`; return the row done.json holds."""
-    from solver.frames import container_shape, frames_from_packing
-    from exporters.render import write_strip
-    from exporters.usd_stage import write_packed_stage
-    from solver.solver import pack
-
-    from .load import load
+    from apak.pipeline import run
+    from apak_scene.load import load
 
     started = time.perf_counter()
     scene_path = os.path.abspath(os.fspath(scene_path))
@@ -426,15 +307,12 @@ def run_variant(scene_path, overrides: dict, out_dir) -> dict:
     scene = load(scene_path)
     if overrides:
         scene = replace(scene, options=replace(scene.options, **overrides))
-    packing = pack(scene, progress=None)
-    if packing.stop_reason == "interrupted":
+    result = run(scene, os.path.join(out_dir, PACKED), measured=True,
+                 render_outputs=dict(strip=os.path.join(out_dir, THUMBNAIL), size=THUMBNAIL_SIZE))
+    packing, check = result.packing, result.report
+    if result.interrupted:
         raise RuntimeError(f"interrupted at iteration {packing.iterations}")
-    frames = frames_from_packing(packing)
-    packed = os.path.join(out_dir, PACKED)
-    write_packed_stage(packing, packed, frames=frames)
-    check = measure(packed)
     _write_json_atomic(os.path.join(out_dir, CHECK), check)
-    write_strip(frames, container_shape(packing), os.path.join(out_dir, THUMBNAIL), THUMBNAIL_SIZE)
     row = {
         "variant": os.path.basename(out_dir),
         "values": {attribute_name(f): v for f, v in overrides.items() if f != "seed"},
@@ -510,11 +388,11 @@ def write_summary(out: str, columns: list[str], table: list[dict]) -> None:
     w = csv.DictWriter(buf, fieldnames=columns, lineterminator="\n")
     w.writeheader()
     w.writerows(table)
-    _write_text_atomic(os.path.join(out, "summary.csv"), buf.getvalue())
+    write_text_atomic(os.path.join(out, "summary.csv"), buf.getvalue())
     lines = ["| " + " | ".join(columns) + " |", "|" + "|".join("---" for _ in columns) + "|"]
     for cells in table:
         lines.append("| " + " | ".join(str(cells[c]).replace("|", "\\|") for c in columns) + " |")
-    _write_text_atomic(os.path.join(out, "summary.md"), "\n".join(lines) + "\n")
+    write_text_atomic(os.path.join(out, "summary.md"), "\n".join(lines) + "\n")
 
 
 def _clock(seconds: float) -> str:
@@ -589,7 +467,7 @@ def run_sweep(scene_path, sets, seeds, out, address: str | None = None, workers:
 
     scene_path = os.path.abspath(os.fspath(scene_path))
     out = os.path.abspath(os.fspath(out))
-    from .load import load
+    from apak_scene.load import load
 
     load(scene_path)  # a bad scene fails here, before anything starts
     todo = variants(sets, seeds)

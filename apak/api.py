@@ -1,0 +1,89 @@
+"""The public Python API: load or build a scene, pack it, save, render and check the result.
+
+    import apak
+    packing = apak.pack("examples/demo.usda", slices=16, max_iterations=2000)
+    apak.save(packing, "demo_packed.usda")
+    apak.render("demo_packed.usda", strip="demo_strip.png", size=256)
+    report = apak.check("demo_packed.usda")
+
+Each call is one step of the front's pipeline (apak.pipeline), the same the CLI runs. The
+solver and the exporters are imported on first use, so `import apak` stays quick.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import fields, replace
+
+
+def load(path):
+    """The Scene a USD scene file describes (apak_scene.load.load): SceneError on a bad file."""
+    from apak_scene.load import load as load_scene
+
+    return load_scene(os.fspath(path))
+
+
+def with_options(scene, **overrides):
+    """`scene` with some Options fields replaced (snake_case names: slices=16, k_repulsion=8, ...),
+    checked as the loader checks a file's options."""
+    from apak_scene.load import check_options
+    from apak_scene.scene import Options
+
+    known = {f.name for f in fields(Options)}
+    unknown = sorted(set(overrides) - known)
+    if unknown:
+        raise TypeError(f"unknown option(s) {', '.join(unknown)}; known: {', '.join(sorted(known))}")
+    if not overrides:
+        return scene
+    scene = replace(scene, options=replace(scene.options, **overrides))
+    check_options(scene.options, file=scene.path, prim=scene.settings_prim)
+    return scene
+
+
+def pack(scene_or_path, *, device: str | None = None, method: str = "animationpak", progress=None,
+         checkpoint: str | None = None, checkpoint_every: int = 0, resume: str | None = None, **overrides):
+    """Pack a Scene (or the scene file at a path) and return the solver's Packing.
+
+    `overrides` are Options fields; `progress` is called with a solver Progress every few
+    iterations (apak.progress.ProgressLine prints them); with `checkpoint`, Ctrl-C leaves a
+    checkpoint that `resume` continues from."""
+    from apak.pipeline import pack_scene
+
+    scene = scene_or_path if hasattr(scene_or_path, "options") else load(scene_or_path)
+    return pack_scene(with_options(scene, **overrides), device=device, method=method, progress=progress,
+                      checkpoint=checkpoint, checkpoint_every=checkpoint_every, resume=resume)
+
+
+def save(packing, path) -> str:
+    """Write a Packing as a packed USD stage (every output frame as time samples); returns its path.
+    The file appears whole or not at all."""
+    from apak.pipeline import write_stage
+
+    return write_stage(packing, os.fspath(path))
+
+
+def render(stage_path, **outputs) -> dict:
+    """Pictures, video and SVG of a packed stage: png=DIR, exr=DIR, svg=DIR, gif=FILE, mp4=FILE,
+    strip=FILE, envelopes=FILE, spacetime=FILE, size=PX, frames=N, outlines=, meshes=.
+    Returns what was written, by kind."""
+    from apak.pipeline import render as render_stage
+
+    return render_stage(os.fspath(stage_path), **outputs)
+
+
+def check(stage_path, *, fail_on: str | None = None, mujoco: bool = False) -> dict:
+    """`apak check`'s report of a packed stage. With `fail_on` ("crossing=0.1,size=1.15", as the
+    CLI's --fail-on), the report's "broken" lists the bounds the packing breaks."""
+    from apak.pipeline import measure
+    from exporters.metrics import broken_bounds, parse_bounds
+
+    bounds = parse_bounds(fail_on) if fail_on else {}
+    options = {}
+    if mujoco:
+        from solver.mujoco_reference import mujoco_overlaps
+
+        options["mujoco"] = mujoco_overlaps
+    report = measure(os.fspath(stage_path), **options)
+    if bounds:
+        report["broken"] = broken_bounds(report, bounds)
+    return report

@@ -1,0 +1,90 @@
+"""The one pipeline of the front: pack a scene, write the packed stage, render it, measure it.
+
+The CLI's `pack` and `demo`, each sweep variant, the gallery and the benchmarks all run
+through `run`, so a packed stage means the same wherever it was made.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+
+
+class StageWriteError(Exception):
+    """The pack finished but its packed stage could not be written (the run's checkpoint is kept)."""
+
+    def __init__(self, path: str, reason: str):
+        super().__init__(f"{path}: the packed stage could not be written ({reason})")
+        self.path = path
+        self.reason = reason
+
+
+@dataclass
+class PipelineResult:
+    packing: object  # solver.packing.Packing
+    stage: str | None  # the packed stage written, or None when the pack was interrupted
+    rendered: dict = field(default_factory=dict)  # what the renderer wrote: output kind -> path
+    report: dict | None = None  # `apak check`'s report of the stage, when measured
+
+    @property
+    def interrupted(self) -> bool:
+        return self.stage is None
+
+
+def quiet_warp() -> None:
+    """Warp's start-up banner and per-module load lines would drown the progress line.
+    Set here, by the front, rather than as a side effect of importing the solver."""
+    import warp as wp
+
+    wp.config.log_level = wp.LOG_WARNING
+
+
+def pack_scene(scene, *, progress: Callable | None = None, **pack_options):
+    """solver.pack with the front's Warp settings; `pack_options` are solver.pack's keywords."""
+    from solver.solver import pack
+
+    quiet_warp()
+    return pack(scene, progress=progress, **pack_options)
+
+
+def write_stage(packing, out: str) -> str:
+    """The packed stage of a finished packing, every output frame included, written atomically."""
+    from apak_scene.errors import SceneError
+    from exporters.usd_stage import write_packed_stage
+    from solver.frames import frames_from_packing
+
+    try:
+        return write_packed_stage(packing, out, frames=frames_from_packing(packing))
+    except (SceneError, OSError) as exc:
+        reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
+        raise StageWriteError(out, reason) from None
+
+
+def render(stage: str, **outputs) -> dict:
+    """exporters.render.render_packed_stage: the named outputs (png=DIR, gif=FILE, strip=FILE, size=PX ...)."""
+    from exporters.render import render_packed_stage
+
+    return render_packed_stage(stage, **outputs)
+
+
+def measure(stage: str, **options) -> dict:
+    """`apak check`'s report of a packed stage."""
+    from exporters.metrics import check_packed_stage
+
+    return check_packed_stage(stage, **options)
+
+
+def run(scene, out: str, *, render_outputs: Mapping | None = None, measured: bool = False,
+        progress: Callable | None = None, **pack_options) -> PipelineResult:
+    """Pack `scene` and write its packed stage to `out`; then render `render_outputs` from the stage
+    (keywords of exporters.render.render_packed_stage) and, with `measured`, check it.
+
+    An interrupted pack writes nothing and returns a result whose `stage` is None."""
+    packing = pack_scene(scene, progress=progress, **pack_options)
+    if packing.stop_reason == "interrupted":
+        return PipelineResult(packing, None)
+    stage = write_stage(packing, os.fspath(out))
+    rendered = render(stage, **render_outputs) if render_outputs else {}
+    report = measure(stage) if measured else None
+    return PipelineResult(packing, stage, rendered, report)
