@@ -6,10 +6,10 @@ luminance (Rec. 709 weights of the first three channels, or the single channel o
 image). Values are the file's stored values scaled to [0, 1] (no colour-space conversion;
 alpha is read unassociated). A pixel is inside where its value >= threshold.
 
-The boundary is traced with marching squares, written here, on the grid of pixel centres
-(so a binary mask gives a boundary through pixel-edge midpoints, an anti-aliased mask a
-sub-pixel one by linear interpolation; saddle cells are split by the mean of their corners).
-The traced loops are nested into polygons with holes, the single largest connected
+The boundary is traced with contourpy's filled contours (marching squares) on the grid of
+pixel centres (so a binary mask gives a boundary through pixel-edge midpoints, an
+anti-aliased mask a sub-pixel one by linear interpolation; saddle cells are split by the mean
+of their corners), which gives polygons with their holes. The single largest connected
 component is kept (smaller ones are dropped without a warning: specks and stray marks are
 common in painted masks), holes smaller than `MIN_HOLE_AREA` px^2 are dropped, and the
 outline is simplified with shapely at 0.5 px.
@@ -31,8 +31,10 @@ import math
 import os
 import tempfile
 
+import contourpy
 import numpy as np
 import shapely
+from contourpy import FillType
 from shapely.geometry import Polygon
 from shapely.geometry.polygon import orient
 
@@ -45,7 +47,7 @@ MIN_AREA = 16.0  # px^2: a smaller largest component is refused
 MIN_HOLE_AREA = 2.0  # px^2: smaller holes are noise and dropped
 SIMPLIFY_TOLERANCE = 0.5  # px
 MAX_PIXELS = 64 * 2**20  # larger masks are refused before their pixels are read
-_BYTES_PER_PIXEL_TRACED = 48  # float64 values, the padded grid, cell cases and means
+_BYTES_PER_PIXEL_TRACED = 48  # float64 values, the padded grid, contourpy's x and y grids and its cache
 
 
 @contextlib.contextmanager
@@ -86,7 +88,7 @@ def read_mask_container(path: str | os.PathLike, threshold: float = 0.5) -> Cont
     if not polys:
         raise SceneError("the mask has no traceable outline", file=path)
     poly = polys[0]
-    if not poly.is_valid:  # loops never cross by construction; guard against round-off
+    if not poly.is_valid:  # contour rings never cross; guard against round-off
         fixed = [g for g in shapely.get_parts(shapely.make_valid(poly)) if g.geom_type == "Polygon"]
         if not fixed:
             raise SceneError("the mask's outline could not be made a valid polygon", file=path)
@@ -180,37 +182,7 @@ def _read_mask_values(path: str) -> np.ndarray:
 
 
 # ---------------------------------------------------------------------------------------------
-# Marching squares
-
-# Cell corners in clockwise order on screen (rows down): 0 top-left, 1 top-right,
-# 2 bottom-right, 3 bottom-left. Edge k joins corner k and corner k+1 (mod 4):
-# 0 top, 1 right, 2 bottom, 3 left. Walking a cell's corners in that order, every edge whose
-# corners differ is crossed either leaving the inside ("exit") or entering it ("entry").
-# A segment runs from an entry edge to the exit edge that follows it, which keeps the
-# inside on the same side of every segment, so segments chain into consistently oriented
-# loops. Saddles (two opposite inside corners) are joined or split by the cell's mean value.
-
-
-def _build_table():
-    table = {}
-    for case in range(16):
-        ins = [(case >> k) & 1 for k in range(4)]
-        entries = [k for k in range(4) if not ins[k] and ins[(k + 1) % 4]]
-        exits = [k for k in range(4) if ins[k] and not ins[(k + 1) % 4]]
-        if not entries:
-            continue
-        if len(entries) == 1:
-            table[case] = {False: [(entries[0], exits[0])], True: [(entries[0], exits[0])]}
-        else:
-            # Split (centre outside): each entry pairs with the next exit clockwise, cutting
-            # off one inside corner. Joined (centre inside): with the exit before it.
-            split = [(e, (e + 1) % 4) for e in entries]
-            joined = [(e, (e - 1) % 4) for e in entries]
-            table[case] = {False: split, True: joined}
-    return table
-
-
-_TABLE = _build_table()
+# Tracing
 
 
 def trace_mask(values: np.ndarray, threshold: float) -> list[Polygon]:
@@ -222,118 +194,27 @@ def trace_mask(values: np.ndarray, threshold: float) -> list[Polygon]:
     """
     f = np.asarray(values, dtype=np.float64)
     h, w = f.shape
+    finite = f[np.isfinite(f)]
     # Pad with a value surely below the threshold.
-    low = min(float(f.min()), float(threshold)) - 1.0
+    low = float(finite.min(initial=threshold)) - 1.0
     g = np.full((h + 2, w + 2), low)
-    g[1:-1, 1:-1] = f
-    inside = g >= threshold
-    H, W = g.shape
-    # Corner values of every cell (H-1, W-1), corners in the order of the table.
-    c0, c1, c2, c3 = inside[:-1, :-1], inside[:-1, 1:], inside[1:, 1:], inside[1:, :-1]
-    case = c0.astype(np.int64) | (c1 << 1) | (c2 << 2) | (c3 << 3)
-    mean = (g[:-1, :-1] + g[:-1, 1:] + g[1:, 1:] + g[1:, :-1]) / 4.0
-    # Edge ids: horizontal edge (r, c)-(r, c+1) -> r * W + c; vertical (r, c)-(r+1, c) -> H*W + r * W + c.
-    n_h = H * W
-
-    def edge_id(rows, cols, k):
-        if k == 0:
-            return rows * W + cols
-        if k == 1:
-            return n_h + rows * W + cols + 1
-        if k == 2:
-            return (rows + 1) * W + cols
-        return n_h + rows * W + cols
-
-    starts, ends = [], []
-    for cs, variants in _TABLE.items():
-        rows, cols = np.nonzero(case == cs)
-        if len(rows) == 0:
-            continue
-        if variants[False] != variants[True]:
-            joined = mean[rows, cols] >= threshold
-            groups = [(variants[True], joined), (variants[False], ~joined)]
-        else:
-            groups = [(variants[False], np.ones(len(rows), dtype=bool))]
-        for pairs, sel in groups:
-            if not sel.any():
-                continue
-            r, c = rows[sel], cols[sel]
-            for a, b in pairs:
-                starts.append(edge_id(r, c, a))
-                ends.append(edge_id(r, c, b))
-    if not starts:
-        return []
-    starts = np.concatenate(starts)
-    ends = np.concatenate(ends)
-
-    # Crossing point of every edge used, by linear interpolation of the threshold.
-    ids = np.unique(starts)
-    is_v = ids >= n_h
-    local = np.where(is_v, ids - n_h, ids)
-    r, c = local // W, local % W
-    r2 = np.where(is_v, r + 1, r)
-    c2 = np.where(is_v, c, c + 1)
-    fa, fb = g[r, c], g[r2, c2]
-    # Kept off the corners, so that loops never share a point when a corner equals the threshold.
-    t = np.clip((threshold - fa) / (fb - fa), 1e-6, 1.0 - 1e-6)
-    # Padded grid index (r, c) is pixel (r-1, c-1), whose centre is (c - 0.5, r - 0.5).
-    x = (c - 0.5) + t * (c2 - c)
-    y = (r - 0.5) + t * (r2 - r)
-    nxt = np.empty(len(ids), dtype=np.int64)
-    nxt[np.searchsorted(ids, starts)] = np.searchsorted(ids, ends)
-
-    # Every crossing has one outgoing and one incoming segment: the loops are the cycles.
-    label = np.full(len(ids), -1, dtype=np.int64)
-    cycles = []
-    nxt_list = nxt.tolist()
-    label_list = label.tolist()
-    for s in range(len(ids)):
-        if label_list[s] >= 0:
-            continue
-        loop_id = len(cycles)
-        cyc = []
-        k = s
-        while label_list[k] < 0:
-            label_list[k] = loop_id
-            cyc.append(k)
-            k = nxt_list[k]
-        cycles.append(cyc)
-    label = np.array(label_list, dtype=np.int64)
-    # Shoelace terms per crossing, summed per loop.
-    term = x * y[nxt] - x[nxt] * y
-    areas = 0.5 * np.bincount(label, weights=term, minlength=len(cycles))
-    loops = [np.column_stack([x[c], y[c]]) for c in cycles]
-    return _nest(loops, areas)
-
-
-def _nest(loops: list[np.ndarray], areas: np.ndarray) -> list[Polygon]:
-    """Outer loops and holes (told apart by orientation) into polygons, largest first."""
-    keep = [i for i in range(len(loops)) if len(loops[i]) >= 3 and areas[i] != 0.0]
-    if not keep:
-        return []
-    loops = [loops[i] for i in keep]
-    areas = areas[keep]
-    # All outer boundaries share one orientation and all holes the other; the loop of
-    # largest extent can only be an outer boundary, so it gives the sign.
-    outer_sign = float(np.sign(areas[int(np.argmax(np.abs(areas)))]))
-    outers = np.nonzero(areas * outer_sign > 0)[0]
-    holes = np.nonzero(areas * outer_sign < 0)[0]
-    outer_polys = [Polygon(loops[i]) for i in outers]
-    outer_area = np.abs(areas[outers])
-    hole_lists: list[list[np.ndarray]] = [[] for _ in outers]
-    if len(holes):
-        # A hole belongs to the smallest outer loop containing one of its vertices (loops
-        # never cross). Query the outer polygons against a tree of hole vertices, so the
-        # big polygons are the prepared side of the test.
-        probes = shapely.points(np.array([loops[i][0] for i in holes]))
-        tree = shapely.STRtree(probes)
-        outer_k, hole_k = tree.query(outer_polys, predicate="contains")
-        best = np.full(len(holes), -1, dtype=np.int64)
-        order = np.argsort(-outer_area[outer_k], kind="stable")  # larger first, smaller overwrite
-        best[hole_k[order]] = outer_k[order]
-        for h, o in zip(range(len(holes)), best.tolist()):
-            if o >= 0:
-                hole_lists[o].append(loops[holes[h]])
-    polys = [Polygon(poly.exterior, hs) for poly, hs in zip(outer_polys, hole_lists)]
+    # contourpy masks non-finite values out, leaving boundaries open there: make them plainly
+    # inside or outside, as `>= threshold` reads them (nan is outside).
+    g[1:-1, 1:-1] = np.nan_to_num(f, nan=low, neginf=low, posinf=float(finite.max(initial=threshold)) + 1.0)
+    # contourpy fills lower < z <= upper; for floats, z > nextafter(t, -inf) is exactly z >= t.
+    # Saddle cells are joined when the mean of their corners is inside, split otherwise.
+    generator = contourpy.contour_generator(
+        x=np.arange(w + 2) - 0.5,  # padded column c is pixel column c - 1
+        y=np.arange(h + 2) - 0.5,
+        z=g,
+        fill_type=FillType.OuterOffset,
+    )
+    points, offsets = generator.filled(np.nextafter(float(threshold), -np.inf), np.inf)
+    polys = []
+    for pts, offs in zip(points, offsets):
+        outer, *holes = (pts[a:b] for a, b in zip(offs[:-1], offs[1:]))
+        poly = Polygon(outer, holes)
+        if poly.area > 0.0:
+            polys.append(poly)
     polys.sort(key=lambda p: -p.area)
     return polys

@@ -31,7 +31,7 @@ import pytest
 import apak_scene  # noqa: F401  (registers the schema before pxr opens anything)
 from apak_scene.errors import SceneError
 from apak_scene.load import load
-from apak_scene.svg_import import read_svg_container, read_svg_element
+from apak_scene.svg import read_svg_container, read_svg_element
 
 HERE = Path(__file__).resolve().parent
 BAD = HERE / "data" / "bad"
@@ -314,7 +314,7 @@ def test_missing_or_wrong_input(cli, name):
 def run_main(argv: list[str], cwd: Path, capfd) -> tuple[int, str]:
     """apak.cli.main in this process: (exit status, stderr). An exception escaping main
     is what a user would see as a traceback, so it fails the calling test."""
-    from apak_scene import cli as apak_cli
+    from apak import cli as apak_cli
 
     capfd.readouterr()
     old = os.getcwd()

@@ -26,7 +26,7 @@ from apak_scene.errors import SceneError
 from apak_scene.load import load_stage, option_attributes, signed_area
 from apak_scene.mask_import import read_mask_container
 from apak_scene.scene import Container, Element, Scene
-from apak_scene.svg_import import read_svg_container, read_svg_element
+from apak_scene.svg import read_svg_container, read_svg_element
 
 SETTINGS = settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.too_slow],
                     database=None)

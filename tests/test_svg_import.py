@@ -13,12 +13,12 @@ from hypothesis import strategies as st
 from shapely.geometry import LinearRing, Point, Polygon
 
 from apak_scene.errors import SceneError
-from apak_scene.svg_import import (
-    _parse_path_data,
-    _parse_transform,
-    _tokenize_path,
+from apak_scene.svg import (
+    parse_path_data as _parse_path_data,
+    parse_transform as _parse_transform,
     read_svg_container,
     read_svg_element,
+    tokenize_path as _tokenize_path,
 )
 
 SVG = '<svg xmlns="http://www.w3.org/2000/svg" xmlns:xlink="http://www.w3.org/1999/xlink" {attrs}>{body}</svg>'
@@ -330,7 +330,7 @@ def test_overlapping_subpaths_nonzero_union(tmp_path):
 def test_fill_rules_match_winding_definition(rects):
     """Rectangles in one path: nonzero fills where the signed winding sum is non-zero,
     evenodd where the number of covering rectangles is odd (checked on a grid of cell centres)."""
-    from apak_scene.svg_import import _fill_region
+    from apak_scene.svg import fill_region as _fill_region
 
     loops = []
     for x, y, w, h, ccw in rects:
@@ -433,7 +433,7 @@ def test_gradient_fill_averages_stops(tmp_path):
 
 def test_named_colours_match_matplotlib_css4():
     mcolors = pytest.importorskip("matplotlib.colors")
-    from apak_scene.svg_import import _parse_color
+    from apak_scene.svg import parse_color as _parse_color
 
     for name, hexv in mcolors.CSS4_COLORS.items():
         got = _parse_color(name, (0, 0, 0))
