@@ -118,3 +118,14 @@ def frames_from_packing(packing: Packing, frames: int | None = None) -> list[Fra
 
 def container_shape(packing: Packing) -> ContainerShape:
     return ContainerShape(outer=packing.container_outer, holes=list(packing.container_holes))
+
+
+def element_keys(names) -> list[str]:
+    """The names by which reports and provenance key elements: a repeated name gets #2, #3, ..."""
+    seen: dict[str, int] = {}
+    out = []
+    for name in names:
+        n = seen.get(name, 0)
+        seen[name] = n + 1
+        out.append(name if n == 0 else f"{name}#{n + 1}")
+    return out

@@ -343,12 +343,12 @@ def test_check_packed_stage_round_trip(tmp_path):
     # writes its provenance (nested lists become JSON text there).
     from pxr import Sdf
 
-    from exporters.usd_stage import _usd_dict
+    from exporters.usd_stage import usd_dict
 
     layer = Sdf.Layer.FindOrOpen(path)
     root = layer.GetPrimAtPath("/Packing")
     data = dict(root.customData)
-    data["guides"] = _usd_dict({"c": {"targets": [[8.0, 7.25, 0.5], [8.0, 8.0, 0.0]], "anchor": 4}})
+    data["guides"] = usd_dict({"c": {"targets": [[8.0, 7.25, 0.5], [8.0, 8.0, 0.0]], "anchor": 4}})
     root.customData = data
     layer.Save()
     guides = check_packed_stage(path)["guides"]

@@ -10,6 +10,7 @@ import pytest
 from apak_scene.errors import SceneError  # isort: skip  (registers the schema before pxr is used)
 from pxr import Sdf, Usd, UsdGeom  # isort: skip
 from exporters import usd_stage
+import exporters.usd_stage.write  # noqa: F401  (its module is monkeypatched below)
 from solver.frames import frames_from_packing
 from exporters.usd_stage import read_packed_stage, unique_identifiers, validate_stage, write_packed_stage
 from solver.packing import BoundFill, BoundPath, BoundPoints, PackedElement, Packing
@@ -376,7 +377,7 @@ def test_unwritable_folder_is_an_error(tmp_path, monkeypatch):
         # root writes anywhere: have the permission check see what a user would
         real_access = os.access
         monkeypatch.setattr(
-            usd_stage.os, "access", lambda p, mode: False if os.fspath(p) == str(locked) else real_access(p, mode)
+            usd_stage.write.os, "access", lambda p, mode: False if os.fspath(p) == str(locked) else real_access(p, mode)
         )
     try:
         with pytest.raises(SceneError, match="not writable") as info:
@@ -395,7 +396,7 @@ def test_failed_rename_leaves_old_file_and_no_temp(tmp_path, monkeypatch):
         assert os.path.dirname(src) == str(tmp_path) and str(src).endswith(".usda")
         raise OSError(28, "No space left on device")
 
-    monkeypatch.setattr(usd_stage.os, "replace", broken_replace)
+    monkeypatch.setattr(usd_stage.write.os, "replace", broken_replace)
     with pytest.raises(SceneError, match="No space left") as info:
         write_packed_stage(make_packing(), out)
     assert str(out) in str(info.value)
@@ -414,8 +415,8 @@ def test_exception_mid_write_leaves_old_file(tmp_path, monkeypatch):
             raise RuntimeError("injected")
         return original(*args, **kwargs)
 
-    original = usd_stage._author_element
-    monkeypatch.setattr(usd_stage, "_author_element", fail_on_second)
+    original = usd_stage.write._author_element
+    monkeypatch.setattr(usd_stage.write, "_author_element", fail_on_second)
     with pytest.raises(RuntimeError, match="injected"):
         write_packed_stage(make_packing(), out)
     assert out.read_text() == "previous contents"
@@ -424,7 +425,7 @@ def test_exception_mid_write_leaves_old_file(tmp_path, monkeypatch):
 
 def test_failed_export_removes_temp(tmp_path, monkeypatch):
     out = tmp_path / "new.usda"
-    monkeypatch.setattr(usd_stage, "_build_stage", lambda *a, **k: _FailingStage())
+    monkeypatch.setattr(usd_stage.write, "_build_stage", lambda *a, **k: _FailingStage())
     with pytest.raises(SceneError, match="could not write"):
         write_packed_stage(make_packing(), out)
     assert os.listdir(tmp_path) == []

@@ -95,7 +95,6 @@ from .motion import guide_distances, temporal_coherence
 from .report import SLICE_TIME_TOLERANCE, check_frames, check_packed_stage, slice_frame_indices
 from .shapes import CROSSING_THRESHOLD, DEFAULT_EVENNESS_SPACING, OVERLAP_AREA_FLOOR, container_polygon
 from .sizes import deformation, size_steadiness
-from .values import _unique_names
 
 __all__ = [
     "BOUNDS",
@@ -119,5 +118,4 @@ __all__ = [
     "slice_frame_indices",
     "slice_loop_error",
     "temporal_coherence",
-    "_unique_names",  # exporters.usd_stage keys its scriptedArea provenance by these names
 ]

@@ -6,9 +6,9 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from solver.frames import ContainerShape, Frame
+from solver.frames import ContainerShape, Frame, element_keys
 
-from .values import _f, _stats, _unique_names
+from .values import _f, _stats
 
 DEFAULT_MUJOCO_FRAMES = 8
 
@@ -37,7 +37,7 @@ def mujoco_check(container: ContainerShape, frames: Sequence[Frame], report: dic
     """
     if overlaps is None:
         from solver.mujoco_reference import mujoco_overlaps as overlaps  # the optional reference, lazily
-    names = _unique_names([e.name for e in frames[0].elements])
+    names = element_keys([e.name for e in frames[0].elements])
     rows = []
     for k in _pick_frames(len(frames), which):
         result = overlaps(frames[k], container=container)

@@ -8,7 +8,7 @@ from collections.abc import Callable, Mapping, Sequence
 import numpy as np
 
 from apak_scene.errors import SceneError
-from solver.frames import ContainerShape, Frame
+from solver.frames import ContainerShape, Frame, element_keys
 
 from .crosscheck import mujoco_check
 from .loops import loop_error, loop_partners, slice_loop_error
@@ -16,7 +16,7 @@ from .motion import guide_distances, temporal_coherence
 from .shapes import (DEFAULT_EVENNESS_SPACING, _crossing_section, _evenness_grid, _measure_areas,
                      container_polygon)
 from .sizes import deformation, size_steadiness
-from .values import _as_array, _stats, _summary, _unique_names
+from .values import _as_array, _stats, _summary
 
 SLICE_TIME_TOLERANCE = 1.0e-6
 
@@ -79,7 +79,7 @@ def check_frames(
         raise ValueError("the container has no area")
     lo_x, lo_y, hi_x, hi_y = box.bounds
     scale = float(max(hi_x - lo_x, hi_y - lo_y))
-    names = _unique_names([e.name for e in frames[0].elements])
+    names = element_keys([e.name for e in frames[0].elements])
     grid = _evenness_grid(box, float(evenness_spacing) * scale)
     figures = _measure_areas(frames, names, box, grid)
 
@@ -139,7 +139,7 @@ def _stage_loop_error(file: str, frames: Sequence[Frame], report: dict) -> dict 
         _, slices = read_spacetime(file)
     except SceneError:
         return None
-    names = _unique_names([e.name for e in frames[0].elements])
+    names = element_keys([e.name for e in frames[0].elements])
     if [e.name for e in slices] != [e.name for e in frames[0].elements]:
         return None
     index = {n: k for k, n in enumerate(names)}

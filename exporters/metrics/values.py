@@ -28,14 +28,6 @@ def _summary(per_frame: Sequence) -> dict:
     return {"per_frame": [_f(v) for v in per_frame], **_stats(per_frame)}
 
 
-def _unique_names(names: Sequence[str]) -> list[str]:
-    seen: dict[str, int] = {}
-    out = []
-    for name in names:
-        n = seen.get(name, 0)
-        seen[name] = n + 1
-        out.append(name if n == 0 else f"{name}#{n + 1}")
-    return out
 
 
 def _as_array(value, dtype=np.float64) -> np.ndarray:

@@ -1,0 +1,323 @@
+"""Reading a packed stage back (frames, spacetime tubes, provenance) and validating it."""
+
+from __future__ import annotations
+
+import math
+import os
+
+import numpy as np
+
+from apak_scene.errors import SceneError  # isort: skip
+from pxr import Sdf, Tf, Usd, UsdGeom  # isort: skip
+
+from solver.frames import ContainerShape, ElementFrame, Frame, PathFrame, frame_times
+from solver.packing import BoundFill, BoundPoints, PackedElement
+from exporters.usd_stage.layout import CONTAINER, ELEMENTS, ROOT, SPACETIME, FALLBACK_COLOR
+from exporters.usd_stage.values import authored_custom_data, plain, site_name, tf_message, xy
+
+
+def read_spacetime(path) -> tuple[ContainerShape, list[PackedElement]]:
+    """The envelopes of a packed stage as PackedElements that carry slices, envelope faces and the
+    slice triangulation (empty from a stage written before it was kept), but no artwork: what the
+    spacetime view and `apak render --meshes` need."""
+    file = os.path.abspath(os.fspath(path))
+    stage = _open_stage(file)
+    container = _read_container(stage, file)
+    root = stage.GetPrimAtPath(SPACETIME)
+    if not root:
+        raise SceneError("not a packed stage: there is no Spacetime prim", file=file, prim=SPACETIME)
+    elements = []
+    empty = BoundPoints(triangle=np.zeros(0, np.int64), bary=np.zeros((0, 3)))
+    for prim in root.GetChildren():
+        data = prim.GetCustomData()
+        nv, nb = int(data.get("verticesPerSlice", 0)), int(data.get("boundaryCount", 0))
+        scale = float(data.get("timeScale", 1.0)) or 1.0
+        points = np.asarray(UsdGeom.Mesh(prim).GetPointsAttr().Get(), dtype=np.float64).reshape(-1, 3)
+        faces = np.asarray(UsdGeom.Mesh(prim).GetFaceVertexIndicesAttr().Get(), dtype=np.int64).reshape(-1, 3)
+        if nv < 3 or nb < 3 or len(points) % nv:
+            raise SceneError("the envelope does not say its vertices per slice and boundary count", file=file,
+                             prim=str(prim.GetPath()), attribute="customData:verticesPerSlice")
+        slices = points.reshape(-1, nv, 3)
+        elements.append(PackedElement(
+            name=str(data.get("elementName", prim.GetName())), source_prim="", guided=bool(data.get("guided", False)),
+            slice_times=slices[:, 0, 2] / scale, slice_vertices=slices[:, :, :2],
+            triangles=_read_slice_triangles(prim, data, nv, file), boundary=np.arange(nb, dtype=np.int64),
+            paths=[], silhouette=[],
+            fill=BoundFill(points=empty, faces=np.zeros((0, 3), np.int64), face_colors=np.zeros((0, 3))),
+            envelope_faces=faces,
+        ))
+    return container, elements
+
+
+def _read_slice_triangles(prim: Usd.Prim, data: dict, nv: int, file: str) -> np.ndarray:
+    """customData sliceTriangles as (m, 3) int64; empty where the stage does not have it."""
+    value = data.get("sliceTriangles")
+    if value is None:
+        return np.zeros((0, 3), np.int64)
+    flat = np.asarray(list(value), dtype=np.int64)
+    if len(flat) % 3 or (len(flat) and (flat.min() < 0 or flat.max() >= nv)):
+        raise SceneError(f"{len(flat)} indices: not whole triangles into the {nv} vertices of a slice",
+                         file=file, prim=str(prim.GetPath()), attribute="customData:sliceTriangles")
+    return flat.reshape(-1, 3)
+
+
+def read_packed_stage(path) -> tuple[ContainerShape, list[Frame], dict]:
+    """Frames from a packed stage alone: the Paths (with colours), the Outline as silhouette, the Fill.
+
+    Returns (container, frames, info) with info = {frames, fps, loop, provenance, ...}, provenance
+    being /Packing's customData as plain Python values. A file that is not a packed stage raises
+    SceneError naming the file, prim and attribute.
+    """
+    file = os.path.abspath(os.fspath(path))
+    stage = _open_stage(file)
+    root = stage.GetPrimAtPath(ROOT)
+    if not root:
+        raise SceneError("not a packed stage: there is no /Packing prim", file=file, prim=ROOT)
+    provenance = plain(authored_custom_data(root))
+
+    if not stage.HasAuthoredTimeCodeRange():
+        raise SceneError("the stage sets no startTimeCode and endTimeCode", file=file)
+    start, end = stage.GetStartTimeCode(), stage.GetEndTimeCode()
+    count = int(round(end - start)) + 1
+    if count < 1 or not math.isclose(end - start + 1, count):
+        raise SceneError(f"time codes {start} .. {end} do not make whole frames", file=file)
+    declared = provenance.get("frames")
+    if declared is not None and declared != count:
+        raise SceneError(
+            f"customData says {declared} frames, the time codes {start:g} .. {end:g} make {count}",
+            file=file, prim=ROOT, attribute="customData:frames",
+        )
+    codes = [start + i for i in range(count)]
+    layer = stage.GetRootLayer()
+    if layer.HasFramesPerSecond():
+        fps = float(stage.GetFramesPerSecond())
+    else:
+        fps = float(provenance.get("framesPerSecond", stage.GetFramesPerSecond()))
+    loop = bool(provenance.get("loop", False))
+    times = provenance.get("frameTimes")
+    if not isinstance(times, list) or len(times) != count:
+        times = [float(t) for t in frame_times(count, loop)]
+
+    container = _read_container(stage, file)
+
+    elements_prim = stage.GetPrimAtPath(ELEMENTS)
+    if not elements_prim:
+        raise SceneError("not a packed stage: there is no Elements prim", file=file, prim=ELEMENTS)
+    per_element = [_read_element(child, file, codes) for child in elements_prim.GetChildren()]
+
+    frames = [
+        Frame(index=i, time=float(times[i]), elements=[element[i] for element in per_element]) for i in range(count)
+    ]
+    info = {
+        "frames": count,
+        "fps": fps,
+        "loop": loop,
+        "provenance": provenance,
+        "start_time_code": start,
+        "end_time_code": end,
+        "up_axis": str(UsdGeom.GetStageUpAxis(stage)),
+        "meters_per_unit": float(UsdGeom.GetStageMetersPerUnit(stage)),
+        "time_scale": float(provenance.get("spacetimeTimeScale", 1.0)),
+    }
+    return container, frames, info
+
+
+def _read_container(stage: Usd.Stage, file: str) -> ContainerShape:
+    prim = stage.GetPrimAtPath(CONTAINER)
+    if not prim:
+        raise SceneError("not a packed stage: there is no Container prim", file=file, prim=CONTAINER)
+    if not prim.IsA(UsdGeom.BasisCurves):
+        raise SceneError(f"the container must be a BasisCurves prim, not {prim.GetTypeName() or 'typeless'}", file=file, prim=CONTAINER)
+    curves = UsdGeom.BasisCurves(prim)
+    counts = _static_counts(curves.GetCurveVertexCountsAttr(), file)
+    attr = curves.GetPointsAttr()
+    samples = attr.GetTimeSamples()
+    value = attr.Get(Usd.TimeCode(samples[0]) if samples else Usd.TimeCode.Default())
+    if value is None:
+        raise SceneError("has no value", file=file, prim=CONTAINER, attribute="points")
+    loops = _split(xy(value), counts, file, CONTAINER, "points")
+    if not loops:
+        raise SceneError("the container has no outline", file=file, prim=CONTAINER, attribute="curveVertexCounts")
+    return ContainerShape(outer=loops[0], holes=loops[1:])
+
+
+def _read_element(prim: Usd.Prim, file: str, codes: list[float]) -> list[ElementFrame]:
+    base = str(prim.GetPath())
+    name = authored_custom_data(prim).get("elementName", prim.GetName())
+    outline_prim = prim.GetChild("Outline")
+    if not outline_prim or not outline_prim.IsA(UsdGeom.BasisCurves):
+        raise SceneError("the element has no Outline BasisCurves", file=file, prim=f"{base}/Outline")
+    silhouettes = _read_curves(outline_prim, file, codes)
+
+    fill_prim = prim.GetChild("Fill")
+    if not fill_prim or not fill_prim.IsA(UsdGeom.Mesh):
+        raise SceneError("the element has no Fill Mesh", file=file, prim=f"{base}/Fill")
+    fill_points, faces, colors = _read_fill(fill_prim, file, codes)
+
+    paths: list[tuple[np.ndarray, list[list[np.ndarray]]]] = []
+    paths_prim = prim.GetChild("Paths")
+    if paths_prim:
+        for child in paths_prim.GetChildren():
+            if not child.IsA(UsdGeom.BasisCurves):
+                continue
+            color = _read_color(UsdGeom.BasisCurves(child), 1, file)[0]
+            paths.append((color, _read_curves(child, file, codes)))
+
+    return [
+        ElementFrame(
+            name=str(name),
+            paths=[PathFrame(color=color, loops=loops[i]) for color, loops in paths],
+            silhouette=silhouettes[i],
+            fill_points=fill_points[i],
+            fill_faces=faces,
+            fill_colors=colors,
+        )
+        for i in range(len(codes))
+    ]
+
+
+def _read_curves(prim: Usd.Prim, file: str, codes: list[float]) -> list[list[np.ndarray]]:
+    curves = UsdGeom.BasisCurves(prim)
+    counts = _static_counts(curves.GetCurveVertexCountsAttr(), file)
+    values = _sampled(curves.GetPointsAttr(), file, codes, sum(counts))
+    return [_split(v, counts, file, str(prim.GetPath()), "points") for v in values]
+
+
+def _read_fill(prim: Usd.Prim, file: str, codes: list[float]):
+    mesh = UsdGeom.Mesh(prim)
+    where = str(prim.GetPath())
+    counts = _static_counts(mesh.GetFaceVertexCountsAttr(), file)
+    if any(c != 3 for c in counts):
+        raise SceneError("the fill must be triangles: every face count 3", file=file, prim=where, attribute="faceVertexCounts")
+    indices = _static_counts(mesh.GetFaceVertexIndicesAttr(), file)
+    if len(indices) != 3 * len(counts):
+        raise SceneError(
+            f"{len(indices)} indices for {len(counts)} triangles", file=file, prim=where, attribute="faceVertexIndices"
+        )
+    faces = np.asarray(indices, dtype=np.int64).reshape(-1, 3)
+    points = _sampled(mesh.GetPointsAttr(), file, codes, None)
+    n_points = len(points[0]) if points else 0
+    if faces.size and (faces.min() < 0 or faces.max() >= n_points):
+        raise SceneError(f"indices outside the {n_points} points", file=file, prim=where, attribute="faceVertexIndices")
+    colors = _read_color(mesh, len(faces), file)
+    return points, faces, colors
+
+
+def _read_color(gprim: UsdGeom.Gprim, count: int, file: str) -> np.ndarray:
+    """displayColor as (count, 3): `count` values, or one constant value repeated."""
+    primvar = gprim.GetDisplayColorPrimvar()
+    if not primvar or not primvar.HasValue():
+        return np.tile(np.asarray(FALLBACK_COLOR, dtype=np.float64), (count, 1))
+    value = primvar.ComputeFlattened(Usd.TimeCode.EarliestTime())
+    colors = np.asarray(value, dtype=np.float64).reshape(-1, 3)
+    if len(colors) == count:
+        return colors
+    if len(colors) == 1:
+        return np.tile(colors, (count, 1))
+    raise SceneError(
+        f"{len(colors)} colours for {count} {'faces' if count != 1 else 'curve set'}",
+        file=file, prim=str(gprim.GetPath()), attribute="primvars:displayColor",
+    )
+
+
+def _static_counts(attr: Usd.Attribute, file: str) -> list[int]:
+    where, name = str(attr.GetPrimPath()), attr.GetName()
+    if attr.GetNumTimeSamples() > 1:
+        raise SceneError("topology must be static, it is time-sampled", file=file, prim=where, attribute=name)
+    value = attr.Get(Usd.TimeCode.EarliestTime())
+    if value is None:
+        raise SceneError("has no value", file=file, prim=where, attribute=name)
+    return [int(v) for v in value]
+
+
+def _sampled(attr: Usd.Attribute, file: str, codes: list[float], length: int | None) -> list[np.ndarray]:
+    """The attribute's (N, 2) xy value at every frame. Time samples, when there are any, must sit
+    exactly on the frames' time codes; a value with no time samples holds for every frame."""
+    where, name = str(attr.GetPrimPath()), attr.GetName()
+    samples = attr.GetTimeSamples()
+    if samples:
+        if len(samples) != len(codes) or not np.allclose(samples, codes):
+            raise SceneError(
+                f"has {len(samples)} time samples, the stage has {len(codes)} frames "
+                f"(time codes {codes[0]:g} .. {codes[-1]:g})",
+                file=file, prim=where, attribute=name,
+            )
+        values = [attr.Get(Usd.TimeCode(c)) for c in codes]
+    else:
+        static = attr.Get(Usd.TimeCode.Default())
+        if static is None:
+            raise SceneError("has no value", file=file, prim=where, attribute=name)
+        values = [static] * len(codes)
+    out = [xy(v) for v in values]
+    sizes = {len(v) for v in out}
+    expected = length if length is not None else len(out[0])
+    if sizes != {expected}:
+        raise SceneError(
+            f"point counts {sorted(sizes)} across frames, expected {expected} at every frame",
+            file=file, prim=where, attribute=name,
+        )
+    return out
+
+
+def _split(points: np.ndarray, counts: list[int], file: str, prim: str, attribute: str) -> list[np.ndarray]:
+    if sum(counts) != len(points):
+        raise SceneError(
+            f"{len(points)} points for curve vertex counts totalling {sum(counts)}", file=file, prim=prim, attribute=attribute
+        )
+    ends = np.cumsum(counts)[:-1] if counts else []
+    return [part.copy() for part in np.split(points, ends)] if counts else []
+
+
+def _open_stage(file: str) -> Usd.Stage:
+    if not os.path.isfile(file):
+        raise SceneError("no such file", file=file)
+    try:
+        # An anonymous copy: always the file's current contents, whatever else this process holds open.
+        layer = Sdf.Layer.OpenAsAnonymous(file)
+    except Tf.ErrorException as exc:
+        raise SceneError(f"not a USD file: {tf_message(exc)}", file=file) from None
+    if layer is None:
+        raise SceneError("not a USD file", file=file)
+    try:
+        return Usd.Stage.Open(layer)
+    except Tf.ErrorException as exc:
+        raise SceneError(f"cannot open the stage: {tf_message(exc)}", file=file) from None
+
+
+# --------------------------------------------------------------------------------------------
+# validation
+
+
+def validate_stage_report(path) -> dict[str, list[str]]:
+    """Run every registered OpenUSD validator (pxr.UsdValidation) on the stage at `path`, at every
+    time code. Returns {"errors": [...], "warnings": [...], "infos": [...]}, each message one line:
+    `site: message (validator.error)`."""
+    from pxr import UsdValidation
+
+    file = os.path.abspath(os.fspath(path))
+    stage = _open_stage(file)
+    anon = stage.GetRootLayer().identifier
+    registry = UsdValidation.ValidationRegistry()
+    context = UsdValidation.ValidationContext(list(registry.GetOrLoadAllValidators()))
+    found = context.Validate(stage)
+    report: dict[str, list[str]] = {"errors": [], "warnings": [], "infos": []}
+    kinds = {
+        UsdValidation.ValidationErrorType.Error: "errors",
+        UsdValidation.ValidationErrorType.Warn: "warnings",
+        UsdValidation.ValidationErrorType.Info: "infos",
+    }
+    for err in found:
+        if err.HasNoError():
+            continue
+        key = kinds.get(err.GetType())
+        if key is None:
+            continue
+        sites = ", ".join(site_name(s) for s in err.GetSites()) or file
+        message = f"{sites}: {err.GetMessage()} ({err.GetIdentifier()})"
+        report[key].append(message.replace(anon, file))
+    return report
+
+
+def validate_stage(path) -> list[str]:
+    """The errors OpenUSD's validators find in the stage at `path`; empty when it is clean."""
+    return validate_stage_report(path)["errors"]

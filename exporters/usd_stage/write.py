@@ -1,0 +1,309 @@
+"""Writing a Packing as a packed stage, every frame as time samples, atomically."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+
+import numpy as np
+
+from apak_scene.atomic import atomic_path  # isort: skip
+from apak_scene.errors import SceneError  # isort: skip
+from pxr import Sdf, Tf, Usd, UsdGeom, Vt  # isort: skip
+
+from solver.frames import ElementFrame, Frame, frames_from_packing, element_keys
+from solver.packing import Packing
+from exporters.usd_stage.layout import CONTAINER, CURVE_WIDTH_FRACTION, DEFAULT_METERS_PER_UNIT, ELEMENTS, ROOT, SPACETIME, UP_AXIS, USD_EXTENSIONS, CONTAINER_COLOR, FALLBACK_COLOR, OUTLINE_COLOR
+from exporters.usd_stage.values import extent, signed_mesh_area, tf_message, tool_version, usd_dict, xyz, unique_identifiers
+
+
+def write_packed_stage(
+    packing: Packing,
+    path,
+    frames: list[Frame] | None = None,
+    frames_per_second=None,
+    metrics: dict | None = None,
+    *,
+    meters_per_unit: float | None = None,
+) -> str:
+    """Write `packing` as a packed stage at `path` (.usda, .usdc or .usd); return the absolute path.
+
+    `frames` defaults to `frames_from_packing(packing)`; `frames_per_second` to the packing's;
+    `meters_per_unit` to `packing.options["metersPerUnit"]`, else 0.01. The file appears
+    whole or not at all: the stage goes to a temporary file beside the target, which is then
+    renamed over it, so a failure leaves any earlier file as it was.
+    """
+    target = os.path.abspath(os.fspath(path))
+    folder, base = os.path.split(target)
+    ext = os.path.splitext(base)[1].lower()
+    if ext not in USD_EXTENSIONS:
+        raise SceneError(f"cannot write a stage with extension {ext or '(none)'!r}: use .usda, .usdc or .usd", file=target)
+    if not os.path.isdir(folder):
+        raise SceneError(f"output folder {folder} does not exist", file=target)
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise SceneError(f"output folder {folder} is not writable", file=target)
+    if os.path.isdir(target):
+        raise SceneError("the output path is a folder", file=target)
+
+    fps = packing.frames_per_second if frames_per_second is None else frames_per_second
+    try:
+        fps = float(fps)
+    except (TypeError, ValueError):
+        raise SceneError(f"frames per second must be a number, not {fps!r}", file=target) from None
+    if not (math.isfinite(fps) and fps > 0.0):
+        raise SceneError(f"frames per second must be positive, not {fps}", file=target)
+    mpu = meters_per_unit if meters_per_unit is not None else packing.options.get("metersPerUnit", DEFAULT_METERS_PER_UNIT)
+    try:
+        mpu = float(mpu)
+    except (TypeError, ValueError):
+        raise SceneError(f"metersPerUnit must be a number, not {mpu!r}", file=target) from None
+    if not (math.isfinite(mpu) and mpu > 0.0):
+        raise SceneError(f"metersPerUnit must be positive, not {mpu}", file=target)
+
+    if frames is None:
+        frames = frames_from_packing(packing)
+    frames = list(frames)
+    try:
+        _check_frames(packing, frames)
+    except SceneError as err:
+        raise err.with_file(target) from None
+
+    stage = _build_stage(packing, frames, fps, mpu, metrics)
+    _export_atomically(stage.GetRootLayer(), target)
+    return target
+
+
+def _check_frames(packing: Packing, frames: list[Frame]) -> None:
+    """The frames must be cuts of this packing with one topology throughout, as the stage fixes it."""
+    if not frames:
+        raise SceneError("there are no frames to write")
+    names = [e.name for e in packing.elements]
+    first = frames[0]
+    for i, frame in enumerate(frames):
+        got = [e.name for e in frame.elements]
+        if got != names:
+            raise SceneError(f"frame {i} has elements {got}, the packing has {names}")
+        for e, e0 in zip(frame.elements, first.elements):
+            where = f"frame {i}, element {e.name!r}"
+            if [len(s) for s in e.silhouette] != [len(s) for s in e0.silhouette]:
+                raise SceneError(f"{where}: silhouette loops differ from frame 0")
+            if len(e.paths) != len(e0.paths) or any(
+                [len(lp) for lp in p.loops] != [len(lp) for lp in p0.loops] for p, p0 in zip(e.paths, e0.paths)
+            ):
+                raise SceneError(f"{where}: path loops differ from frame 0")
+            if len(e.fill_points) != len(e0.fill_points) or not np.array_equal(e.fill_faces, e0.fill_faces):
+                raise SceneError(f"{where}: fill topology differs from frame 0")
+            faces = np.asarray(e.fill_faces)
+            if faces.size and (faces.ndim != 2 or faces.shape[1] != 3):
+                raise SceneError(f"{where}: fill faces must be (F, 3), not {faces.shape}")
+            if faces.size and (faces.min() < 0 or faces.max() >= len(e.fill_points)):
+                raise SceneError(f"{where}: fill faces index outside the {len(e.fill_points)} fill points")
+            if len(np.asarray(e.fill_colors).reshape(-1, 3)) != len(faces.reshape(-1, 3)):
+                raise SceneError(f"{where}: {len(e.fill_colors)} fill colours for {len(faces)} faces")
+
+
+def _build_stage(packing: Packing, frames: list[Frame], fps: float, mpu: float, metrics: dict | None) -> Usd.Stage:
+    stage = Usd.Stage.CreateInMemory("packed.usda")
+    count = len(frames)
+    UsdGeom.SetStageUpAxis(stage, UP_AXIS)
+    UsdGeom.SetStageMetersPerUnit(stage, mpu)
+    stage.SetStartTimeCode(0.0)
+    stage.SetEndTimeCode(float(count - 1))
+    stage.SetFramesPerSecond(fps)
+    stage.SetTimeCodesPerSecond(fps)
+    stage.GetRootLayer().documentation = (
+        "AnimationPak packed stage: the artwork in the xy plane (z = 0), one time code per frame"
+    )
+
+    root = UsdGeom.Xform.Define(stage, ROOT)
+    stage.SetDefaultPrim(root.GetPrim())
+
+    lo, hi = packing.container_outer.min(axis=0), packing.container_outer.max(axis=0)
+    side = float(np.max(hi - lo)) if len(packing.container_outer) else 0.0
+    time_scale = side if side > 0.0 and math.isfinite(side) else 1.0
+    width = time_scale * CURVE_WIDTH_FRACTION
+
+    provenance = {
+        "toolVersion": tool_version(),
+        "scenePath": str(packing.scene_path),
+        "seed": packing.seed,
+        "iterations": packing.iterations,
+        "stopReason": packing.stop_reason,
+        "wallTimeSeconds": packing.wall_time_s,
+        "device": packing.device,
+        "options": dict(packing.options),
+        "sizes": dict(packing.sizes),
+        "metrics": dict(metrics or {}),
+        "frames": count,
+        "framesPerSecond": fps,
+        "loop": bool(packing.loop),
+        "frameTimes": [float(f.time) for f in frames],
+        "sourceStartTimeCode": packing.start_time_code,
+        "sourceEndTimeCode": packing.end_time_code,
+        "elementCount": len(packing.elements),
+        "upAxis": str(UP_AXIS),
+        "curveWidth": width,
+        "spacetimeTimeScale": time_scale,
+        "spacetimeAxes": "x, y, t * spacetimeTimeScale (t in [0, 1])",
+        "guides": {name: {"targets": json.dumps(g["targets"])} for name, g in packing.guides.items()},
+        "loopTo": dict(packing.loop_partners),
+        "sliceTimes": [float(t) for t in np.mean([e.slice_times for e in packing.elements], axis=0)]
+        if packing.elements else [],
+        "scriptedArea": _scripted_area_provenance(packing, frames),
+    }
+    root.GetPrim().SetCustomData(usd_dict(provenance))
+
+    _define_curves(
+        stage, CONTAINER, [packing.container_outer, *packing.container_holes], width, CONTAINER_COLOR, times=None
+    )
+
+    UsdGeom.Xform.Define(stage, ELEMENTS)
+    spacetime = UsdGeom.Xform.Define(stage, SPACETIME)
+    spacetime.GetPrim().SetCustomData(
+        {"timeScale": time_scale, "axes": "x, y, t * timeScale; t in [0, 1] is animation time"}
+    )
+
+    prim_names = unique_identifiers([e.name for e in packing.elements], fallback="element")
+    for k, (element, prim_name) in enumerate(zip(packing.elements, prim_names)):
+        per_frame = [f.elements[k] for f in frames]
+        _author_element(stage, f"{ELEMENTS}/{prim_name}", element, per_frame, width)
+        _author_spacetime(stage, f"{SPACETIME}/{prim_name}", element, per_frame[0], time_scale)
+    return stage
+
+
+def _scripted_area_provenance(packing: Packing, frames: list[Frame]) -> dict | None:
+    """{element name: JSON text of its scripted area at each frame} (`solver.frames.scripted_areas`),
+    what the size-steadiness metric judges the packed areas against; only elements that kept
+    their rest slices; None when none did. Keyed as the metrics name elements (a repeated name
+    gets "#2", ...), so two elements of one name keep one entry each."""
+    from solver.frames import scripted_areas
+
+    times = [float(f.time) for f in frames]
+    out = {}
+    for name, element in zip(element_keys([e.name for e in packing.elements]), packing.elements):
+        areas = scripted_areas(element, times)
+        if areas is not None:
+            out[name] = json.dumps(areas)  # JSON text, like the guides' targets: one plain string per element
+    return out or None
+
+
+def _author_element(stage: Usd.Stage, prim_path: str, element, per_frame: list[ElementFrame], width: float) -> None:
+    xform = UsdGeom.Xform.Define(stage, prim_path)
+    xform.GetPrim().SetCustomData(
+        {"elementName": str(element.name), "sourcePrim": str(element.source_prim), "guided": bool(element.guided)}
+    )
+    times = range(len(per_frame))
+
+    _define_curves(
+        stage, f"{prim_path}/Outline", [ef.silhouette for ef in per_frame], width, OUTLINE_COLOR, times=times
+    )
+
+    first = per_frame[0]
+    faces = np.asarray(first.fill_faces, dtype=np.int64).reshape(-1, 3)
+    mesh = UsdGeom.Mesh.Define(stage, f"{prim_path}/Fill")
+    mesh.CreateSubdivisionSchemeAttr(UsdGeom.Tokens.none)
+    mesh.CreateDoubleSidedAttr(True)
+    mesh.CreateFaceVertexCountsAttr(Vt.IntArray([3] * len(faces)))
+    mesh.CreateFaceVertexIndicesAttr(Vt.IntArray.FromNumpy(faces.reshape(-1).astype(np.int32)))
+    if signed_mesh_area(np.asarray(first.fill_points, dtype=np.float64), faces) < 0.0:
+        # Clockwise triangles: say so, so that computed normals face +z, towards a top view.
+        mesh.CreateOrientationAttr(UsdGeom.Tokens.leftHanded)
+    colors = np.asarray(first.fill_colors, dtype=np.float64).reshape(-1, 3)
+    color_var = mesh.CreateDisplayColorPrimvar(UsdGeom.Tokens.uniform)
+    color_var.Set(Vt.Vec3fArray.FromNumpy(colors.astype(np.float32)))
+    points_attr, extent_attr = mesh.CreatePointsAttr(), mesh.CreateExtentAttr()
+    for t, ef in zip(times, per_frame):
+        pts = xyz(ef.fill_points)
+        points_attr.Set(Vt.Vec3fArray.FromNumpy(pts), Usd.TimeCode(t))
+        extent_attr.Set(extent(pts, 0.0), Usd.TimeCode(t))
+
+    paths_prim = UsdGeom.Xform.Define(stage, f"{prim_path}/Paths")
+    # The paths repeat what Fill shows; they are data for redrawing the artwork, hidden by default.
+    paths_prim.CreatePurposeAttr(UsdGeom.Tokens.guide)
+    source_names = [p.name for p in element.paths]
+    count = len(first.paths)
+    wanted = [source_names[j] if j < len(source_names) else f"path{j}" for j in range(count)]
+    for j, name in enumerate(unique_identifiers(wanted, fallback="path")):
+        curves = _define_curves(
+            stage,
+            f"{prim_path}/Paths/{name}",
+            [ef.paths[j].loops for ef in per_frame],
+            width,
+            tuple(np.asarray(first.paths[j].color, dtype=np.float64).reshape(3)),
+            times=times,
+        )
+        curves.GetPrim().SetCustomData({"pathName": wanted[j], "paintOrder": j})
+
+
+def _author_spacetime(stage: Usd.Stage, prim_path: str, element, first: ElementFrame, time_scale: float) -> None:
+    slices = np.asarray(element.slice_vertices, dtype=np.float64)
+    n_s, nv = slices.shape[0], slices.shape[1]
+    z = np.repeat(np.asarray(element.slice_times, dtype=np.float64) * time_scale, nv)
+    pts = np.column_stack([slices.reshape(-1, 2), z]).astype(np.float32) if n_s * nv else np.zeros((0, 3), np.float32)
+    faces = np.asarray(element.envelope_faces, dtype=np.int64).reshape(-1, 3)
+    mesh = UsdGeom.Mesh.Define(stage, prim_path)
+    mesh.CreatePurposeAttr(UsdGeom.Tokens.guide)
+    mesh.CreateSubdivisionSchemeAttr(UsdGeom.Tokens.none)
+    mesh.CreateFaceVertexCountsAttr(Vt.IntArray([3] * len(faces)))
+    mesh.CreateFaceVertexIndicesAttr(Vt.IntArray.FromNumpy(faces.reshape(-1).astype(np.int32)))
+    mesh.CreatePointsAttr(Vt.Vec3fArray.FromNumpy(pts))
+    mesh.CreateExtentAttr(extent(pts, 0.0))
+    colors = np.asarray(first.fill_colors, dtype=np.float64).reshape(-1, 3)
+    color = colors.mean(axis=0) if len(colors) else np.asarray(FALLBACK_COLOR)
+    mesh.CreateDisplayColorPrimvar(UsdGeom.Tokens.constant).Set(Vt.Vec3fArray([tuple(map(float, color))]))
+    mesh.GetPrim().SetCustomData({
+        "elementName": str(element.name),
+        "timeScale": time_scale,
+        "verticesPerSlice": int(nv),
+        "boundaryCount": int(len(element.boundary)),
+        "guided": bool(element.guided),
+        **_slice_triangles_data(element),
+    })
+
+
+def _slice_triangles_data(element) -> dict:
+    """The slice triangulation as customData, flat int[]: the envelope's faces alone do not give
+    it back, and `apak render --meshes` draws it. Nothing for an element without one."""
+    tris = np.asarray(element.triangles, dtype=np.int64).reshape(-1, 3)
+    if not len(tris):
+        return {}
+    return {"sliceTriangles": Vt.IntArray.FromNumpy(tris.reshape(-1).astype(np.int32))}
+
+
+def _define_curves(stage: Usd.Stage, prim_path: str, loops, width: float, color, times) -> UsdGeom.BasisCurves:
+    """Closed linear curves, one per loop. Static when `times` is None (`loops` is one list of
+    loops), else `loops` holds one list of loops per time code in `times`."""
+    per_time = [loops] if times is None else list(loops)
+    counts = [len(lp) for lp in per_time[0]]
+    curves = UsdGeom.BasisCurves.Define(stage, prim_path)
+    curves.CreateTypeAttr(UsdGeom.Tokens.linear)
+    curves.CreateWrapAttr(UsdGeom.Tokens.periodic)
+    curves.CreateCurveVertexCountsAttr(Vt.IntArray(counts))
+    curves.CreateWidthsAttr(Vt.FloatArray([width]))
+    curves.SetWidthsInterpolation(UsdGeom.Tokens.constant)
+    curves.CreateDisplayColorPrimvar(UsdGeom.Tokens.constant).Set(Vt.Vec3fArray([tuple(float(c) for c in color)]))
+    points_attr, extent_attr = curves.CreatePointsAttr(), curves.CreateExtentAttr()
+    for k, frame_loops in enumerate(per_time):
+        pts = xyz(np.concatenate([np.asarray(lp, dtype=np.float64).reshape(-1, 2) for lp in frame_loops]) if counts else np.zeros((0, 2)))
+        code = Usd.TimeCode.Default() if times is None else Usd.TimeCode(times[k])
+        points_attr.Set(Vt.Vec3fArray.FromNumpy(pts), code)
+        extent_attr.Set(extent(pts, width), code)
+    return curves
+
+
+def _export_atomically(layer: Sdf.Layer, target: str) -> None:
+    try:
+        with atomic_path(target) as tmp:
+            try:
+                ok = layer.Export(str(tmp))
+            except Tf.ErrorException as exc:
+                raise SceneError(f"could not write the stage: {tf_message(exc)}", file=target) from None
+            if not ok:
+                raise SceneError("could not write the stage", file=target)
+    except OSError as exc:
+        raise SceneError(f"could not write: {exc.strerror or exc}", file=target) from None
+
+
+# --------------------------------------------------------------------------------------------
+# reading
