@@ -1,0 +1,128 @@
+"""ApakGuideAPI: guided elements' targets, and the loops between guides.
+
+`ApakGuideAPI` without `ApakElementAPI` is an error. Guides: `apak:guide:targets` (x, y, t)
+in scene units, at least two, t strictly increasing from 0 to 1, every (x, y) inside the
+container; scales and orientations empty or one per target.
+
+Loops (`apak:guide:loopTo`): at most one target, a guided element; no two guides loop to
+the same partner. With `apak:option:loop` on, a guide without loopTo loops to itself
+(Guide.loop_to = None) -- unless any guide sets loopTo, in which case every guide must set
+it (to itself to loop alone), so the loops form a one-to-one permutation. With the loop
+option off loopTo is checked the same way but has no effect.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pxr import Sdf, Usd
+
+from ..scene import Container, Guide, Options
+from .attributes import authored_specs, is_finite, typed_value
+from .element import read_element
+from .schema import ELEMENT_API, GUIDE_API
+from .stage import LoadContext
+
+
+def check_guide_prims(ctx: LoadContext, prims: list[Usd.Prim]) -> None:
+    """A guide is an element too: ApakGuideAPI only beside ApakElementAPI."""
+    for p in prims:
+        if p.HasAPI(GUIDE_API) and not p.HasAPI(ELEMENT_API):
+            raise ctx.error(f"{GUIDE_API} needs {ELEMENT_API} on the same prim", p, "apiSchemas")
+
+
+def read_guide(ctx: LoadContext, prim: Usd.Prim, container: Container) -> Guide:
+    element = read_element(ctx, prim)
+    targets = read_targets(ctx, prim, container)
+    scales = per_target(ctx, prim, "apak:guide:scales", len(targets))
+    if scales is not None and np.any(scales <= 0):
+        raise ctx.error("scales must be > 0", prim, "apak:guide:scales")
+    orientations = per_target(ctx, prim, "apak:guide:orientations", len(targets))
+    return Guide(element=element, targets=targets, scales=scales, orientations=orientations, loop_to=None)
+
+
+def read_targets(ctx: LoadContext, prim: Usd.Prim, container: Container) -> np.ndarray:
+    """apak:guide:targets as (n, 3) rows (x, y, t), t exactly 0 and 1 at the ends."""
+    from shapely.geometry import Point, Polygon
+
+    name = "apak:guide:targets"
+    tv = typed_value(ctx, prim, name)
+    targets = np.array(tv if tv is not None else [], dtype=np.float64).reshape(-1, 3)
+    if len(targets) == 0:
+        raise ctx.error("a guided element needs targets (x, y, t): at least one at t = 0 and one at t = 1",
+                        prim, name)
+    if not is_finite(targets):
+        raise ctx.error("has NaN or infinite values", prim, name)
+    t = targets[:, 2]
+    if abs(t[0]) > 1e-6:
+        raise ctx.error(f"must start at t = 0, starts at t = {t[0]:g}", prim, name)
+    if abs(t[-1] - 1) > 1e-6:
+        raise ctx.error(f"must end at t = 1, ends at t = {t[-1]:g}", prim, name)
+    if len(targets) < 2:
+        raise ctx.error("needs at least two targets, at t = 0 and t = 1", prim, name)
+    d = np.diff(t)
+    if np.any(d <= 0):
+        k = int(np.argmax(d <= 0))
+        raise ctx.error(f"t must be strictly increasing; target {k + 1} has t = {t[k + 1]:g} after "
+                        f"t = {t[k]:g}", prim, name)
+    targets[0, 2], targets[-1, 2] = 0.0, 1.0
+    region = Polygon(container.outer, container.holes)
+    tol = 1e-6 * max(float(np.ptp(container.outer, axis=0).max()), 1e-300)
+    grown = region.buffer(tol)
+    for k, (x, y, tt) in enumerate(targets):
+        if not grown.covers(Point(x, y)):
+            raise ctx.error(f"target {k} ({x:g}, {y:g}) at t = {tt:g} is outside the container "
+                            f"{container.prim_path}", prim, name)
+    return targets
+
+
+def per_target(ctx: LoadContext, prim: Usd.Prim, attr: str, n_targets: int) -> np.ndarray | None:
+    """A float[] with one finite value per target, or None when empty."""
+    v = typed_value(ctx, prim, attr)
+    a = np.array(v if v is not None else [], dtype=np.float64).reshape(-1)
+    if len(a) == 0:
+        return None
+    if len(a) != n_targets:
+        raise ctx.error(f"has {len(a)} values for {n_targets} targets; give one per target or none",
+                        prim, attr)
+    if not is_finite(a):
+        raise ctx.error("has NaN or infinite values", prim, attr)
+    return a
+
+
+def check_loops(ctx: LoadContext, prims: list[Usd.Prim], guides: list[Guide], options: Options) -> None:
+    """Resolve apak:guide:loopTo into Guide.loop_to, checking the loops are one-to-one."""
+    name = "apak:guide:loopTo"
+    by_path = {p.GetPath(): g for p, g in zip(prims, guides)}
+    partner_of: dict[str, str] = {}
+    set_on = []
+    for p, g in zip(prims, guides):
+        for spec in authored_specs(p, name):
+            if not isinstance(spec, Sdf.RelationshipSpec):
+                raise ctx.error("must be a relationship (rel) to a guided element", p, name)
+        rel = p.GetRelationship(name)
+        targets = rel.GetTargets() if rel else []
+        if not targets:
+            continue
+        if len(targets) > 1:
+            raise ctx.error(f"has {len(targets)} targets; a guide loops to exactly one guided element", p, name)
+        target = targets[0]
+        partner = by_path.get(target)
+        if partner is None:
+            tp = ctx.stage.GetPrimAtPath(target)
+            what = ("does not exist" if not tp else
+                    f"is not a guided element (needs {ELEMENT_API} and {GUIDE_API})")
+            raise ctx.error(f"target {target} {what}", p, name)
+        if partner.name in partner_of:
+            raise ctx.error(
+                f"loops to {partner.name}, as {partner_of[partner.name]} does; loops must be one-to-one",
+                p, name)
+        partner_of[partner.name] = g.name
+        g.loop_to = partner.name
+        set_on.append(g)
+    if options.loop and set_on and len(set_on) != len(guides):
+        for p, g in zip(prims, guides):
+            if g.loop_to is None:
+                raise ctx.error(
+                    "has no loopTo while other guides do: with the loop option, set loopTo on every guide "
+                    "(to itself to loop alone) so the loops form a permutation",
+                    p, name)
