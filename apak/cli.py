@@ -29,7 +29,7 @@ def _known_errors() -> tuple[type[BaseException], ...]:
         "solver.budget": "BudgetError",
         "solver.checkpoint": "CheckpointError",
         "solver.placement": "PlacementError",
-        "solver.solver": "SolverError",
+        "solver.run": "SolverError",
     }
     loaded = [getattr(sys.modules[m], n) for m, n in names.items() if m in sys.modules]
     return (SceneError, UsageError, *loaded)
@@ -60,7 +60,7 @@ def cmd_validate(args) -> int:
 
 
 def cmd_stats(args) -> int:
-    from solver.model import layout_scene
+    from solver.model_build import layout_scene
 
     scene = _load(args.scene)
     sizes = layout_scene(scene).sizes
@@ -249,7 +249,7 @@ def cmd_import_svg(args) -> int:
     from apak_scene.author import write_scene
     from apak_scene.mask_import import read_mask_container
     from apak_scene.scene import Options, Scene
-    from apak_scene.svg_import import read_svg_container, read_svg_element
+    from apak_scene.svg import read_svg_container, read_svg_element
 
     _output_folder_ok(args.output, "scene")
     elements = [read_svg_element(p) for p in args.elements]

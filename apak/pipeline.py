@@ -42,7 +42,7 @@ def quiet_warp() -> None:
 
 def pack_scene(scene, *, progress: Callable | None = None, **pack_options):
     """solver.pack with the front's Warp settings; `pack_options` are solver.pack's keywords."""
-    from solver.solver import pack
+    from solver.run import pack
 
     quiet_warp()
     return pack(scene, progress=progress, **pack_options)

@@ -40,7 +40,7 @@ def scene_named(name: str, slices: int):
 
 
 def run(scene) -> dict:
-    from solver.solver import pack
+    from solver.run import pack
 
     wall, cpu = time.perf_counter(), time.process_time()
     packing = pack(scene)

@@ -24,7 +24,7 @@ import sys
 import numpy as np
 import warp as wp
 
-from solver.forces import closest_point_on_triangle
+from solver.collision import closest_point_on_triangle
 from solver.spatial import SHELL, cell_coords, cell_index
 
 SHELL_CELLS = wp.constant(SHELL)
@@ -160,8 +160,8 @@ def main(argv: list[str] | None = None) -> int:
     from benchmarks.profile_iteration import grown_start, start_from_grown
     from benchmarks.provenance import machine
     from benchmarks.scenes import ROWS, build_scene
-    from solver.model import build_model
-    from solver.solver import Solver
+    from solver.model_build import build_model
+    from solver.step import Solver
 
     parser = argparse.ArgumentParser(prog="python -m benchmarks.collision_stats", description=__doc__.split("\n\n")[0])
     parser.add_argument("--row", default="lion", choices=list(ROWS))

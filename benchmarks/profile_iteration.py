@@ -91,7 +91,7 @@ def instrument(recorder: Recorder):
     solver's stage functions; undo on exit. An operation inside a timed one is not timed again."""
     import solver.constraints as constraints
     import solver.forces as forces
-    import solver.solver as solver_mod
+    import solver.step as solver_mod
 
     undo = []
     busy = [False]
@@ -192,8 +192,8 @@ def grown_start(scene, coarse_slices: int, device: str = "cpu", max_iterations: 
 
     from solver.checkpoint import load_checkpoint, save_checkpoint
     from solver.coarse_to_fine import coarse_layout, coarse_slice_indices
-    from solver.model import layout_scene
-    from solver.solver import pack
+    from solver.model_build import layout_scene
+    from solver.run import pack
 
     indices = coarse_slice_indices(scene.options.slices, int(coarse_slices))
     layout = coarse_layout(layout_scene(scene), indices)
@@ -234,8 +234,8 @@ def profile(scene, device: str = "cpu", repeat: int = 20, after: int = 5, check_
             grown: dict | None = None, clock: str | None = None) -> dict:
     """Profile `repeat` iterations of the scene's solver after `after` plain iterations, from the initial
     configuration or, given `grown` (from grown_start), from that grown packing."""
-    from solver.model import build_model
-    from solver.solver import Solver
+    from solver.model_build import build_model
+    from solver.step import Solver
 
     clock = clock or ("cpu" if device == "cpu" else "wall")
     _clock[0] = CLOCKS[clock]

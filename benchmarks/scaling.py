@@ -34,8 +34,8 @@ CHECK_EVERY = 10
 def measure(scene, device: str = "cpu", iterations: int = 50, warmup: int = 5) -> dict:
     import warp as wp
 
-    from solver.model import build_model
-    from solver.solver import Solver
+    from solver.model_build import build_model
+    from solver.step import Solver
 
     wp.init()
     started = time.perf_counter()

@@ -213,7 +213,7 @@ def build_scene(name: str, **options) -> Scene:
 
 def scene_sizes(scene: Scene) -> dict:
     """Elements, vertices, springs (all classes, target springs included) and envelope triangles."""
-    from solver.model import layout_scene  # the solver pulls in Warp; keep `import benchmarks.scenes` light
+    from solver.model_build import layout_scene  # the solver pulls in Warp; keep `import benchmarks.scenes` light
 
     layout = layout_scene(scene)
     total = layout.sizes["total"]

@@ -113,8 +113,8 @@ def run_worker(args) -> dict:
     import apak_scene  # noqa: F401  registers the schema
     from benchmarks.quality import packing_quality
     from benchmarks.scenes import build_scene
-    from solver.model import layout_scene
-    from solver.solver import pack
+    from solver.model_build import layout_scene
+    from solver.run import pack
 
     wp.config.log_level = wp.LOG_WARNING
     wp.init()

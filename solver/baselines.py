@@ -13,7 +13,8 @@ spacetime method buys (paper Fig. 13, `paper-facts.md`):
 
 from __future__ import annotations
 
-from dataclasses import replace
+from collections.abc import Callable
+from dataclasses import dataclass, replace
 
 import numpy as np
 import shapely
@@ -23,11 +24,11 @@ from shapely.geometry import Polygon
 
 from apak_scene.scene import Scene
 from solver.forces import slice_xy_centroid
-from solver.model import Model, State, layout_scene
+from solver.model import Model, State
+from solver.model_build import layout_scene
 from solver.packing import PackedElement, Packing
 from solver.placement import BOX, container_polygon
 
-METHODS = ("animationpak", "static", "rigid", "cavd")
 LLOYD_ITERATIONS = 40
 
 
@@ -147,3 +148,26 @@ def cavd_packing(scene: Scene) -> Packing:
         options={"method": "cavd", "box": BOX}, sizes=layout.sizes["total"],
         start_time_code=scene.start_time_code, end_time_code=scene.end_time_code,
     )
+
+
+def _same_scene(scene: Scene) -> Scene:
+    return scene
+
+
+@dataclass(frozen=True)
+class Method:
+    """How one method packs: what it changes in the scene, what it projects each slice onto after
+    the slice constraints, or (`direct`) a packing made without the simulation at all."""
+
+    name: str
+    prepare: Callable[[Scene], Scene] = _same_scene
+    projection: Callable[[Model, State], None] | None = None
+    direct: Callable[[Scene], Packing] | None = None
+
+
+METHODS = {m.name: m for m in (
+    Method("animationpak"),
+    Method("static", prepare=static_scene),
+    Method("rigid", projection=make_rigid),
+    Method("cavd", direct=cavd_packing),
+)}

@@ -8,8 +8,11 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+import warp as wp
+
 from apak_scene.atomic import atomic_path
 from apak_scene.scene import Scene
+from solver.model import Model, State
 
 FORMAT = 1
 
@@ -113,3 +116,26 @@ def load_checkpoint(path: str) -> Checkpoint:
         raise
     except (OSError, ValueError, KeyError) as exc:
         raise CheckpointError(f"{path}: not a readable AnimationPak checkpoint ({exc})") from None
+
+
+def snapshot(state: State, iteration: int, dt: float, digest: str, device: str, seed: int, elapsed: float,
+             retries: int, stop_reason: str = "", stage: str = "full", stall_reference: float = -1.0,
+             stage_start: int = 0) -> Checkpoint:
+    """A checkpoint of `state` (copied to the host) and of where the run stood."""
+    return Checkpoint(
+        iteration=iteration, timestep=dt, positions=state.positions.numpy(), velocities=state.velocities.numpy(),
+        slice_scale=state.slice_scale.numpy(), slice_gap=state.slice_gap.numpy(), scene_digest=digest,
+        device=device, seed=seed, elapsed_s=elapsed, retries=retries, stop_reason=stop_reason, stage=stage,
+        stall_reference=stall_reference, stage_start=stage_start,
+    )
+
+
+def restore(state: State, cp: Checkpoint, model: Model) -> None:
+    """Set `state` to the checkpoint's arrays (CheckpointError when they do not fit this model)."""
+    if cp.positions.shape != (model.vertex_count, 3) or cp.slice_scale.shape != (model.slice_count,):
+        raise CheckpointError("the checkpoint does not match this scene's model sizes")
+    device = model.device
+    wp.copy(state.positions, wp.array(cp.positions, dtype=wp.vec3, device=device))
+    wp.copy(state.velocities, wp.array(cp.velocities, dtype=wp.vec3, device=device))
+    wp.copy(state.slice_scale, wp.array(cp.slice_scale, dtype=wp.float32, device=device))
+    wp.copy(state.slice_gap, wp.array(cp.slice_gap, dtype=wp.float32, device=device))

@@ -14,7 +14,8 @@ from dataclasses import replace
 import numpy as np
 import warp as wp
 
-from solver.model import Layout, State, layout_from_placed
+from solver.model import Layout, State
+from solver.model_build import layout_from_placed
 from solver.spacetime import subsample
 
 
@@ -61,8 +62,8 @@ def lift_positions(coarse: Layout, coarse_positions: np.ndarray, coarse_scale: n
     intact, with the rotation, the move, g and the residual interpolated linearly in time. t is
     the fine slice's own.
     """
-    positions = np.zeros((int(fine.vertex_base[-1]) + fine.placed[-1].spacetime.vertex_count, 3))
-    scales = np.ones(int(fine.slice_base[-1]) + fine.placed[-1].spacetime.slices)
+    positions = np.zeros((fine.vertex_count, 3))
+    scales = np.ones(fine.slice_count)
     for e, (p, q) in enumerate(zip(fine.placed, coarse.placed)):
         st, n_c = p.spacetime, q.spacetime.slices
         nv = st.vertices_per_slice

@@ -1,21 +1,24 @@
-"""Integration, the hard slice constraints of Sect. 5.2, and growth (Sect. 5.3), as Warp kernels."""
+"""Integration, the hard slice constraints of Sect. 5.2, and growth (Sect. 5.3), as Warp kernels.
+
+Kernel parameters are grouped as in solver.forces: `# Model:`, `# State in:`, `# Out:`.
+"""
 
 from __future__ import annotations
 
 import warp as wp
 
-from solver.forces import NO_NEIGHBOUR, Workspace
-from solver.model import SLICE_FIRST, SLICE_LAST, Model, State
-
-FIRST = wp.constant(SLICE_FIRST)
-LAST = wp.constant(SLICE_LAST)
+from solver.forces import Workspace
+from solver.model import NO_NEIGHBOUR, Model, SliceKind, State
 
 
 @wp.kernel
 def integrate_kernel(
+    # State in:
     forces: wp.array(dtype=wp.vec3),
+    # Model:
     dt: float,
     velocity_cap: float,
+    # Out:
     positions: wp.array(dtype=wp.vec3),
     velocities: wp.array(dtype=wp.vec3),
 ):
@@ -31,10 +34,12 @@ def integrate_kernel(
 
 @wp.kernel
 def slice_time_kernel(
+    # Model:
     slice_first_vertex: wp.array(dtype=wp.int32),
     slice_vertex_count: wp.array(dtype=wp.int32),
     slice_kind: wp.array(dtype=wp.int32),
     t_end: float,
+    # Out:
     positions: wp.array(dtype=wp.vec3),
     velocities: wp.array(dtype=wp.vec3),
 ):
@@ -49,9 +54,9 @@ def slice_time_kernel(
     kind = slice_kind[s]
     t = float(0.0)
     vt = float(0.0)
-    if kind == LAST:
+    if kind == SliceKind.LAST:
         t = t_end
-    elif kind != FIRST:
+    elif kind != SliceKind.FIRST:
         total = float(0.0)
         total_v = float(0.0)
         for k in range(n):
@@ -68,8 +73,10 @@ def slice_time_kernel(
 
 @wp.kernel
 def loop_kernel(
+    # Model:
     loop_a: wp.array(dtype=wp.int32),
     loop_b: wp.array(dtype=wp.int32),
+    # Out:
     positions: wp.array(dtype=wp.vec3),
     velocities: wp.array(dtype=wp.vec3),
 ):
@@ -89,7 +96,13 @@ def loop_kernel(
 
 
 @wp.kernel
-def mirror_kernel(axis: int, cut: float, positions: wp.array(dtype=wp.vec3)):
+def mirror_kernel(
+    # Model:
+    axis: int,
+    cut: float,
+    # Out:
+    positions: wp.array(dtype=wp.vec3),
+):
     """With mirror symmetry no vertex crosses the mirror line: the reflected half then cannot overlap."""
     v = wp.tid()
     x = positions[v]
@@ -100,9 +113,12 @@ def mirror_kernel(axis: int, cut: float, positions: wp.array(dtype=wp.vec3)):
 
 @wp.kernel
 def element_min_scale_kernel(
+    # Model:
     element_first_slice: wp.array(dtype=wp.int32),
     element_slice_count: wp.array(dtype=wp.int32),
+    # State in:
     slice_scale: wp.array(dtype=wp.float32),
+    # Out:
     element_min_scale: wp.array(dtype=wp.float32),
 ):
     e = wp.tid()
@@ -122,17 +138,21 @@ def growth_cap(s: int, slice_element: wp.array(dtype=wp.int32), element_min_scal
 
 @wp.kernel
 def growth_kernel(
+    # Model:
     slice_first_vertex: wp.array(dtype=wp.int32),
     slice_vertex_count: wp.array(dtype=wp.int32),
     slice_element: wp.array(dtype=wp.int32),
+    # State in:
     element_min_scale: wp.array(dtype=wp.float32),
     vertex_gap: wp.array(dtype=wp.float32),
     vertex_overlap: wp.array(dtype=wp.int32),
     vertex_outside: wp.array(dtype=wp.int32),
+    # Model:
     growth_step: float,
     growth_threshold: float,
     growth_spread: float,
     max_scale: float,
+    # Out:
     slice_scale: wp.array(dtype=wp.float32),
     slice_gap: wp.array(dtype=wp.float32),
 ):
@@ -165,8 +185,10 @@ def growth_kernel(
 
 @wp.kernel
 def loop_growth_kernel(
+    # Model:
     loop_slice_a: wp.array(dtype=wp.int32),
     loop_slice_b: wp.array(dtype=wp.int32),
+    # Out:
     slice_scale: wp.array(dtype=wp.float32),
     slice_gap: wp.array(dtype=wp.float32),
 ):
@@ -186,12 +208,15 @@ def loop_growth_kernel(
 
 @wp.kernel
 def progress_kernel(
-    slice_scale: wp.array(dtype=wp.float32),
-    slice_gap: wp.array(dtype=wp.float32),
+    # Model:
     max_scale: float,
     stop_distance: float,
+    # State in:
+    slice_scale: wp.array(dtype=wp.float32),
+    slice_gap: wp.array(dtype=wp.float32),
     velocities: wp.array(dtype=wp.vec3),
     positions: wp.array(dtype=wp.vec3),
+    # Out:
     figures: wp.array(dtype=wp.float32),
 ):
     """The few numbers the host reads: min, mean g; largest gap among slices still growing;
@@ -293,7 +318,7 @@ def progress_figures(model: Model, state: State, slice_gap: wp.array, figures: w
     wp.launch(
         progress_kernel,
         dim=1,
-        inputs=[state.slice_scale, slice_gap, o.max_scale, o.stop_distance, state.velocities, state.positions],
+        inputs=[o.max_scale, o.stop_distance, state.slice_scale, slice_gap, state.velocities, state.positions],
         outputs=[figures],
         device=model.device,
     )

@@ -2,217 +2,32 @@
 
 Every kernel runs one thread per vertex and gathers what acts on it, adding into `forces`;
 no kernel scatters into another vertex, so results do not depend on thread order.
-Units are the simulation box's (see `solver.placement`).
+Units are the simulation box's (see `solver.placement`). Collision between elements is in
+`solver.collision`.
+
+Kernel parameters come in groups, as in MuJoCo Warp: `# Model:` the static arrays and options,
+`# State in:` what changes during a pack (the State's arrays and this step's scratch in the
+Workspace), `# Out:` what the kernel writes (its launch's outputs).
 """
 
 from __future__ import annotations
 
 import warp as wp
 
-from solver.model import (CLEARANCE_CELL, CLEARANCE_ORIGIN, NOT_IN_FIELD, SLICE_FIRST, SLICE_LAST, SPRING_CLASS_IDS,
-                          Model, State)
+from solver.collision import collision_kernel, gather_probes_kernel
+from solver.model import (CLEARANCE_CELL, CLEARANCE_ORIGIN, NO_NEIGHBOUR, NOT_IN_FIELD, Model, SliceKind, SpringClass,
+                          State)
 from solver.placement import BOX
-from solver.spatial import SHELL, CollisionGrid, cell_coords, cell_index
+from solver.spatial import CollisionGrid
 
-SHELL_CELLS = wp.constant(SHELL)
-
-EDGE = wp.constant(SPRING_CLASS_IDS["edge"])
-SHEAR = wp.constant(SPRING_CLASS_IDS["shear"])
-NEGATIVE_SPACE = wp.constant(SPRING_CLASS_IDS["negative_space"])
-TIME = wp.constant(SPRING_CLASS_IDS["time"])
-NO_NEIGHBOUR = wp.constant(1.0e9)
-TORSION_BAND = wp.constant(0.1)  # radians
-NOT_IN_FIELD_ANGLE = wp.constant(NOT_IN_FIELD)
-FIRST_SLICE = wp.constant(SLICE_FIRST)
-LAST_SLICE = wp.constant(SLICE_LAST)
-
-
-@wp.func
-def closest_point_on_triangle(p: wp.vec3, a: wp.vec3, b: wp.vec3, c: wp.vec3) -> wp.vec3:
-    """Ericson, Real-Time Collision Detection, 5.1.5: by Voronoi regions of the triangle."""
-    ab = b - a
-    ac = c - a
-    ap = p - a
-    d1 = wp.dot(ab, ap)
-    d2 = wp.dot(ac, ap)
-    if d1 <= 0.0 and d2 <= 0.0:
-        return a
-    bp = p - b
-    d3 = wp.dot(ab, bp)
-    d4 = wp.dot(ac, bp)
-    if d3 >= 0.0 and d4 <= d3:
-        return b
-    vc = d1 * d4 - d3 * d2
-    if vc <= 0.0 and d1 >= 0.0 and d3 <= 0.0:
-        return a + ab * (d1 / (d1 - d3))
-    cp = p - c
-    d5 = wp.dot(ab, cp)
-    d6 = wp.dot(ac, cp)
-    if d6 >= 0.0 and d5 <= d6:
-        return c
-    vb = d5 * d2 - d1 * d6
-    if vb <= 0.0 and d2 >= 0.0 and d6 <= 0.0:
-        return a + ac * (d2 / (d2 - d6))
-    va = d3 * d6 - d5 * d4
-    if va <= 0.0 and (d4 - d3) >= 0.0 and (d5 - d6) >= 0.0:
-        return b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6)))
-    denom = 1.0 / (va + vb + vc)
-    v = vb * denom
-    w = vc * denom
-    return a + ab * v + ac * w
-
-
-@wp.func
-def repulsion_term(u: wp.vec3, softness: float) -> wp.vec3:
-    """One term of Eq. 1: u/|u| * 1/(eps + |u|^2)."""
-    d = wp.length(u)
-    if d < 1.0e-9:
-        return wp.vec3(0.0)
-    return u / (d * (softness + d * d))
-
-
-@wp.func
-def collision_point(
-    i: int,
-    positions: wp.array(dtype=wp.vec3),
-    vertex_element: wp.array(dtype=wp.int32),
-    boundary_vertices: wp.array(dtype=wp.int32),
-    probe_a: wp.array(dtype=wp.int32),
-    probe_b: wp.array(dtype=wp.int32),
-    probe_w: wp.array(dtype=wp.float32),
-):
-    """Collision point i: a slice-boundary vertex for i < B, else probe i - B on a time edge
-    ((1 - w) x_a + w x_b). Returns its position and its element."""
-    count = boundary_vertices.shape[0]
-    if i < count:
-        v = boundary_vertices[i]
-        return positions[v], vertex_element[v]
-    j = i - count
-    w = probe_w[j]
-    return (1.0 - w) * positions[probe_a[j]] + w * positions[probe_b[j]], vertex_element[probe_a[j]]
-
-
-@wp.kernel
-def collision_kernel(
-    positions: wp.array(dtype=wp.vec3),
-    vertex_element: wp.array(dtype=wp.int32),
-    boundary_vertices: wp.array(dtype=wp.int32),
-    probe_a: wp.array(dtype=wp.int32),
-    probe_b: wp.array(dtype=wp.int32),
-    probe_w: wp.array(dtype=wp.float32),
-    envelope: wp.array(dtype=wp.vec3i),
-    sorted_triangles: wp.array(dtype=wp.int32),
-    segment_start: wp.array(dtype=wp.int32),
-    segment_end: wp.array(dtype=wp.int32),
-    segment_point: wp.array(dtype=wp.vec3),
-    segment_weight: wp.array(dtype=wp.float32),
-    segment_element: wp.array(dtype=wp.int32),
-    segment_lo: wp.array(dtype=wp.vec3),
-    segment_hi: wp.array(dtype=wp.vec3),
-    cell_first: wp.array(dtype=wp.int32),
-    cell_last: wp.array(dtype=wp.int32),
-    origin: wp.vec3,
-    inv_cell: wp.vec3,
-    dims: wp.vec3i,
-    k_repulsion: float,
-    softness: float,
-    k_penetration: float,
-    forces: wp.array(dtype=wp.vec3),
-    vertex_gap: wp.array(dtype=wp.float32),
-    vertex_overlap: wp.array(dtype=wp.int32),
-    probe_force: wp.array(dtype=wp.vec3),
-    probe_overlap: wp.array(dtype=wp.int32),
-):
-    """Repulsion (Eq. 1) and overlap detection from other elements' envelopes (Sect. 5.1), for the
-    slice-boundary vertices (repulsion acts on them; the interior follows through the springs)
-    and for the probes on time edges (collision between slices; `gather_probes_kernel` hands
-    their results to their end vertices).
-
-    Triangles whose centroid lies in the 3x3x3 cell block around the point count exactly
-    (closest point on the triangle) and decide overlap; for a vertex, those in the outer shell of
-    the 5x5x5 block count through their cell's weighted mean centroid (see solver.spatial).
-    A point inside another envelope gets no repulsion: it is pushed toward the nearest point of
-    that envelope's surface (in x and y), and a vertex also gets the overlap force of Eq. 3.
-    Probes only detect and push out: their repulsion would double the vertices', and their
-    closest gaps are no growth pause (slices would stop growing wherever a neighbour's tube passes
-    near between slices: 0.04 less coverage on the demo); an overlap between slices is.
-    """
-    i = wp.tid()
-    p, own = collision_point(i, positions, vertex_element, boundary_vertices, probe_a, probe_b, probe_w)
-    is_vertex = i < boundary_vertices.shape[0]
-    shell = int(1)
-    if is_vertex:
-        shell = SHELL_CELLS
-    home = cell_coords(p, origin, inv_cell, dims)
-    cell_width = 1.0 / inv_cell[0]  # x and y; the exact zone is a distance
-    push = wp.vec3(0.0)
-    nearest = float(NO_NEIGHBOUR)
-    nearest_side = float(0.0)
-    nearest_point = p
-    for dz in range(-shell, shell + 1):
-        for dy in range(-shell, shell + 1):
-            for dx in range(-shell, shell + 1):
-                c = wp.vec3i(home[0] + dx, home[1] + dy, home[2] + dz)
-                inside_grid = c[0] >= 0 and c[1] >= 0 and c[2] >= 0
-                inside_grid = inside_grid and c[0] < dims[0] and c[1] < dims[1] and c[2] < dims[2]
-                if not inside_grid:
-                    continue
-                cell = cell_index(c, dims)
-                near = wp.max(wp.max(wp.abs(dx), wp.abs(dy)), wp.abs(dz)) <= 1
-                for s in range(cell_first[cell], cell_last[cell]):
-                    if segment_element[s] == own:
-                        continue
-                    # `near` is the cell's flag; `exact` is this segment's (its box within a cell of p).
-                    exact = near
-                    if exact:
-                        gap = wp.max(wp.max(segment_lo[s] - p, p - segment_hi[s]), wp.vec3(0.0))
-                        exact = wp.length(gap) <= cell_width
-                    if not exact:
-                        if is_vertex:
-                            push += segment_weight[s] * repulsion_term(p - segment_point[s], softness)
-                        continue
-                    for k in range(segment_start[s], segment_end[s]):
-                        tri = envelope[sorted_triangles[k]]
-                        a = positions[tri[0]]
-                        b = positions[tri[1]]
-                        cc = positions[tri[2]]
-                        q = closest_point_on_triangle(p, a, b, cc)
-                        u = p - q
-                        d = wp.length(u)
-                        push += repulsion_term(u, softness)
-                        # Outward normal; at a shared edge or corner prefer the face whose plane is farther.
-                        n = wp.normalize(wp.cross(b - a, cc - a))
-                        side = wp.dot(u, n)
-                        if d < nearest - 1.0e-6 or (d < nearest + 1.0e-6 and wp.abs(side) > wp.abs(nearest_side)):
-                            nearest = wp.min(d, nearest)
-                            nearest_side = side
-                            nearest_point = q
-    inside = int(0)
-    if nearest < NO_NEIGHBOUR and nearest_side < 0.0:
-        inside = 1
-    out = k_penetration * (nearest_point - p)
-    out = wp.vec3(out[0], out[1], 0.0)
-    if is_vertex:
-        v = boundary_vertices[i]
-        vertex_overlap[v] = inside
-        # An overlapping vertex is touching: its gap is zero, whatever the distance to the surface.
-        if inside == 1:
-            vertex_gap[v] = 0.0
-            forces[v] = forces[v] + out
-        else:
-            vertex_gap[v] = nearest
-            forces[v] = forces[v] + k_repulsion * push
-        return
-    j = i - boundary_vertices.shape[0]
-    probe_overlap[j] = inside
-    probe_force[j] = wp.vec3(0.0)
-    if inside == 1:
-        probe_force[j] = out
+TORSION_BAND = 0.1  # radians
 
 
 @wp.kernel
 def probe_boundary_kernel(
+    # State in:
     positions: wp.array(dtype=wp.vec3),
+    # Model:
     probe_a: wp.array(dtype=wp.int32),
     probe_b: wp.array(dtype=wp.int32),
     probe_w: wp.array(dtype=wp.float32),
@@ -222,6 +37,7 @@ def probe_boundary_kernel(
     clearance_origin: wp.vec2,
     clearance_cell: float,
     k_boundary: float,
+    # Out:
     probe_force: wp.array(dtype=wp.vec3),
     probe_outside: wp.array(dtype=wp.int32),
 ):
@@ -237,46 +53,16 @@ def probe_boundary_kernel(
 
 
 @wp.kernel
-def gather_probes_kernel(
-    probe_a: wp.array(dtype=wp.int32),
-    probe_w: wp.array(dtype=wp.float32),
-    vertex_probe_offsets: wp.array(dtype=wp.int32),
-    vertex_probes: wp.array(dtype=wp.int32),
-    probe_force: wp.array(dtype=wp.vec3),
-    probe_overlap: wp.array(dtype=wp.int32),
-    probe_outside: wp.array(dtype=wp.int32),
-    forces: wp.array(dtype=wp.vec3),
-    vertex_overlap: wp.array(dtype=wp.int32),
-    vertex_outside: wp.array(dtype=wp.int32),
-):
-    """Every probe on a vertex's time edges hands it its share of the push (by the probe's
-    weight on it) and its overlap and outside flags: a tube crossing another between two slices
-    pauses both slices' growth, as an overlap at a slice does."""
-    v = wp.tid()
-    total = wp.vec3(0.0)
-    overlapping = vertex_overlap[v]
-    outside = vertex_outside[v]
-    for k in range(vertex_probe_offsets[v], vertex_probe_offsets[v + 1]):
-        j = vertex_probes[k]
-        share = probe_w[j]
-        if probe_a[j] == v:
-            share = 1.0 - share
-        total += share * probe_force[j]
-        overlapping = overlapping | probe_overlap[j]
-        outside = outside | probe_outside[j]
-    forces[v] = forces[v] + total
-    vertex_overlap[v] = overlapping
-    vertex_outside[v] = outside
-
-
-@wp.kernel
 def overlap_kernel(
+    # State in:
     positions: wp.array(dtype=wp.vec3),
     vertex_overlap: wp.array(dtype=wp.int32),
+    # Model:
     slice_triangles: wp.array(dtype=wp.vec3i),
     vertex_triangle_offsets: wp.array(dtype=wp.int32),
     vertex_triangles: wp.array(dtype=wp.int32),
     k_overlap: float,
+    # Out:
     forces: wp.array(dtype=wp.vec3),
 ):
     """Eq. 3: an overlapping vertex moves toward the centroids of its incident slice triangles."""
@@ -310,11 +96,15 @@ def scaled_reference(
 
 @wp.kernel
 def spring_kernel(
+    # State in:
     positions: wp.array(dtype=wp.vec3),
+    # Model:
     reference: wp.array(dtype=wp.vec3),
     vertex_slice: wp.array(dtype=wp.int32),
     slice_reference_centroid: wp.array(dtype=wp.vec2),
+    # State in:
     slice_scale: wp.array(dtype=wp.float32),
+    # Model:
     spring_a: wp.array(dtype=wp.int32),
     spring_b: wp.array(dtype=wp.int32),
     spring_class: wp.array(dtype=wp.int32),
@@ -326,6 +116,7 @@ def spring_kernel(
     k_negative_space: float,
     k_time: float,
     max_scale: float,
+    # Out:
     forces: wp.array(dtype=wp.vec3),
 ):
     """Eq. 2, the non-physical quadratic spring, k * u/|u| * s * (|u| - l)^2, for every spring at v.
@@ -347,11 +138,11 @@ def spring_kernel(
             other = spring_b[s]
         cls = spring_class[s]
         k = k_time
-        if cls == EDGE:
+        if cls == SpringClass.EDGE:
             k = k_edge * soften
-        elif cls == SHEAR:
+        elif cls == SpringClass.SHEAR:
             k = k_shear * soften
-        elif cls == NEGATIVE_SPACE:
+        elif cls == SpringClass.NEGATIVE_SPACE:
             k = k_negative_space
         u = positions[other] - x
         d = wp.length(u)
@@ -365,10 +156,13 @@ def spring_kernel(
 
 @wp.kernel
 def target_kernel(
+    # State in:
     positions: wp.array(dtype=wp.vec3),
+    # Model:
     vertex_target: wp.array(dtype=wp.int32),
     target_points: wp.array(dtype=wp.vec3),
     k_target: float,
+    # Out:
     forces: wp.array(dtype=wp.vec3),
 ):
     """The target-point spring of a guided anchor: linear, k * distance toward its target (paper-facts)."""
@@ -431,13 +225,16 @@ def container_pull(
 
 @wp.kernel
 def boundary_kernel(
+    # State in:
     positions: wp.array(dtype=wp.vec3),
+    # Model:
     container_a: wp.array(dtype=wp.vec2),
     container_b: wp.array(dtype=wp.vec2),
     clearance: wp.array2d(dtype=wp.float32),
     clearance_origin: wp.vec2,
     clearance_cell: float,
     k_boundary: float,
+    # Out:
     forces: wp.array(dtype=wp.vec3),
     vertex_outside: wp.array(dtype=wp.int32),
 ):
@@ -463,9 +260,12 @@ def slice_xy_centroid(positions: wp.array(dtype=wp.vec3), first: int, n: int) ->
 
 @wp.kernel
 def slice_centroid_kernel(
+    # State in:
     positions: wp.array(dtype=wp.vec3),
+    # Model:
     slice_first_vertex: wp.array(dtype=wp.int32),
     slice_vertex_count: wp.array(dtype=wp.int32),
+    # Out:
     centroids: wp.array(dtype=wp.vec2),
 ):
     s = wp.tid()
@@ -491,17 +291,22 @@ def field_at(p: wp.vec2, grid: wp.array2d(dtype=wp.vec2), lo: wp.vec2, span: wp.
 
 @wp.kernel
 def torsion_kernel(
+    # State in:
     positions: wp.array(dtype=wp.vec3),
+    # Model:
     reference: wp.array(dtype=wp.vec3),
     vertex_slice: wp.array(dtype=wp.int32),
     slice_torsion: wp.array(dtype=wp.int32),
     slice_reference_centroid: wp.array(dtype=wp.vec2),
+    # State in:
     slice_centroid: wp.array(dtype=wp.vec2),
+    # Model:
     slice_field_angle: wp.array(dtype=wp.float32),
     field_grid: wp.array2d(dtype=wp.vec2),
     field_lo: wp.vec2,
     field_span: wp.vec2,
     k_torsion: float,
+    # Out:
     forces: wp.array(dtype=wp.vec3),
 ):
     """Eq. 5: a push of k u_perp, u = x - c turned a quarter turn, back toward the slice's rest
@@ -522,7 +327,7 @@ def torsion_kernel(
     cr = slice_reference_centroid[s]
     u = wp.vec2(x[0] - c[0], x[1] - c[1])
     ur = wp.vec2(r[0] - cr[0], r[1] - cr[1])
-    if slice_field_angle[s] < NOT_IN_FIELD_ANGLE:
+    if slice_field_angle[s] < NOT_IN_FIELD:
         here = field_at(c, field_grid, field_lo, field_span)
         if wp.length(here) > 1.0e-6:
             turn = wp.atan2(here[1], here[0]) - slice_field_angle[s]
@@ -542,12 +347,16 @@ def torsion_kernel(
 
 @wp.kernel
 def slice_turn_kernel(
+    # State in:
     positions: wp.array(dtype=wp.vec3),
+    # Model:
     reference: wp.array(dtype=wp.vec3),
     slice_first_vertex: wp.array(dtype=wp.int32),
     slice_vertex_count: wp.array(dtype=wp.int32),
     slice_reference_centroid: wp.array(dtype=wp.vec2),
+    # State in:
     slice_centroid: wp.array(dtype=wp.vec2),
+    # Out:
     slice_turn: wp.array(dtype=wp.float32),
 ):
     """How far each slice has turned from its scripted shape: the least-squares rotation angle
@@ -575,12 +384,17 @@ def wrapped(angle: float) -> float:
 
 @wp.kernel
 def time_torsion_kernel(
+    # State in:
     positions: wp.array(dtype=wp.vec3),
+    # Model:
     vertex_slice: wp.array(dtype=wp.int32),
     slice_kind: wp.array(dtype=wp.int32),
+    # State in:
     slice_centroid: wp.array(dtype=wp.vec2),
     slice_turn: wp.array(dtype=wp.float32),
+    # Model:
     k_time_torsion: float,
+    # Out:
     forces: wp.array(dtype=wp.vec3),
 ):
     """A slice turns toward the mean turn of its neighbours in time: k * dphi * u_perp, u = x - c.
@@ -594,10 +408,10 @@ def time_torsion_kernel(
     kind = slice_kind[s]
     total = float(0.0)
     count = float(0.0)
-    if kind != FIRST_SLICE:
+    if kind != SliceKind.FIRST:
         total += wrapped(slice_turn[s - 1] - slice_turn[s])
         count += 1.0
-    if kind != LAST_SLICE:
+    if kind != SliceKind.LAST:
         total += wrapped(slice_turn[s + 1] - slice_turn[s])
         count += 1.0
     if count == 0.0:
@@ -610,10 +424,13 @@ def time_torsion_kernel(
 
 @wp.kernel
 def temporal_kernel(
+    # State in:
     positions: wp.array(dtype=wp.vec3),
+    # Model:
     vertex_slice: wp.array(dtype=wp.int32),
     slice_rest_t: wp.array(dtype=wp.float32),
     k_temporal: float,
+    # Out:
     forces: wp.array(dtype=wp.vec3),
 ):
     """Eq. 6: k * (t - t') along the time axis, back toward the slice's own time."""

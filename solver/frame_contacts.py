@@ -31,18 +31,18 @@ import triangle as tr
 import warp as wp
 
 from apak_scene.polygon import even_odd_shape
-from solver.forces import NO_NEIGHBOUR, closest_point_on_triangle
+from solver.collision import closest_point_on_triangle
+from solver.model import NO_NEIGHBOUR
 from solver.mujoco_reference import DEFAULT_TOLERANCE, length_scale, mujoco_overlaps
 from solver.placement import BOX
 from solver.frames import ContainerShape, Frame
 
 
-wp.config.log_level = wp.LOG_WARNING
-_WARMED: set[str] = set()  # devices whose kernel is compiled and loaded
 
 
 @wp.kernel
 def frame_inside_kernel(
+    # In: the frame's points and element slabs
     points: wp.array(dtype=wp.vec3),
     point_element: wp.array(dtype=wp.int32),
     tri_a: wp.array(dtype=wp.vec3),
@@ -51,6 +51,7 @@ def frame_inside_kernel(
     element_first_face: wp.array(dtype=wp.int32),
     element_lo: wp.array(dtype=wp.vec2),
     element_hi: wp.array(dtype=wp.vec2),
+    # Out:
     depth: wp.array2d(dtype=wp.float32),
 ):
     """depth[i, e]: the distance from point i to element e's slab when i is inside it, else -1.
@@ -289,12 +290,11 @@ def compare_overlaps(
       truth (with `truth`): polygon intersection as ground truth: {pairs (see
         `polygon_overlaps`), solver_agreement, mujoco_agreement (|found ∩ truth| / |found ∪ truth|),
         solver_missed, solver_extra, mujoco_missed, mujoco_extra ([[ia, ib], ...])}
-    `warm` runs the solver test once untimed first on a device not used yet, so that the
-    timing leaves out Warp's one-off kernel compilation and load.
+    `warm` compiles and loads this module's kernels on the device before the timed run, so
+    that the timing leaves out Warp's one-off compilation (a no-op once they are loaded).
     """
-    if warm and str(wp.get_device(device)) not in _WARMED:
-        solver_overlaps(frame, container=container, device=device, tolerance=tolerance)
-        _WARMED.add(str(wp.get_device(device)))
+    if warm:
+        wp.load_module(__name__, device=device)
     ours = solver_overlaps(frame, container=container, device=device, tolerance=tolerance)
     ref = mujoco_overlaps(frame, container=container, tolerance=tolerance)
     s, m = _keyed(ours["pairs"]), _keyed(ref["pairs"])

@@ -13,9 +13,8 @@ import numpy as np
 
 from apak_scene.scene import Element
 from solver.animation import animate_slices
+from solver.model import SpringClass
 from solver.slice_mesh import DEFAULT_OUTSIDE_THRESHOLD, SliceMesh, build_slice
-
-SPRING_CLASSES = ("edge", "shear", "negative_space", "time")
 
 
 @dataclass
@@ -26,7 +25,7 @@ class SpacetimeElement:
     mesh: SliceMesh
     slice_times: np.ndarray  # (n_s,) in [0, 1]
     rest_slices: np.ndarray  # (n_s, nv, 2) animated rest shape of every slice, unit-square coordinates
-    springs: dict[str, np.ndarray]  # class -> (k, 2) element-local vertex indices
+    springs: dict[str, np.ndarray]  # SpringClass label -> (k, 2) element-local vertex indices
     envelope_faces: np.ndarray  # (F, 3) element-local vertex indices, outward
 
     @property
@@ -58,14 +57,19 @@ def _per_slice(edges: np.ndarray, n_s: int, nv: int) -> np.ndarray:
     return (edges[None, :, :].astype(np.int64) + offsets).reshape(-1, 2)
 
 
-def time_edges(nb: int, n_s: int, nv: int) -> np.ndarray:
-    """For boundary edge AB on slice j and its copy CD on slice j+1: edges AC, AD and BC."""
+def _boundary_quads(nb: int, n_s: int, nv: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Corners A, B (boundary edge on slice j) and C, D (its copy on slice j+1) of every boundary quad,
+    (n_s - 1, nb) each."""
     i = np.arange(nb, dtype=np.int64)
     j = np.arange(n_s - 1, dtype=np.int64)[:, None]
     a = j * nv + i
     b = j * nv + (i + 1) % nb
-    c = a + nv
-    d = b + nv
+    return a, b, a + nv, b + nv
+
+
+def time_edges(nb: int, n_s: int, nv: int) -> np.ndarray:
+    """For boundary edge AB on slice j and its copy CD on slice j+1: edges AC, AD and BC."""
+    a, b, c, d = _boundary_quads(nb, n_s, nv)
     pairs = np.stack([np.stack([a, c], -1), np.stack([a, d], -1), np.stack([b, c], -1)], axis=1)
     return pairs.reshape(-1, 2)
 
@@ -75,12 +79,7 @@ def envelope_faces(nb: int, n_s: int, nv: int) -> np.ndarray:
 
     With the boundary counter-clockwise and t pointing up, both face outward.
     """
-    i = np.arange(nb, dtype=np.int64)
-    j = np.arange(n_s - 1, dtype=np.int64)[:, None]
-    a = j * nv + i
-    b = j * nv + (i + 1) % nb
-    c = a + nv
-    d = b + nv
+    a, b, c, d = _boundary_quads(nb, n_s, nv)
     faces = np.stack([np.stack([a, b, c], -1), np.stack([b, d, c], -1)], axis=1)
     return faces.reshape(-1, 3)
 
@@ -94,13 +93,13 @@ def end_caps(mesh: SliceMesh, n_s: int) -> np.ndarray:
 
 
 def spring_pairs(mesh: SliceMesh, n_s: int) -> dict[str, np.ndarray]:
-    """Every spring of an element of n_s slices, by class, as element-local vertex pairs."""
+    """Every spring of an element of n_s slices, by class label, as element-local vertex pairs."""
     nv, nb = len(mesh.rest_vertices), mesh.boundary_count
     return {
-        "edge": _per_slice(mesh.edges, n_s, nv),
-        "shear": _per_slice(mesh.shear_edges, n_s, nv),
-        "negative_space": _per_slice(mesh.negative_space_edges, n_s, nv),
-        "time": time_edges(nb, n_s, nv),
+        SpringClass.EDGE.label: _per_slice(mesh.edges, n_s, nv),
+        SpringClass.SHEAR.label: _per_slice(mesh.shear_edges, n_s, nv),
+        SpringClass.NEGATIVE_SPACE.label: _per_slice(mesh.negative_space_edges, n_s, nv),
+        SpringClass.TIME.label: time_edges(nb, n_s, nv),
     }
 
 
@@ -138,7 +137,7 @@ def subsample(st: SpacetimeElement, indices: np.ndarray) -> SpacetimeElement:
 
 def element_sizes(st: SpacetimeElement, guided: bool) -> dict:
     """The `apak stats` figures of one element instance."""
-    springs = {name: int(len(st.springs[name])) for name in SPRING_CLASSES}
+    springs = {c.label: int(len(st.springs[c.label])) for c in SpringClass}
     springs["target_point"] = st.slices if guided else 0
     return {
         "vertices": st.vertex_count,
@@ -152,7 +151,7 @@ def element_sizes(st: SpacetimeElement, guided: bool) -> dict:
 
 def total_sizes(per_element: list[dict]) -> dict:
     total = {"vertices": 0, "boundary_vertices": 0, "envelope_triangles": 0, "slices": 0}
-    springs = {name: 0 for name in (*SPRING_CLASSES, "target_point")}
+    springs = {**{c.label: 0 for c in SpringClass}, "target_point": 0}
     for sizes in per_element:
         for key in total:
             total[key] += sizes[key]

@@ -7,6 +7,9 @@ segment counts exactly; in the outer shell a segment counts once, as the mean of
 centroids weighted by how many triangles it stands for (the weighted far-field points of the
 authors' implementation). Building is a stable radix sort plus a few linear passes, all on the
 device, so results are the same on every run.
+
+Kernel parameters are grouped as in solver.forces: `# Model:` (with the grid's fixed geometry),
+`# State in:` (this build's intermediate arrays), `# Out:`.
 """
 
 from __future__ import annotations
@@ -35,13 +38,16 @@ def cell_index(c: wp.vec3i, dims: wp.vec3i) -> int:
 
 @wp.kernel
 def triangle_keys_kernel(
+    # State in:
     positions: wp.array(dtype=wp.vec3),
+    # Model:
     envelope: wp.array(dtype=wp.vec3i),
     envelope_element: wp.array(dtype=wp.int32),
     origin: wp.vec3,
     inv_cell: wp.vec3,
     dims: wp.vec3i,
     element_count: int,
+    # Out:
     centroids: wp.array(dtype=wp.vec3),
     keys: wp.array(dtype=wp.int32),
     values: wp.array(dtype=wp.int32),
@@ -55,7 +61,12 @@ def triangle_keys_kernel(
 
 
 @wp.kernel
-def segment_heads_kernel(keys: wp.array(dtype=wp.int32), heads: wp.array(dtype=wp.int32)):
+def segment_heads_kernel(
+    # State in: this build's sorted keys
+    keys: wp.array(dtype=wp.int32),
+    # Out:
+    heads: wp.array(dtype=wp.int32),
+):
     i = wp.tid()
     if i == 0 or keys[i] != keys[i - 1]:
         heads[i] = 1
@@ -65,9 +76,12 @@ def segment_heads_kernel(keys: wp.array(dtype=wp.int32), heads: wp.array(dtype=w
 
 @wp.kernel
 def segments_kernel(
+    # State in: this build's sorted keys
     keys: wp.array(dtype=wp.int32),
     segment_number: wp.array(dtype=wp.int32),
+    # Model:
     count: int,
+    # Out:
     segment_start: wp.array(dtype=wp.int32),
     segment_end: wp.array(dtype=wp.int32),
     segment_key: wp.array(dtype=wp.int32),
@@ -86,13 +100,18 @@ def segments_kernel(
 
 @wp.kernel
 def segment_points_kernel(
+    # Model:
+    envelope: wp.array(dtype=wp.vec3i),
+    element_count: int,
+    # State in:
+    positions: wp.array(dtype=wp.vec3),
     segment_start: wp.array(dtype=wp.int32),
     segment_end: wp.array(dtype=wp.int32),
     segment_key: wp.array(dtype=wp.int32),
     segment_count: wp.array(dtype=wp.int32),
     values: wp.array(dtype=wp.int32),
     centroids: wp.array(dtype=wp.vec3),
-    element_count: int,
+    # Out:
     segment_point: wp.array(dtype=wp.vec3),
     segment_weight: wp.array(dtype=wp.float32),
     segment_element: wp.array(dtype=wp.int32),
@@ -100,8 +119,6 @@ def segment_points_kernel(
     segment_hi: wp.array(dtype=wp.vec3),
     cell_first: wp.array(dtype=wp.int32),
     cell_last: wp.array(dtype=wp.int32),
-    positions: wp.array(dtype=wp.vec3),
-    envelope: wp.array(dtype=wp.vec3i),
 ):
     s = wp.tid()
     n = segment_count[0]
@@ -189,7 +206,7 @@ class CollisionGrid:
         wp.launch(segments_kernel, dim=n, inputs=[self.keys, self.segment_number, n],
                   outputs=[self.segment_start, self.segment_end, self.segment_key, self.segment_count], device=d)
         wp.launch(segment_points_kernel, dim=n,
-                  inputs=[self.segment_start, self.segment_end, self.segment_key, self.segment_count, self.values,
-                          self.centroids, self.element_count],
+                  inputs=[envelope, self.element_count, positions, self.segment_start, self.segment_end,
+                          self.segment_key, self.segment_count, self.values, self.centroids],
                   outputs=[self.segment_point, self.segment_weight, self.segment_element, self.segment_lo,
-                           self.segment_hi, self.cell_first, self.cell_last, positions, envelope], device=d)
+                           self.segment_hi, self.cell_first, self.cell_last], device=d)

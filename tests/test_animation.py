@@ -9,7 +9,6 @@ from apak_scene.scene import Element, PathKey, TransformKeys, VectorPath
 
 from solver.animation import animate_slices, key_times, keyframe_slices, path_points_at
 from solver.arap import ARAP
-from solver.packing import BoundPoints
 from solver.slice_mesh import build_slice
 
 

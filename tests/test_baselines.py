@@ -7,7 +7,7 @@ from shapely.geometry import Polygon
 
 from solver.frames import element_frame
 from scenes import small_scene
-from solver.solver import SolverError, pack
+from solver.run import SolverError, pack
 
 
 def shapes(packing, t):

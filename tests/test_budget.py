@@ -4,7 +4,7 @@ import pytest
 
 from scenes import small_scene
 from solver.budget import BudgetError, check_budget, estimate_bytes
-from solver.model import layout_scene
+from solver.model_build import layout_scene
 
 
 def test_estimate_grows_with_slices_and_frames():

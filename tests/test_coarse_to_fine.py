@@ -11,8 +11,8 @@ from apak_scene.errors import SceneError
 from apak_scene.load import check_options
 from scenes import small_scene
 from solver.coarse_to_fine import coarse_layout, coarse_slice_indices, lift_positions
-from solver.model import build_model, layout_scene, time_extent
-from solver.solver import FINISHED, pack, plan_stages
+from solver.model_build import build_model, layout_scene, time_extent
+from solver.run import FINISHED, pack, plan_stages
 from solver.spacetime import envelope_faces, time_edges
 from test_solver import assert_packing_bounds
 
@@ -173,7 +173,7 @@ def test_progress_line_names_the_coarse_stage():
     import io
 
     from apak.progress import ProgressLine
-    from solver.solver import Progress
+    from solver.run import Progress
 
     out = io.StringIO()
     line = ProgressLine(out, interval=0.0)

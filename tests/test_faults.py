@@ -121,7 +121,7 @@ def test_sigterm_writes_a_checkpoint_and_resume_is_bit_identical(tmp_path):
 def poison_step(monkeypatch, at_steps):
     """Solver.step that, right after the steps numbered in `at_steps` (1-based, counting every
     call, retries included), writes NaN into one vertex position."""
-    import solver.solver as solver_module
+    import solver.step as solver_module
 
     original = solver_module.Solver.step
     calls = {"n": 0}
@@ -139,7 +139,7 @@ def poison_step(monkeypatch, at_steps):
 
 
 def test_nan_is_rolled_back_and_the_time_step_halved(monkeypatch):
-    from solver.solver import pack
+    from solver.run import pack
 
     scene = running_scene()
     poison_step(monkeypatch, lambda n: n == 25)
@@ -157,7 +157,7 @@ def test_nan_is_rolled_back_and_the_time_step_halved(monkeypatch):
 
 
 def test_nan_at_a_check_iteration_is_rolled_back_too(monkeypatch):
-    from solver.solver import pack
+    from solver.run import pack
 
     scene = running_scene()
     poison_step(monkeypatch, lambda n: n == 30)

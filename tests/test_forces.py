@@ -8,7 +8,8 @@ from solver import constraints as C
 from solver import forces as F
 from shapely.geometry import Polygon
 
-from solver.model import CLEARANCE_CELL, CLEARANCE_ORIGIN, NOT_IN_FIELD, container_clearance
+from solver.model import CLEARANCE_CELL, CLEARANCE_ORIGIN, NOT_IN_FIELD
+from solver.model_build import container_clearance
 from solver.spacetime import envelope_faces
 from solver.spatial import CollisionGrid
 
@@ -492,7 +493,7 @@ def test_a_probe_sees_a_tube_leave_the_container_between_two_slices():
 
 
 def test_fast_elements_get_more_probes_per_time_edge():
-    from solver.model import MAX_PROBES_PER_EDGE, PROBE_SPACING, probes_per_edge, time_edge_probes
+    from solver.model_build import MAX_PROBES_PER_EDGE, PROBE_SPACING, probes_per_edge, time_edge_probes
 
     still = np.zeros((4, 3, 2))
     # A guide stepping 67 units from slice to slice (the reduced snake chasing the bird) needs probes

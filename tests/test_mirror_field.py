@@ -7,11 +7,11 @@ import shapely
 from shapely.geometry import Polygon
 
 from solver.frames import element_frame
-from scenes import circle, element, small_scene
+from scenes import element, small_scene
 from solver.mirror import half_container, mirror_line
-from solver.model import layout_scene
+from solver.model_build import layout_scene
 from solver.placement import field_directions
-from solver.solver import pack
+from solver.run import pack
 
 
 def shape(e, t):

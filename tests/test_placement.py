@@ -7,9 +7,9 @@ import shapely
 from apak_scene.load import load
 from solver.frames import element_frame
 from exporters.metrics import even_odd_shape
-from solver.model import build_model
+from solver.model_build import build_model
 from solver.placement import swept_regions
-from solver.solver import packing_from_state
+from solver.result import packing_from_state
 from tests.scenes import small_scene
 
 

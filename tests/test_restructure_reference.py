@@ -28,7 +28,7 @@ def reference_scene():
 def write_reference(path: str) -> None:
     from solver.frames import frames_from_packing
     from exporters.usd_stage import write_packed_stage
-    from solver.solver import pack
+    from solver.run import pack
 
     packing = pack(reference_scene())
     write_packed_stage(packing, path, frames=frames_from_packing(packing))

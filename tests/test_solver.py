@@ -13,9 +13,10 @@ from shapely.geometry import Polygon
 from apak_scene.examples import demo_scene
 from solver.frames import element_frame
 from scenes import small_scene
-from solver.model import build_model, layout_scene
+from solver.model_build import build_model, layout_scene
 from solver.placement import BOX, PlacementError
-from solver.solver import FINISHED, Solver, SolverError, pack
+from solver.run import FINISHED, SolverError, pack
+from solver.step import Solver
 
 wp.init()
 

@@ -26,8 +26,8 @@ def main(argv: list[str] | None = None) -> int:
     from benchmarks.profile_iteration import grown_start, start_from_grown
     from benchmarks.scenes import ROWS, build_scene
     from solver.forces import eval_collision_forces
-    from solver.model import build_model
-    from solver.solver import Solver
+    from solver.model_build import build_model
+    from solver.step import Solver
 
     parser = argparse.ArgumentParser(prog="python -m benchmarks.experiments.overlap_check")
     parser.add_argument("--row", default="lion", choices=list(ROWS))

@@ -1,0 +1,239 @@
+"""Collision between elements (paper Sect. 5.1): repulsion from, and overlap with, other elements'
+envelopes, for slice-boundary vertices and for the probes on time edges, found through the
+collision grid (solver.spatial); and the gather that hands each probe's results to its vertices.
+
+Kernel parameters come in groups, as in MuJoCo Warp: `# Model:` the static arrays and options,
+`# State in:` what changes during a pack (the State's arrays and this step's scratch: the
+collision grid, the probe results), `# Out:` what the kernel writes (its launch's outputs).
+"""
+
+from __future__ import annotations
+
+import warp as wp
+
+from solver.model import NO_NEIGHBOUR
+from solver.spatial import SHELL, cell_coords, cell_index
+
+
+@wp.func
+def closest_point_on_triangle(p: wp.vec3, a: wp.vec3, b: wp.vec3, c: wp.vec3) -> wp.vec3:
+    """Ericson, Real-Time Collision Detection, 5.1.5: by Voronoi regions of the triangle."""
+    ab = b - a
+    ac = c - a
+    ap = p - a
+    d1 = wp.dot(ab, ap)
+    d2 = wp.dot(ac, ap)
+    if d1 <= 0.0 and d2 <= 0.0:
+        return a
+    bp = p - b
+    d3 = wp.dot(ab, bp)
+    d4 = wp.dot(ac, bp)
+    if d3 >= 0.0 and d4 <= d3:
+        return b
+    vc = d1 * d4 - d3 * d2
+    if vc <= 0.0 and d1 >= 0.0 and d3 <= 0.0:
+        return a + ab * (d1 / (d1 - d3))
+    cp = p - c
+    d5 = wp.dot(ab, cp)
+    d6 = wp.dot(ac, cp)
+    if d6 >= 0.0 and d5 <= d6:
+        return c
+    vb = d5 * d2 - d1 * d6
+    if vb <= 0.0 and d2 >= 0.0 and d6 <= 0.0:
+        return a + ac * (d2 / (d2 - d6))
+    va = d3 * d6 - d5 * d4
+    if va <= 0.0 and (d4 - d3) >= 0.0 and (d5 - d6) >= 0.0:
+        return b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6)))
+    denom = 1.0 / (va + vb + vc)
+    v = vb * denom
+    w = vc * denom
+    return a + ab * v + ac * w
+
+
+@wp.func
+def repulsion_term(u: wp.vec3, softness: float) -> wp.vec3:
+    """One term of Eq. 1: u/|u| * 1/(eps + |u|^2)."""
+    d = wp.length(u)
+    if d < 1.0e-9:
+        return wp.vec3(0.0)
+    return u / (d * (softness + d * d))
+
+
+@wp.func
+def collision_point(
+    i: int,
+    positions: wp.array(dtype=wp.vec3),
+    vertex_element: wp.array(dtype=wp.int32),
+    boundary_vertices: wp.array(dtype=wp.int32),
+    probe_a: wp.array(dtype=wp.int32),
+    probe_b: wp.array(dtype=wp.int32),
+    probe_w: wp.array(dtype=wp.float32),
+):
+    """Collision point i: a slice-boundary vertex for i < B, else probe i - B on a time edge
+    ((1 - w) x_a + w x_b). Returns its position and its element."""
+    count = boundary_vertices.shape[0]
+    if i < count:
+        v = boundary_vertices[i]
+        return positions[v], vertex_element[v]
+    j = i - count
+    w = probe_w[j]
+    return (1.0 - w) * positions[probe_a[j]] + w * positions[probe_b[j]], vertex_element[probe_a[j]]
+
+
+@wp.kernel
+def collision_kernel(
+    # State in:
+    positions: wp.array(dtype=wp.vec3),
+    # Model:
+    vertex_element: wp.array(dtype=wp.int32),
+    boundary_vertices: wp.array(dtype=wp.int32),
+    probe_a: wp.array(dtype=wp.int32),
+    probe_b: wp.array(dtype=wp.int32),
+    probe_w: wp.array(dtype=wp.float32),
+    envelope: wp.array(dtype=wp.vec3i),
+    # State in: this step's collision grid
+    sorted_triangles: wp.array(dtype=wp.int32),
+    segment_start: wp.array(dtype=wp.int32),
+    segment_end: wp.array(dtype=wp.int32),
+    segment_point: wp.array(dtype=wp.vec3),
+    segment_weight: wp.array(dtype=wp.float32),
+    segment_element: wp.array(dtype=wp.int32),
+    segment_lo: wp.array(dtype=wp.vec3),
+    segment_hi: wp.array(dtype=wp.vec3),
+    cell_first: wp.array(dtype=wp.int32),
+    cell_last: wp.array(dtype=wp.int32),
+    # Model:
+    origin: wp.vec3,
+    inv_cell: wp.vec3,
+    dims: wp.vec3i,
+    k_repulsion: float,
+    softness: float,
+    k_penetration: float,
+    # Out:
+    forces: wp.array(dtype=wp.vec3),
+    vertex_gap: wp.array(dtype=wp.float32),
+    vertex_overlap: wp.array(dtype=wp.int32),
+    probe_force: wp.array(dtype=wp.vec3),
+    probe_overlap: wp.array(dtype=wp.int32),
+):
+    """Repulsion (Eq. 1) and overlap detection from other elements' envelopes (Sect. 5.1), for the
+    slice-boundary vertices (repulsion acts on them; the interior follows through the springs)
+    and for the probes on time edges (collision between slices; `gather_probes_kernel` hands
+    their results to their end vertices).
+
+    Triangles whose centroid lies in the 3x3x3 cell block around the point count exactly
+    (closest point on the triangle) and decide overlap; for a vertex, those in the outer shell of
+    the 5x5x5 block count through their cell's weighted mean centroid (see solver.spatial).
+    A point inside another envelope gets no repulsion: it is pushed toward the nearest point of
+    that envelope's surface (in x and y), and a vertex also gets the overlap force of Eq. 3.
+    Probes only detect and push out: their repulsion would double the vertices', and their
+    closest gaps are no growth pause (slices would stop growing wherever a neighbour's tube passes
+    near between slices: 0.04 less coverage on the demo); an overlap between slices is.
+    """
+    i = wp.tid()
+    p, own = collision_point(i, positions, vertex_element, boundary_vertices, probe_a, probe_b, probe_w)
+    is_vertex = i < boundary_vertices.shape[0]
+    shell = int(1)
+    if is_vertex:
+        shell = SHELL
+    home = cell_coords(p, origin, inv_cell, dims)
+    cell_width = 1.0 / inv_cell[0]  # x and y; the exact zone is a distance
+    push = wp.vec3(0.0)
+    nearest = float(NO_NEIGHBOUR)
+    nearest_side = float(0.0)
+    nearest_point = p
+    for dz in range(-shell, shell + 1):
+        for dy in range(-shell, shell + 1):
+            for dx in range(-shell, shell + 1):
+                c = wp.vec3i(home[0] + dx, home[1] + dy, home[2] + dz)
+                inside_grid = c[0] >= 0 and c[1] >= 0 and c[2] >= 0
+                inside_grid = inside_grid and c[0] < dims[0] and c[1] < dims[1] and c[2] < dims[2]
+                if not inside_grid:
+                    continue
+                cell = cell_index(c, dims)
+                near = wp.max(wp.max(wp.abs(dx), wp.abs(dy)), wp.abs(dz)) <= 1
+                for s in range(cell_first[cell], cell_last[cell]):
+                    if segment_element[s] == own:
+                        continue
+                    # `near` is the cell's flag; `exact` is this segment's (its box within a cell of p).
+                    exact = near
+                    if exact:
+                        gap = wp.max(wp.max(segment_lo[s] - p, p - segment_hi[s]), wp.vec3(0.0))
+                        exact = wp.length(gap) <= cell_width
+                    if not exact:
+                        if is_vertex:
+                            push += segment_weight[s] * repulsion_term(p - segment_point[s], softness)
+                        continue
+                    for k in range(segment_start[s], segment_end[s]):
+                        tri = envelope[sorted_triangles[k]]
+                        a = positions[tri[0]]
+                        b = positions[tri[1]]
+                        cc = positions[tri[2]]
+                        q = closest_point_on_triangle(p, a, b, cc)
+                        u = p - q
+                        d = wp.length(u)
+                        push += repulsion_term(u, softness)
+                        # Outward normal; at a shared edge or corner prefer the face whose plane is farther.
+                        n = wp.normalize(wp.cross(b - a, cc - a))
+                        side = wp.dot(u, n)
+                        if d < nearest - 1.0e-6 or (d < nearest + 1.0e-6 and wp.abs(side) > wp.abs(nearest_side)):
+                            nearest = wp.min(d, nearest)
+                            nearest_side = side
+                            nearest_point = q
+    inside = int(0)
+    if nearest < NO_NEIGHBOUR and nearest_side < 0.0:
+        inside = 1
+    out = k_penetration * (nearest_point - p)
+    out = wp.vec3(out[0], out[1], 0.0)
+    if is_vertex:
+        v = boundary_vertices[i]
+        vertex_overlap[v] = inside
+        # An overlapping vertex is touching: its gap is zero, whatever the distance to the surface.
+        if inside == 1:
+            vertex_gap[v] = 0.0
+            forces[v] = forces[v] + out
+        else:
+            vertex_gap[v] = nearest
+            forces[v] = forces[v] + k_repulsion * push
+        return
+    j = i - boundary_vertices.shape[0]
+    probe_overlap[j] = inside
+    probe_force[j] = wp.vec3(0.0)
+    if inside == 1:
+        probe_force[j] = out
+
+
+@wp.kernel
+def gather_probes_kernel(
+    # Model:
+    probe_a: wp.array(dtype=wp.int32),
+    probe_w: wp.array(dtype=wp.float32),
+    vertex_probe_offsets: wp.array(dtype=wp.int32),
+    vertex_probes: wp.array(dtype=wp.int32),
+    # State in: the probes' results of this step
+    probe_force: wp.array(dtype=wp.vec3),
+    probe_overlap: wp.array(dtype=wp.int32),
+    probe_outside: wp.array(dtype=wp.int32),
+    # Out:
+    forces: wp.array(dtype=wp.vec3),
+    vertex_overlap: wp.array(dtype=wp.int32),
+    vertex_outside: wp.array(dtype=wp.int32),
+):
+    """Every probe on a vertex's time edges hands it its share of the push (by the probe's
+    weight on it) and its overlap and outside flags: a tube crossing another between two slices
+    pauses both slices' growth, as an overlap at a slice does."""
+    v = wp.tid()
+    total = wp.vec3(0.0)
+    overlapping = vertex_overlap[v]
+    outside = vertex_outside[v]
+    for k in range(vertex_probe_offsets[v], vertex_probe_offsets[v + 1]):
+        j = vertex_probes[k]
+        share = probe_w[j]
+        if probe_a[j] == v:
+            share = 1.0 - share
+        total += share * probe_force[j]
+        overlapping = overlapping | probe_overlap[j]
+        outside = outside | probe_outside[j]
+    forces[v] = forces[v] + total
+    vertex_overlap[v] = overlapping
+    vertex_outside[v] = outside

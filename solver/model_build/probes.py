@@ -1,0 +1,56 @@
+"""Collision probes on the time edges between slices, with each vertex's probes as CSR."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from apak_scene.scene import Options
+from solver.model import Layout
+from solver.model_build.csr import csr
+from solver.model_build.layout import instances
+
+# Time-edge probes: at most this far apart along an element's fastest step between two slices (box
+# units, half a collision cell), and at most this many per edge.
+PROBE_SPACING = 10.0
+MAX_PROBES_PER_EDGE = 8
+
+
+def probes_per_edge(positions: np.ndarray, requested: int) -> int:
+    """Probes on each time edge of an element placed at `positions` (n_s, nv, 2): at least the requested
+    count (0 keeps it at 0), and one per PROBE_SPACING of the longest step its slice centroid takes from
+    one slice to the next, so that a guide sweeping along its targets cannot slip a neighbour between
+    two probes. (A guide turning in place, the blender's beam, keeps the requested count.)"""
+    if requested == 0 or len(positions) < 2:
+        return requested
+    steps = np.linalg.norm(np.diff(positions.mean(axis=1), axis=0), axis=1)
+    return int(min(max(requested, np.ceil(steps.max() / PROBE_SPACING) - 1), MAX_PROBES_PER_EDGE))
+
+
+def time_edge_probes(base: int, n_s: int, nv: int, nb: int, per_edge: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """`per_edge` evenly spaced probes on each time edge of one element (boundary vertex i of slice j
+    to vertex i of slice j + 1): their two end vertices (global indices) and the weight of the second."""
+    a = (base + np.arange(n_s - 1)[:, None] * nv + np.arange(nb)[None, :]).reshape(-1)
+    weights = np.arange(1, per_edge + 1) / (per_edge + 1)
+    return np.repeat(a, per_edge), np.repeat(a + nv, per_edge), np.tile(weights, len(a))
+
+
+def probe_arrays(layout: Layout, options: Options) -> dict[str, np.ndarray]:
+    probe_a, probe_b, probe_w = [], [], []
+    for p, vertex_base, _ in instances(layout):
+        st = p.spacetime
+        per_edge = probes_per_edge(p.positions, options.time_probes)
+        a, b, w = time_edge_probes(vertex_base, st.slices, st.vertices_per_slice, st.boundary_count, per_edge)
+        probe_a.append(a)
+        probe_b.append(b)
+        probe_w.append(w)
+    probes_a = np.concatenate(probe_a).astype(np.int64)
+    probes_b = np.concatenate(probe_b).astype(np.int64)
+    # Each probe is listed at both its end vertices: row j < Q at its a end, row Q + j at its b end.
+    offsets, rows = csr(np.concatenate([probes_a, probes_b]), layout.vertex_count)
+    return {
+        "probe_a": probes_a,
+        "probe_b": probes_b,
+        "probe_w": np.concatenate(probe_w),
+        "vertex_probe_offsets": offsets,
+        "vertex_probes": rows % max(len(probes_a), 1),
+    }

@@ -1,0 +1,58 @@
+"""Per-slice and per-element arrays: where each slice's vertices lie, its kind and time, and its
+rest orientation."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from apak_scene.scene import Scene
+from solver.model import NOT_IN_FIELD, Layout, SliceKind
+from solver.model_build.field import field_angles
+from solver.model_build.layout import instances, slice_first_vertices, slice_rest_times
+
+
+def slice_kinds(slices: int) -> np.ndarray:
+    kinds = np.full(slices, SliceKind.INNER, dtype=np.int32)
+    kinds[0], kinds[-1] = SliceKind.FIRST, SliceKind.LAST
+    return kinds
+
+
+def slice_arrays(scene: Scene, layout: Layout) -> dict[str, np.ndarray | int | float]:
+    """Each slice's vertex range, kind and own time, and each element's range of slices."""
+    first, count, kind, rest_t = [], [], [], []
+    for p, vertex_base, _ in instances(layout):
+        st = p.spacetime
+        first.append(slice_first_vertices(p, vertex_base))
+        count.append(np.full(st.slices, st.vertices_per_slice))
+        kind.append(slice_kinds(st.slices))
+        rest_t.append(slice_rest_times(p, scene.options))
+    element_slices = [p.spacetime.slices for p in layout.placed]
+    return {
+        "slice_count": layout.slice_count,
+        "slice_spacing": float(max(np.diff(t).max() for t in rest_t)),
+        "slice_first_vertex": np.concatenate(first),
+        "slice_vertex_count": np.concatenate(count),
+        "slice_kind": np.concatenate(kind),
+        "slice_rest_t": np.concatenate(rest_t),
+        "slice_element": np.repeat(np.arange(len(layout.placed)), element_slices),
+        "element_first_slice": layout.slice_base,
+        "element_slice_count": np.asarray(element_slices),
+    }
+
+
+def slice_orientation_arrays(scene: Scene, layout: Layout) -> dict[str, np.ndarray]:
+    """What the torsion forces turn each slice back to: its reference centroid, whether its element
+    has torsion on, and the field's angle there for an element that follows the field."""
+    centroid, torsion, field_angle = [], [], []
+    for p in layout.placed:
+        element, slices = p.spacetime.element, p.spacetime.slices
+        centroids = p.positions.mean(axis=1)
+        centroid.append(centroids)
+        torsion.append(np.full(slices, int(element.torsion)))
+        field_angle.append(field_angles(scene, layout.frame, centroids) if element.orientation == "field"
+                           else np.full(slices, NOT_IN_FIELD))
+    return {
+        "slice_reference_centroid": np.concatenate(centroid),
+        "slice_torsion": np.concatenate(torsion),
+        "slice_field_angle": np.concatenate(field_angle),
+    }

@@ -1,0 +1,24 @@
+"""Target points: each guided instance's anchor vertex on every slice, and where its guide wants it."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from apak_scene.scene import Options
+from solver.model import Layout
+from solver.model_build.layout import instances, slice_first_vertices, slice_rest_times
+
+
+def target_arrays(layout: Layout, options: Options) -> dict[str, np.ndarray]:
+    anchors, points = [], []
+    for p, vertex_base, _ in instances(layout):
+        if p.guide is not None:
+            anchors.append(slice_first_vertices(p, vertex_base) + p.anchor)
+            points.append(np.concatenate([p.targets, slice_rest_times(p, options)[:, None]], axis=1))
+    vertex_target = -np.ones(layout.vertex_count, dtype=np.int32)
+    target_points = np.zeros((0, 3))
+    if anchors:
+        anchor_vertices = np.concatenate(anchors)
+        vertex_target[anchor_vertices] = np.arange(len(anchor_vertices), dtype=np.int32)
+        target_points = np.concatenate(points)
+    return {"vertex_target": vertex_target, "target_points": target_points.reshape(-1, 3)}

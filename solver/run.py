@@ -1,0 +1,290 @@
+"""The run of a pack (paper Sect. 5.3): stages, stopping, retries, signals and checkpoints.
+
+`pack` plans the stages (a coarse one first with `coarseSlices`, see solver.coarse_to_fine),
+builds each stage's model and steps it with `solver.step.Solver` to a stop criterion. The loop
+reads back only a handful of progress figures every `check_every` iterations; everything else
+stays on the device. Ctrl-C or SIGTERM writes a checkpoint and returns; a diverging step is rolled
+back and retried at half the time step. The method (the paper's, or a baseline it compares with)
+comes from the registry in solver.baselines.
+"""
+
+from __future__ import annotations
+
+import signal
+import threading
+import time
+from contextlib import contextmanager
+from dataclasses import dataclass, replace
+from typing import Callable
+
+import numpy as np
+import warp as wp
+
+from apak_scene.scene import Scene
+from solver.baselines import METHODS
+from solver.checkpoint import CheckpointError, load_checkpoint, restore, save_checkpoint, scene_digest, snapshot
+from solver.coarse_to_fine import coarse_layout, coarse_slice_indices, lift_into
+from solver.mirror import MirrorError, half_scene, mirror_packing
+from solver.model import Layout, Model, State
+from solver.model_build import build_model, is_static, layout_scene
+from solver.packing import Packing
+from solver.result import packing_from_state
+from solver.step import Solver
+
+MAX_RETRIES = 3
+# Stop reasons of a run that reached a stop criterion (resuming it returns it as it was).
+FINISHED = ("stop-distance", "max-scale", "growth-stalled")
+
+
+class SolverError(Exception):
+    """The run cannot go on (diverged past recovery, or a checkpoint that does not fit)."""
+
+
+@dataclass
+class Progress:
+    iteration: int
+    max_iterations: int
+    min_scale: float
+    mean_scale: float
+    closest_gap: float  # largest closest gap among slices still growing, box units
+    open_slices: int
+    slice_count: int
+    iterations_per_second: float
+    elapsed_s: float
+    timestep: float
+    stage: str = "full"  # "coarse" while a coarse-to-fine pack runs its coarse stage
+
+
+class _StopRequest:
+    """Set by SIGINT / SIGTERM; the loop checks it between steps and checkpoints."""
+
+    def __init__(self):
+        self.signal_number: int | None = None
+
+    def __call__(self, signum, _frame):
+        self.signal_number = signum
+
+
+@contextmanager
+def _stop_on_signals():
+    request = _StopRequest()
+    if threading.current_thread() is not threading.main_thread():
+        yield request
+        return
+    previous = {s: signal.signal(s, request) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield request
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+
+
+@dataclass
+class Stage:
+    """One resolution of a pack: `coarse` (a subset of the slices, see solver.coarse_to_fine) or `full`."""
+
+    name: str
+    layout: Layout
+    settle_iterations: int = 0  # the stop criterion is not tested before this many iterations of the stage
+    max_iterations: int = 0  # the run's iteration count at which this stage ends at the latest
+    slice_indices: np.ndarray | None = None  # coarse: which of the full slices each of its slices is
+
+
+def plan_stages(scene: Scene, layout: Layout) -> list[Stage]:
+    """The full-resolution stage, preceded by a coarse one when `coarseSlices` asks for it."""
+    o = scene.options
+    if not o.coarse_slices or is_static(o) or o.coarse_slices >= o.slices:
+        return [Stage("full", layout, 0, o.max_iterations)]
+    indices = coarse_slice_indices(o.slices, o.coarse_slices)
+    settle = min(o.refine_iterations, o.max_iterations - 1)
+    return [Stage("coarse", coarse_layout(layout, indices), 0, o.max_iterations - settle, indices),
+            Stage("full", layout, settle, o.max_iterations)]
+
+
+def _lift(coarse: Stage, full: Stage, model: Model, coarse_state: State, state: State) -> None:
+    """Set the full-resolution state to the coarse packing, carried onto every slice, at rest."""
+    lift_into(state, coarse.layout, coarse_state.positions.numpy(), coarse_state.slice_scale.numpy(), full.layout,
+              coarse.slice_indices, model.time_extent)
+
+
+@dataclass
+class _Run:
+    """Where a pack stands, carried from one stage to the next."""
+
+    iteration: int
+    dt: float
+    retries: int
+    elapsed_before: float
+    stop_reason: str = ""
+    stall_reference: float = -1.0  # mean g at the stage's last stall-window boundary (-1: none yet)
+    stage_start: int = 0  # the iteration the current stage began at (its settle period counts from there)
+
+
+def _run_stage(stage: Stage, model: Model, state: State, solver: Solver, run: _Run, *, digest: str, seed: int,
+               checkpoint: str | None, checkpoint_every: int, progress, check_every: int, final: bool) -> None:
+    """Step one stage to its stop criterion, its iteration limit, a signal or divergence past recovery.
+
+    Sets run.stop_reason; writes checkpoints of this stage's state (the final one only when
+    `final`, or on an interruption)."""
+    device = model.device
+    window, stall_growth = model.options.stall_window, model.options.stall_growth
+
+    def write_checkpoint(snapshot_state: State, at: int, elapsed: float, reason: str = "") -> None:
+        if checkpoint:
+            save_checkpoint(checkpoint, snapshot(snapshot_state, at, run.dt, digest, device, seed, elapsed,
+                                                 run.retries, reason, stage.name, run.stall_reference,
+                                                 run.stage_start))
+
+    last_good, last_good_iteration = state.copy(), run.iteration
+    run.stop_reason = "max-iterations"
+    started = time.perf_counter()
+    window_start, window_iteration = started, run.iteration
+    with _stop_on_signals() as stop_request:
+        while run.iteration < stage.max_iterations:
+            solver.step(state, run.dt)
+            run.iteration += 1
+            iteration = run.iteration
+            elapsed = run.elapsed_before + time.perf_counter() - started
+            at_window = window > 0 and iteration % window == 0
+            if iteration % check_every == 0 or iteration == stage.max_iterations or at_window:
+                min_g, mean_g, gap, open_slices, diverged = solver.read_figures(state)
+                if diverged:
+                    run.retries += 1
+                    if run.retries > MAX_RETRIES:
+                        write_checkpoint(last_good, last_good_iteration, elapsed)
+                        where = f"; the last good state is in {checkpoint}" if checkpoint else ""
+                        raise SolverError(
+                            f"the simulation diverged at iteration {iteration} even at time step {run.dt:g}{where}"
+                        )
+                    # Roll back to the last finite state and retry with half the step.
+                    state.assign(last_good)
+                    run.iteration, run.dt = last_good_iteration, run.dt * 0.5
+                    continue
+                wp.copy(last_good.positions, state.positions)
+                wp.copy(last_good.velocities, state.velocities)
+                wp.copy(last_good.slice_scale, state.slice_scale)
+                last_good_iteration = iteration
+                if progress is not None:
+                    now = time.perf_counter()
+                    rate = (iteration - window_iteration) / max(now - window_start, 1e-9)
+                    window_start, window_iteration = now, iteration
+                    progress(Progress(iteration, model.options.max_iterations, float(min_g), float(mean_g),
+                                      float(gap), int(open_slices), model.slice_count, rate, elapsed, run.dt,
+                                      stage.name))
+                settled = iteration - run.stage_start >= stage.settle_iterations
+                if settled and min_g >= model.options.max_scale:
+                    run.stop_reason = "max-scale"
+                    break
+                if settled and open_slices == 0:
+                    run.stop_reason = "stop-distance"
+                    break
+                if at_window:
+                    # Windows sit at fixed iteration numbers, so a resumed run tests at the same ones.
+                    if settled and 0.0 < run.stall_reference and mean_g < run.stall_reference * (1.0 + stall_growth):
+                        run.stop_reason = "growth-stalled"
+                        break
+                    run.stall_reference = float(mean_g)
+            if checkpoint and checkpoint_every and iteration % checkpoint_every == 0:
+                write_checkpoint(state, iteration, elapsed)
+            if stop_request.signal_number is not None:
+                write_checkpoint(state, iteration, elapsed)
+                run.stop_reason = "interrupted"
+                break
+    run.elapsed_before += time.perf_counter() - started
+    if final and run.stop_reason != "interrupted":
+        # Kept until the caller has written the result: a failed write loses nothing.
+        write_checkpoint(state, run.iteration, run.elapsed_before, run.stop_reason)
+
+
+def pack(
+    scene: Scene,
+    device: str | None = None,
+    seed: int | None = None,
+    max_iterations: int | None = None,
+    checkpoint: str | None = None,
+    checkpoint_every: int = 0,
+    resume: str | None = None,
+    progress: Callable[[Progress], None] | None = None,
+    check_every: int = 10,
+    method: str = "animationpak",
+    layout: Layout | None = None,
+) -> Packing:
+    """Pack a scene to its stop criterion and return the Packing.
+
+    `method` picks the paper's method or one of the baselines it compares with (solver.baselines).
+    With `coarseSlices` set, the pack runs a coarse stage first (solver.coarse_to_fine); a
+    checkpoint records its stage, so a resumed run goes on where it stood. `layout` replaces the
+    placement `layout_scene` would make (for the scene as simulated: its half, with mirror on)."""
+    if method not in METHODS:
+        raise SolverError(f"unknown method {method!r}: choose one of {', '.join(METHODS)}")
+    chosen = METHODS[method]
+    if chosen.direct is not None:
+        started = time.perf_counter()
+        packing = chosen.direct(scene)
+        return replace(packing, wall_time_s=time.perf_counter() - started)
+    scene = chosen.prepare(scene)
+    options = scene.options
+    if seed is not None:
+        options = replace(options, seed=seed)
+    if max_iterations is not None:
+        options = replace(options, max_iterations=max_iterations)
+    scene = replace(scene, options=options)
+    full_container = scene.container
+    if options.mirror != "none":
+        try:
+            scene = half_scene(scene)
+        except MirrorError as exc:
+            raise SolverError(str(exc)) from None
+    device = device or options.device
+    wp.init()
+    layout = layout or layout_scene(scene)
+    stages = plan_stages(scene, layout)
+    digest = scene_digest(scene, options.seed) + method
+    run = _Run(iteration=0, dt=options.timestep, retries=0, elapsed_before=0.0)
+    cp = None
+    if resume:
+        try:
+            cp = load_checkpoint(resume)
+        except CheckpointError as exc:
+            raise SolverError(str(exc)) from None
+        if cp.scene_digest != digest:
+            raise SolverError(f"{resume}: the checkpoint was written for another scene, seed or options")
+        names = [s.name for s in stages]
+        if cp.stage not in names:
+            raise SolverError(f"{resume}: the checkpoint is of a {cp.stage} stage, which this run does not have")
+        stages = stages[names.index(cp.stage):]
+        run = _Run(iteration=cp.iteration, dt=cp.timestep, retries=cp.retries, elapsed_before=cp.elapsed_s,
+                   stall_reference=cp.stall_reference, stage_start=cp.stage_start)
+    previous = None  # (stage, its final state), to carry onto the next stage
+    for k, stage in enumerate(stages):
+        setup_started = time.perf_counter()
+        model, state, _ = build_model(scene, device=device, layout=stage.layout)
+        solver = Solver(model, projection=chosen.projection)
+        final = k == len(stages) - 1
+        if cp is not None and k == 0:
+            try:
+                restore(state, cp, model)
+            except CheckpointError as exc:
+                raise SolverError(str(exc)) from None
+        elif previous is not None:
+            _lift(previous[0], stage, model, previous[1], state)
+            run.stall_reference = -1.0  # growth windows start afresh at full resolution
+            run.stage_start = run.iteration
+        run.elapsed_before += time.perf_counter() - setup_started  # a stage's model and lift count as run time
+        if cp is not None and k == 0 and final and cp.stop_reason in FINISHED:
+            run.stop_reason = cp.stop_reason  # a finished run is returned as it was, without stepping
+        else:
+            _run_stage(stage, model, state, solver, run, digest=digest, seed=options.seed, checkpoint=checkpoint,
+                       checkpoint_every=checkpoint_every, progress=progress, check_every=check_every, final=final)
+        if run.stop_reason == "interrupted" and not final:
+            # The result of an interrupted run is only a preview: the coarse state carried onto every slice.
+            model, lifted, _ = build_model(scene, device=device, layout=stages[-1].layout)
+            _lift(stage, stages[-1], model, state, lifted)
+            state, layout = lifted, stages[-1].layout
+            break
+        previous = (stage, state)
+    packing = packing_from_state(scene, model, layout, state, iterations=run.iteration,
+                                 stop_reason=run.stop_reason, wall_time_s=run.elapsed_before)
+    if options.mirror != "none":
+        packing = mirror_packing(packing, full_container, options.mirror)
+    return packing
