@@ -40,6 +40,7 @@ from .load import (
     load_stage,
     option_attributes,
 )
+from .names import unique_name
 from .polygon import signed_area
 from .scene import Container, Element, Guide, Options, PathKey, Scene, TransformKeys, VectorPath
 
@@ -65,13 +66,7 @@ LIBRARY_CLASS_PATH = "/_LibraryElementDefaults"
 
 
 def _valid_name(name: str, used: set[str], fallback: str = "element") -> str:
-    base = Tf.MakeValidIdentifier(name or fallback)
-    out, k = base, 1
-    while out in used:
-        out = f"{base}_{k}"
-        k += 1
-    used.add(out)
-    return out
+    return unique_name(Tf.MakeValidIdentifier(name or fallback), used)
 
 
 def _points3(loops: list[np.ndarray]) -> Vt.Vec3fArray:

@@ -99,15 +99,11 @@ def write_png_sequence(
     position in `frames`. Returns the paths written, in order.
     """
     out_dir = ensure_folder(folder)
-    paths = []
-    for i, frame in enumerate(frames):
-        rgba = rasterize_frame(
-            frame, container, size, background=background, container_color=container_color,
-            outlines=outlines, supersample=supersample,
-        )
-        pixels = to_uint8(rgba, alpha=alpha, background=background)
-        paths.append(write_image(out_dir / frame_name(i, "png", prefix), pixels, "uint8", SRGB_COLORSPACE))
-    return paths
+    return [write_image(out_dir / frame_name(i, "png", prefix), to_uint8(rgba, alpha=alpha, background=background),
+                        "uint8", SRGB_COLORSPACE)
+            for i, rgba in enumerate(_rasterized(frames, container, size, background=background,
+                                                 container_color=container_color, outlines=outlines,
+                                                 supersample=supersample))]
 
 
 def write_exr_sequence(
@@ -125,20 +121,17 @@ def write_exr_sequence(
     """Render every frame to `folder/frame_0000.exr`, ... : half float, linear Rec.709,
     RGBA premultiplied by alpha (the OpenEXR convention). Returns the paths written."""
     out_dir = ensure_folder(folder)
-    paths = []
-    for i, frame in enumerate(frames):
-        rgba = rasterize_frame(
-            frame, container, size, background=background, container_color=container_color,
-            outlines=outlines, supersample=supersample,
-        )
-        pixels = premultiply(rgba).astype(np.float16)
-        paths.append(
-            write_image(
-                out_dir / frame_name(i, "exr", prefix), pixels, "half", LINEAR_COLORSPACE,
-                {"compression": compression},
-            )
-        )
-    return paths
+    return [write_image(out_dir / frame_name(i, "exr", prefix), premultiply(rgba).astype(np.float16), "half",
+                        LINEAR_COLORSPACE, {"compression": compression})
+            for i, rgba in enumerate(_rasterized(frames, container, size, background=background,
+                                                 container_color=container_color, outlines=outlines,
+                                                 supersample=supersample))]
+
+
+def _rasterized(frames: Sequence[Frame], container: ContainerShape, size, **style):
+    """Each frame's linear RGBA, one at a time (a sequence is never held in memory whole)."""
+    for frame in frames:
+        yield rasterize_frame(frame, container, size, **style)
 
 
 def read_image(path, channel_format: str = "float") -> np.ndarray:

@@ -21,6 +21,7 @@ import numpy as np
 import shapely
 
 from ..errors import SceneError
+from ..names import unique_name
 from ..polygon import polygon_parts
 from ..scene import Container, Element, PathKey, VectorPath
 from .document import parse_svg_xml
@@ -49,7 +50,7 @@ def read_svg_element(path: str | os.PathLike, tolerance: float | None = None) ->
         loops = region_loops(region)
         if not loops:
             continue
-        name = _unique(_identifier(shape.elem_id or shape.tag, "path"), used_names)
+        name = unique_name(_identifier(shape.elem_id or shape.tag, "path"), used_names)
         paths.append(
             VectorPath(
                 name=name,
@@ -180,10 +181,3 @@ def _identifier(text: str, fallback: str) -> str:
     return name
 
 
-def _unique(name: str, used: set[str]) -> str:
-    base, k = name, 1
-    while name in used:
-        name = f"{base}_{k}"
-        k += 1
-    used.add(name)
-    return name

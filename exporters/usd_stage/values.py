@@ -11,6 +11,8 @@ import numpy as np
 
 from pxr import Usd, Vt  # isort: skip
 
+from apak_scene.names import unique_name
+
 
 
 def site_name(site) -> str:
@@ -38,11 +40,7 @@ def unique_identifiers(names: Sequence[str], fallback: str = "item") -> list[str
             name = fallback
         elif name[0].isdigit():
             name = "_" + name
-        candidate, n = name, 2
-        while candidate in used:
-            candidate, n = f"{name}_{n}", n + 1
-        used.add(candidate)
-        out.append(candidate)
+        out.append(unique_name(name, used, first_suffix=2))
     return out
 
 
