@@ -1,6 +1,8 @@
 """`apak render`: every picture, video and vector output of a packed stage, from the stage alone.
 
 Each frame is rasterised once and shared by the PNG sequence, the GIF and the MP4.
+The animated outputs (GIF, MP4, Lottie, animated SVG) play the chosen frames at the stage's
+frame rate.
 
 With `meshes`, every raster output (PNG, EXR, GIF, MP4, strip) also shows what the solver
 simulated: each element's slice triangulation, interpolated at the frame's time exactly as
@@ -15,6 +17,8 @@ import numpy as np
 from solver.frames import slice_vertices_at
 from exporters.images import LINEAR_COLORSPACE, SRGB_COLORSPACE, ensure_folder, ensure_parent, frame_name, write_image
 from exporters.raster import SliceMesh, premultiply, rasterize_frame, to_uint8
+from exporters.lottie import write_lottie
+from exporters.svg_animated import write_animated_svg
 from exporters.svg_export import write_svg_sequence
 from exporters.spacetime_view import render_spacetime_picture, write_envelope_mesh
 from exporters.usd_stage import read_packed_stage, read_spacetime
@@ -77,16 +81,17 @@ def write_strip(frames: list, container, path, size: int, count: int = 4, outlin
 
 
 def render_packed_stage(stage_path, png=None, exr=None, svg=None, gif=None, mp4=None, size=512, frames=None,
-                        outlines=False, strip=None, envelopes=None, spacetime=None, meshes=False) -> dict:
+                        outlines=False, strip=None, envelopes=None, spacetime=None, meshes=False, lottie=None,
+                        svg_animated=None) -> dict:
     """Write the requested outputs; returns {what: where}. `meshes` draws the slice meshes over
-    the raster outputs (not the SVG)."""
+    the raster outputs (not the vector ones: SVG, Lottie, animated SVG)."""
     container, all_frames, info = read_packed_stage(stage_path)
     tubes = read_spacetime(stage_path)[1] if meshes else None
     chosen = pick_frames(all_frames, frames)
     fps = float(info.get("fps", 30.0))
     png_dir = ensure_folder(png) if png else None
     exr_dir = ensure_folder(exr) if exr else None
-    for target in (gif, mp4, strip, envelopes, spacetime):
+    for target in (gif, mp4, strip, envelopes, spacetime, lottie, svg_animated):
         if target:
             ensure_parent(target)
     written: dict[str, str] = {}
@@ -109,6 +114,12 @@ def render_packed_stage(stage_path, png=None, exr=None, svg=None, gif=None, mp4=
     if svg:
         write_svg_sequence(chosen, container, svg)
         written["svg"] = f"{svg} ({len(chosen)} frames)"
+    if svg_animated:
+        write_animated_svg(chosen, container, svg_animated, fps, size)
+        written["svg_animated"] = f"{svg_animated} ({len(chosen)} frames)"
+    if lottie:
+        write_lottie(chosen, container, lottie, fps, size)
+        written["lottie"] = f"{lottie} ({len(chosen)} frames)"
     if gif:
         write_gif(video_frames, gif, fps, loop=True)
         written["gif"] = str(gif)

@@ -23,29 +23,79 @@ from exporters.raster import DEFAULT_CONTAINER_COLOR, linear_to_srgb
 DIGITS = 6
 
 
-def _num(v: float) -> str:
+def svg_number(v: float) -> str:
+    """A number as written in SVG: six significant digits, no negative zero."""
     s = f"{float(v):.{DIGITS}g}"
     return "0" if s == "-0" else s
 
 
+def srgb_color(linear_rgb) -> np.ndarray:
+    """Linear RGB in [0, 1] as sRGB in [0, 1], quantised to 8 bits as every written colour is, so
+    that the SVG, Lottie and PNG outputs of one colour agree exactly."""
+    return np.round(linear_to_srgb(np.asarray(linear_rgb, dtype=np.float64)[:3]) * 255.0) / 255.0
+
+
 def hex_color(linear_rgb) -> str:
     """Linear RGB in [0, 1] as an sRGB '#rrggbb'."""
-    c = np.round(linear_to_srgb(np.asarray(linear_rgb, dtype=np.float64)[:3]) * 255.0).astype(int)
+    c = np.round(srgb_color(linear_rgb) * 255.0).astype(int)
     return "#{:02x}{:02x}{:02x}".format(*c)
+
+
+def open_loop(loop) -> np.ndarray | None:
+    """A closed loop's distinct points, (N, 2) without a repeated closing point; None when fewer
+    than three are left, which enclose nothing."""
+    pts = np.asarray(loop, dtype=np.float64).reshape(-1, 2)
+    if len(pts) >= 2 and np.array_equal(pts[0], pts[-1]):
+        pts = pts[:-1]
+    return pts if len(pts) >= 3 else None
 
 
 def path_data(loops: Sequence[np.ndarray]) -> str:
     """SVG path data of closed loops in scene coordinates (y flipped): 'M x y L x y ... Z' per loop."""
     parts = []
     for loop in loops:
-        pts = np.asarray(loop, dtype=np.float64).reshape(-1, 2)
-        if len(pts) >= 2 and np.array_equal(pts[0], pts[-1]):
-            pts = pts[:-1]
-        if len(pts) < 3:
+        pts = open_loop(loop)
+        if pts is None:
             continue
-        coords = [f"{_num(x)} {_num(-y)}" for x, y in pts]
+        coords = [f"{svg_number(x)} {svg_number(-y)}" for x, y in pts]
         parts.append("M " + coords[0] + " L " + " ".join(coords[1:]) + " Z")
     return " ".join(parts)
+
+
+def svg_document_start(
+    container: ContainerShape,
+    title: str,
+    container_color=DEFAULT_CONTAINER_COLOR,
+    size_px: int | None = None,
+    margin: float = 0.0,
+) -> list[str]:
+    """The opening lines of an SVG document of the container: the root element, its title and
+    the container path, which is painted first as the background. The viewBox is the container's
+    bounding box (plus `margin`, a fraction of its larger extent); `size_px` sets the width and
+    height attributes of the longer side, aspect preserved (no size attributes by default)."""
+    lo, hi = (np.asarray(b, dtype=np.float64) for b in container.bounds)
+    ext = hi - lo
+    pad = margin * float(ext.max())
+    vx, vy = lo[0] - pad, -hi[1] - pad
+    vw, vh = ext[0] + 2 * pad, ext[1] + 2 * pad
+    size_attr = ""
+    if size_px is not None:
+        k = float(size_px) / max(vw, vh)
+        size_attr = f' width="{svg_number(vw * k)}" height="{svg_number(vh * k)}"'
+    return [
+        '<?xml version="1.0" encoding="UTF-8"?>',
+        f'<svg xmlns="http://www.w3.org/2000/svg" version="1.1" '
+        f'viewBox="{svg_number(vx)} {svg_number(vy)} {svg_number(vw)} {svg_number(vh)}"{size_attr}>',
+        f"<title>{escape(title)}</title>",
+        f'<path id="container" d="{path_data([container.outer, *container.holes])}" '
+        f'fill="{hex_color(container_color)}" fill-rule="evenodd"/>',
+    ]
+
+
+def element_group_start(index: int, name: str) -> str:
+    """The opening `<g>` of the element at `index`. Element names need not be valid or unique XML
+    ids, so the id is the index and the name goes in a <title>."""
+    return f'<g id="element{index}"><title>{escape(name)}</title>'
 
 
 def frame_to_svg(
@@ -55,29 +105,11 @@ def frame_to_svg(
     size_px: int | None = None,
     margin: float = 0.0,
 ) -> str:
-    """One frame as an SVG document. The viewBox is the container's bounding box (plus
-    `margin`, a fraction of its larger extent); `size_px` sets the width and height
-    attributes of the longer side, aspect preserved (no size attributes by default)."""
-    lo, hi = (np.asarray(b, dtype=np.float64) for b in container.bounds)
-    ext = hi - lo
-    pad = margin * float(ext.max())
-    vx, vy = lo[0] - pad, -hi[1] - pad
-    vw, vh = ext[0] + 2 * pad, ext[1] + 2 * pad
-    size_attr = ""
-    if size_px is not None:
-        k = float(size_px) / max(vw, vh)
-        size_attr = f' width="{_num(vw * k)}" height="{_num(vh * k)}"'
-    lines = [
-        '<?xml version="1.0" encoding="UTF-8"?>',
-        f'<svg xmlns="http://www.w3.org/2000/svg" version="1.1" '
-        f'viewBox="{_num(vx)} {_num(vy)} {_num(vw)} {_num(vh)}"{size_attr}>',
-        f"<title>frame {frame.index} (t = {_num(frame.time)})</title>",
-        f'<path id="container" d="{path_data([container.outer, *container.holes])}" '
-        f'fill="{hex_color(container_color)}" fill-rule="evenodd"/>',
-    ]
+    """One frame as an SVG document (see `svg_document_start` for the view and size)."""
+    lines = svg_document_start(container, f"frame {frame.index} (t = {svg_number(frame.time)})",
+                               container_color, size_px, margin)
     for i, element in enumerate(frame.elements):
-        # Element names need not be valid or unique XML ids; the name goes in a <title>.
-        lines.append(f'<g id="element{i}"><title>{escape(element.name)}</title>')
+        lines.append(element_group_start(i, element.name))
         for path in element.paths:
             d = path_data(path.loops)
             if d:
