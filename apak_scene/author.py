@@ -18,6 +18,14 @@ Layout written (see load.py for what is read):
 
 Keyframe time t is stored at time code t * time_codes (startTimeCode 0,
 endTimeCode time_codes); a key at t = 0 that is the only key is a default value.
+
+Stage metadata: upAxis "Z" (the artwork lies in the xy ground plane), metersPerUnit the
+scene's (0.01 unless it says otherwise) and timeCodesPerSecond the scene's own rate, or its
+frames per second when it has none (built in memory, or loaded from a stage without one), or
+the rate of the library it references.
+The loader defaults frames and frames per second from the time range and that rate
+(load/options.py), so `apak:option:frames` and `framesPerSecond` are written only where
+they differ from what the stage gives.
 """
 
 from __future__ import annotations
@@ -36,6 +44,7 @@ from .load import (
     ELEMENT_API,
     GUIDE_API,
     SCENE_API,
+    frames_of_time_range,
     load,
     load_stage,
     option_attributes,
@@ -45,6 +54,7 @@ from .polygon import signed_area
 from .scene import Container, Element, Guide, Options, PathKey, Scene, TransformKeys, VectorPath
 
 DEFAULT_TIME_CODES = 100.0
+DEFAULT_METERS_PER_UNIT = 0.01  # USD's own fallback, centimetres
 
 # Element fields <-> ApakElementAPI attributes.
 ELEMENT_ATTRS = {
@@ -219,10 +229,29 @@ def _author_class(stage: Usd.Stage, path: str, shared: dict) -> None:
     _set_element_attrs(cls, shared, {})
 
 
-def _set_time_range(stage: Usd.Stage, time_codes: float) -> None:
+def _set_stage_metadata(stage: Usd.Stage, time_codes: float, time_codes_per_second: float,
+                        meters_per_unit: float) -> None:
     stage.SetStartTimeCode(0.0)
     stage.SetEndTimeCode(float(time_codes))
-    UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.y)
+    stage.SetTimeCodesPerSecond(float(time_codes_per_second))
+    UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.z)
+    UsdGeom.SetStageMetersPerUnit(stage, float(meters_per_unit))
+
+
+def scene_rate(scene: Scene) -> float:
+    """The timeCodesPerSecond a written scene says: its stage's, else its frames per second."""
+    if "timeCodesPerSecond" in scene.authored_metadata:
+        return float(scene.time_codes_per_second)
+    return float(scene.options.frames_per_second)
+
+
+def _library_layer(stage: Usd.Stage, library_file: str) -> Sdf.Layer:
+    layer = Sdf.Layer.FindOrOpen(
+        library_file if os.path.isabs(library_file)
+        else Sdf.ComputeAssetPathRelativeToLayer(stage.GetRootLayer(), library_file))
+    if layer is None:
+        raise SceneError("library file not found", file=library_file)
+    return layer
 
 
 def _names(scene: Scene) -> tuple[dict[int, str], dict[int, str]]:
@@ -239,15 +268,22 @@ def author_stage(scene: Scene, stage: Usd.Stage, *, time_codes: float = DEFAULT_
     library_file: an asset path (relative to the stage's file, or absolute) of a
     library written by write_library; library elements whose names it holds are
     written as references to it rather than inline."""
-    _set_time_range(stage, time_codes)
+    library = _library_layer(stage, library_file) if library_file else None
+    # A scene says the rate of the library it references: USD rescales the time samples of a
+    # reference whose layer says another rate (USD's 24 where it says none), its animation with them.
+    rate = float(library.timeCodesPerSecond) if library is not None else scene_rate(scene)
+    _set_stage_metadata(stage, time_codes, rate, scene.meters_per_unit)
     root = UsdGeom.Xform.Define(stage, SCENE_ROOT).GetPrim()
     stage.SetDefaultPrim(root)
     stage.GetRootLayer().documentation = "AnimationPak scene (apak_scene.write_scene)"
     root.ApplyAPI(SCENE_API)
-    defaults = Options()
+    # What a load gives for an unauthored option: the schema fallback, or for frames and frame
+    # rate what the stage's time range and rate give.
+    unauthored = {f.name: f.default for f in fields(Options)}
+    unauthored.update(frames=frames_of_time_range(0.0, time_codes), frames_per_second=rate)
     for attr, fname in option_attributes().items():
         v = getattr(scene.options, fname)
-        if v != getattr(defaults, fname):
+        if v != unauthored[fname]:
             if isinstance(v, bool):
                 v = bool(v)
             elif isinstance(v, int):
@@ -266,14 +302,9 @@ def author_stage(scene: Scene, stage: Usd.Stage, *, time_codes: float = DEFAULT_
 
     lib_names, guide_names = _names(scene)
     in_library: set[str] = set()
-    if library_file:
-        layer = Sdf.Layer.FindOrOpen(
-            library_file if os.path.isabs(library_file)
-            else Sdf.ComputeAssetPathRelativeToLayer(stage.GetRootLayer(), library_file))
-        if layer is None:
-            raise SceneError("library file not found", file=library_file)
-        in_library = {p.name for p in (layer.GetPrimAtPath(LIBRARY_ROOT).nameChildren
-                                       if layer.GetPrimAtPath(LIBRARY_ROOT) else [])}
+    if library is not None:
+        in_library = {p.name for p in (library.GetPrimAtPath(LIBRARY_ROOT).nameChildren
+                                       if library.GetPrimAtPath(LIBRARY_ROOT) else [])}
     inline = [e for e in scene.library if lib_names[id(e)] not in in_library] + [g.element for g in scene.guides]
     shared = _shared_values(inline)
     if inline:
@@ -383,11 +414,16 @@ def write_scene(scene: Scene, path, *, time_codes: float = DEFAULT_TIME_CODES,
     )
 
 
-def write_library(elements: list[Element], path, *, time_codes: float = DEFAULT_TIME_CODES) -> str:
-    """Write an element library: /Library/<name> elements inheriting /_LibraryElementDefaults."""
+def write_library(elements: list[Element], path, *, time_codes: float = DEFAULT_TIME_CODES,
+                  time_codes_per_second: float = Options.frames_per_second,
+                  meters_per_unit: float = DEFAULT_METERS_PER_UNIT) -> str:
+    """Write an element library: /Library/<name> elements inheriting /_LibraryElementDefaults.
+
+    time_codes_per_second should be the rate of the scenes that reference it: USD rescales the
+    time samples of a reference whose layer says another rate, and the animation with them."""
 
     def fill(stage):
-        _set_time_range(stage, time_codes)
+        _set_stage_metadata(stage, time_codes, time_codes_per_second, meters_per_unit)
         root = UsdGeom.Scope.Define(stage, LIBRARY_ROOT).GetPrim()
         stage.SetDefaultPrim(root)
         stage.GetRootLayer().documentation = "AnimationPak element library (apak_scene.write_library)"
@@ -453,9 +489,14 @@ class SceneBuilder:
         b.add_guide("fish", targets=[(0, 100, 0), (0, -100, 1)], name="lead")
         b.set_options(element_count=20, slices=40)
         b.save("scene.usda")
+
+    meters_per_unit: the scene's linear unit in meters (0.01, centimetres, by default), which
+    the stage and the packed stage say as metersPerUnit.
     """
 
-    def __init__(self, container_outer, holes=(), *, mask_asset: str | None = None):
+    def __init__(self, container_outer, holes=(), *, mask_asset: str | None = None,
+                 meters_per_unit: float = DEFAULT_METERS_PER_UNIT):
+        self.meters_per_unit = float(meters_per_unit)
         self.container = Container(
             prim_path="",
             outer=_oriented(container_outer, True),
@@ -540,6 +581,7 @@ class SceneBuilder:
             settings_prim=SCENE_ROOT,
             start_time_code=0.0,
             end_time_code=DEFAULT_TIME_CODES,
+            meters_per_unit=self.meters_per_unit,
         )
         if validate:
             validate_scene(scene)

@@ -173,3 +173,11 @@ class Scene:
     settings_prim: str = "/Scene"
     start_time_code: float = 0.0
     end_time_code: float = 1.0
+    # The stage's own metadata, as USD reports it (its fallbacks where the stage authors none: 0.01,
+    # "Y", 24); `authored_metadata` names those the stage does author. An in-memory scene has the
+    # project's own: centimetres, Z up (the artwork lies in the xy ground plane), and no rate of its
+    # own, so that writing it gives the stage its frames per second.
+    meters_per_unit: float = 0.01
+    up_axis: str = "Z"
+    time_codes_per_second: float = 24.0
+    authored_metadata: frozenset[str] = frozenset()  # of "metersPerUnit", "upAxis", "timeCodesPerSecond"

@@ -18,14 +18,18 @@ import sys
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.dirname(HERE))
 
-from apak_scene.author import write_library, write_scene  # noqa: E402
+from apak_scene.author import scene_rate, write_library, write_scene  # noqa: E402
 from apak_scene.examples import USES_LIBRARY, example_scenes, library_elements  # noqa: E402
 
 
 def main(out_dir: str = HERE) -> list[str]:
     os.makedirs(os.path.join(out_dir, "library"), exist_ok=True)
-    written = [write_library(library_elements(), os.path.join(out_dir, "library", "animals.usda"))]
-    for name, scene in example_scenes().items():
+    scenes = example_scenes()
+    # The library says the rate of the scenes that reference it: USD would rescale its time samples otherwise.
+    (rate,) = {scene_rate(scenes[name]) for name in USES_LIBRARY}
+    written = [write_library(library_elements(), os.path.join(out_dir, "library", "animals.usda"),
+                             time_codes_per_second=rate)]
+    for name, scene in scenes.items():
         lib = "library/animals.usda" if name in USES_LIBRARY else None
         written.append(write_scene(scene, os.path.join(out_dir, f"{name}.usda"), library_file=lib))
     return written

@@ -147,6 +147,8 @@ def cavd_packing(scene: Scene) -> Packing:
         stop_reason="cavd", wall_time_s=0.0, seed=o.seed, device="cpu",
         options={"method": "cavd", "box": BOX}, sizes=layout.sizes["total"],
         start_time_code=scene.start_time_code, end_time_code=scene.end_time_code,
+        meters_per_unit=scene.meters_per_unit, up_axis=scene.up_axis,
+        time_codes_per_second=scene.time_codes_per_second,
     )
 
 

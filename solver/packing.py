@@ -84,3 +84,7 @@ class Packing:
     end_time_code: float = 1.0
     guides: dict = field(default_factory=dict)  # name -> {"targets": [[x, y, t], ...]} in scene units
     loop_partners: dict = field(default_factory=dict)  # name -> the element whose t=0 slice its t=1 slice meets
+    # The scene stage's metadata (apak_scene.scene.Scene), for the packed stage to carry on.
+    meters_per_unit: float = 0.01
+    up_axis: str = "Z"
+    time_codes_per_second: float = 24.0

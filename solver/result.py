@@ -60,5 +60,8 @@ def packing_from_state(scene: Scene, model: Model, layout: Layout, state: State,
         end_time_code=scene.end_time_code,
         guides=guides,
         loop_partners=partners,
+        meters_per_unit=scene.meters_per_unit,
+        up_axis=scene.up_axis,
+        time_codes_per_second=scene.time_codes_per_second,
         **run,
     )

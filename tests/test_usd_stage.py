@@ -174,7 +174,7 @@ def test_container_static_outer_then_hole(written):
 def test_every_gprim_has_an_extent(written):
     stage = open_stage(written[2])
     gprims = [p for p in stage.Traverse() if p.IsA(UsdGeom.Gprim)]
-    assert len(gprims) == 1 + 2 * 3 + 2
+    assert len(gprims) == 1 + 2 * 3 + 2 + 1  # container curves, 3 per element, 2 spacetime, container mesh
     for prim in gprims:
         boundable = UsdGeom.Boundable(prim)
         attr = boundable.GetExtentAttr()

@@ -24,6 +24,7 @@ from .options import (
     MEMORY_LIMIT,
     MIRRORS,
     check_options,
+    frames_of_time_range,
     option_attributes,
 )
 from .scene_reader import load, load_stage
@@ -57,6 +58,7 @@ __all__ = [
     "SCHEMAS",
     "camel_to_snake",
     "check_options",
+    "frames_of_time_range",
     "load",
     "load_stage",
     "open_stage",

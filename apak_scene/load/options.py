@@ -3,6 +3,12 @@
 Settings: the one prim with `ApakSceneAPI` (by convention a `PhysicsScene` prim, or the
 default prim). Without one, every option takes its schema fallback (= `Options()`); two or
 more is an error.
+
+Frames and frame rate default from the stage itself, so that a scene packs into as many frames
+as it plays time codes, at its own rate: without an authored `apak:option:frames`, a stage with
+a time range packs end - start frames (rounded, at least 1); without an authored
+`apak:option:framesPerSecond`, a stage that authors timeCodesPerSecond (or framesPerSecond)
+plays at that rate. A stage with neither keeps the schema fallbacks (500 frames at 30).
 """
 
 from __future__ import annotations
@@ -115,7 +121,35 @@ def read_settings(ctx: LoadContext, prims: list[Usd.Prim]) -> tuple[str, Options
     if settings:
         return str(settings[0].GetPath()), read_options(ctx, settings[0])
     dp = ctx.stage.GetDefaultPrim()
-    return (str(dp.GetPath()) if dp else ""), Options()
+    return (str(dp.GetPath()) if dp else ""), Options(**stage_timing(ctx, None))
+
+
+FRAMES = "apak:option:frames"
+FRAMES_PER_SECOND = "apak:option:framesPerSecond"
+
+
+def frames_of_time_range(start: float, end: float) -> int:
+    """The frames a time range packs into when the scene authors none: one per time code."""
+    return max(1, int(round(end - start)))
+
+
+def stage_timing(ctx: LoadContext, prim: Usd.Prim | None) -> dict:
+    """frames and frames_per_second from the stage's time range and rate, for those of the two
+    options the settings `prim` (None: there is none) does not author."""
+
+    def authored(name: str) -> bool:
+        return prim is not None and prim.GetAttribute(name).HasAuthoredValue()
+
+    out = {}
+    if ctx.has_range and not authored(FRAMES):
+        frames = frames_of_time_range(ctx.start, ctx.end)
+        if frames > MAX_FRAMES:
+            raise ctx.error(f"the time range {ctx.start:g} .. {ctx.end:g} gives {frames} frames (one per time "
+                            f"code), more than the limit {MAX_FRAMES}; author {FRAMES}", "/", "endTimeCode")
+        out["frames"] = frames
+    if ctx.has_rate and not authored(FRAMES_PER_SECOND):
+        out["frames_per_second"] = ctx.time_codes_per_second
+    return out
 
 
 def read_options(ctx: LoadContext, prim: Usd.Prim) -> Options:
@@ -135,6 +169,7 @@ def read_options(ctx: LoadContext, prim: Usd.Prim) -> Options:
                 raise ctx.error(f"must be a token, got {v!r}", prim, name)
             v = str(v)
         values[fname] = v
+    values.update(stage_timing(ctx, prim))
     o = Options(**values)
     check_options(o, file=ctx.file, prim=str(prim.GetPath()))
     return o

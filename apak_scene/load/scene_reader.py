@@ -19,7 +19,7 @@ from .element import check_element_prims, read_element
 from .guide import check_guide_prims, check_loops, read_guide
 from .options import check_budget, read_settings
 from .schema import CONTAINER_API, ELEMENT_API, GUIDE_API
-from .stage import LoadContext, check_composition, open_stage, tf_message
+from .stage import LoadContext, check_composition, open_stage, stage_metadata, tf_message
 
 
 def load(path) -> Scene:
@@ -67,6 +67,7 @@ def read_scene(ctx: LoadContext) -> Scene:
         settings_prim=settings_prim,
         start_time_code=ctx.start,
         end_time_code=ctx.end,
+        **stage_metadata(ctx),
     )
     check_budget(ctx, scene)
     check_library_drawable(ctx, scene)

@@ -8,6 +8,10 @@ Time: stage time code c maps to t = (c - start) / (end - start) with the stage's
 startTimeCode and endTimeCode; samples outside [start, end] are clamped: the animation
 is cut at the range ends (the value USD interpolates there becomes the end key). Time
 samples need a range with end > start. The start and end time codes are finite.
+
+Units and axis: the artwork is read in the stage's own units, whatever its metersPerUnit (finite
+and positive), and its xy as the drawing plane, whether the stage says upAxis "Z" (the project's
+convention) or "Y" (USD's fallback): the scene keeps both for the packed stage to report.
 """
 
 from __future__ import annotations
@@ -20,7 +24,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from types import MappingProxyType
 
-from pxr import Sdf, Tf, Usd
+from pxr import Sdf, Tf, Usd, UsdGeom
 
 from ..errors import SceneError
 from .schema import schema_properties
@@ -126,17 +130,23 @@ class LoadContext:
     start: float  # startTimeCode
     end: float  # endTimeCode
     has_range: bool  # an authored time range with end > start: time samples are usable
+    time_codes_per_second: float  # the stage's rate (USD's fallback, 24, where it authors none)
+    has_rate: bool  # the stage authors timeCodesPerSecond (or framesPerSecond, which USD then uses)
 
     @classmethod
     def of(cls, stage: Usd.Stage, file: str) -> LoadContext:
         properties = MappingProxyType(schema_properties())
         start = float(stage.GetStartTimeCode())
         end = float(stage.GetEndTimeCode())
-        for name, code in (("startTimeCode", start), ("endTimeCode", end)):
+        rate = float(stage.GetTimeCodesPerSecond())
+        for name, code in (("startTimeCode", start), ("endTimeCode", end), ("timeCodesPerSecond", rate)):
             if not math.isfinite(code):
                 raise SceneError(f"must be finite, got {code}", file=file, prim="/", attribute=name)
+        if rate <= 0:
+            raise SceneError(f"must be > 0, got {rate:g}", file=file, prim="/", attribute="timeCodesPerSecond")
         has_range = stage.HasAuthoredTimeCodeRange() and end > start
-        return cls(stage, file, properties, start, end, has_range)
+        has_rate = stage.HasAuthoredMetadata("timeCodesPerSecond") or stage.HasAuthoredMetadata("framesPerSecond")
+        return cls(stage, file, properties, start, end, has_range, rate, has_rate)
 
     def error(self, msg: str, prim=None, attribute: str = "") -> SceneError:
         """The one-line error naming this file, `prim` (a prim or a path) and `attribute`."""
@@ -165,3 +175,24 @@ class LoadContext:
         if any(c > self.end for c in times) and (not codes or codes[-1] != self.end):
             codes.append(self.end)
         return codes
+
+
+# The axes the loader reads artwork under: it lies in xy either way (see the module docstring).
+UP_AXES = ("Y", "Z")
+
+
+def stage_metadata(ctx: LoadContext) -> dict:
+    """The Scene's metersPerUnit, upAxis and timeCodesPerSecond fields, and which of them the stage
+    authors; SceneError on a linear scale that is not a positive number or an axis USD does not know."""
+    stage = ctx.stage
+    meters = float(UsdGeom.GetStageMetersPerUnit(stage))
+    if not (math.isfinite(meters) and meters > 0):
+        raise ctx.error(f"must be a positive number of meters, got {meters:g}", "/", "metersPerUnit")
+    axis = str(UsdGeom.GetStageUpAxis(stage))
+    if axis not in UP_AXES:
+        raise ctx.error(f"must be one of {', '.join(UP_AXES)}, got {axis!r}", "/", "upAxis")
+    authored = {name for name in ("metersPerUnit", "upAxis") if stage.HasAuthoredMetadata(name)}
+    if ctx.has_rate:
+        authored.add("timeCodesPerSecond")
+    return dict(meters_per_unit=meters, up_axis=axis, time_codes_per_second=ctx.time_codes_per_second,
+                authored_metadata=frozenset(authored))

@@ -1,4 +1,4 @@
-"""The packed stage's prim paths, axis, widths and colours (the layout in the package docstring)."""
+"""The packed stage's prim paths, axis, widths, colours and camera placement (docs/packed_stage.md)."""
 
 from __future__ import annotations
 
@@ -8,15 +8,25 @@ ROOT = "/Packing"
 CONTAINER = "/Packing/Container"
 ELEMENTS = "/Packing/Elements"
 SPACETIME = "/Packing/Spacetime"
+CAMERA = "/Packing/Camera"
+MATERIALS = "/Packing/Materials"
+CONTAINER_MESH = "/Packing/ContainerMesh"
 
 UP_AXIS = UsdGeom.Tokens.z
-DEFAULT_METERS_PER_UNIT = 0.01  # USD's own fallback (centimetres), used when the scene names none
 CURVE_WIDTH_FRACTION = 1.0 / 500.0
 USD_EXTENSIONS = (".usda", ".usdc", ".usd")
 
 CONTAINER_COLOR = (0.15, 0.15, 0.15)
 OUTLINE_COLOR = (0.05, 0.05, 0.05)
 FALLBACK_COLOR = (0.5, 0.5, 0.5)
+CONTAINER_FILL_COLOR = (0.85, 0.85, 0.85)  # as the scenes draw their containers
+
+# The camera: its margin round the container and its height above z = 0, the latter in multiples
+# of the spacetime time scale (the guides' top); the container mesh sits this fraction of the
+# container's larger side below z = 0.
+CAMERA_MARGIN = 0.05
+CAMERA_HEIGHT = 2.0
+CONTAINER_MESH_DEPTH = 1e-3
 
 
 # --------------------------------------------------------------------------------------------

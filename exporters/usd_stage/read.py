@@ -8,6 +8,7 @@ import os
 import numpy as np
 
 from apak_scene.errors import SceneError  # isort: skip
+from apak_scene.load import open_stage as open_file_stage  # isort: skip
 from pxr import Sdf, Tf, Usd, UsdGeom  # isort: skip
 
 from solver.frames import ContainerShape, ElementFrame, Frame, PathFrame, frame_times
@@ -29,7 +30,7 @@ def read_spacetime(path) -> tuple[ContainerShape, list[PackedElement]]:
     elements = []
     empty = BoundPoints(triangle=np.zeros(0, np.int64), bary=np.zeros((0, 3)))
     for prim in root.GetChildren():
-        data = prim.GetCustomData()
+        data = authored_custom_data(prim)
         nv, nb = int(data.get("verticesPerSlice", 0)), int(data.get("boundaryCount", 0))
         scale = float(data.get("timeScale", 1.0)) or 1.0
         points = np.asarray(UsdGeom.Mesh(prim).GetPointsAttr().Get(), dtype=np.float64).reshape(-1, 3)
@@ -291,12 +292,12 @@ def _open_stage(file: str) -> Usd.Stage:
 def validate_stage_report(path) -> dict[str, list[str]]:
     """Run every registered OpenUSD validator (pxr.UsdValidation) on the stage at `path`, at every
     time code. Returns {"errors": [...], "warnings": [...], "infos": [...]}, each message one line:
-    `site: message (validator.error)`."""
+    `site: message (validator.error)`. Any stage will do, a scene as well as a packed stage: it is
+    opened from its file, so that references relative to it resolve."""
     from pxr import UsdValidation
 
     file = os.path.abspath(os.fspath(path))
-    stage = _open_stage(file)
-    anon = stage.GetRootLayer().identifier
+    stage = open_file_stage(file)
     registry = UsdValidation.ValidationRegistry()
     context = UsdValidation.ValidationContext(list(registry.GetOrLoadAllValidators()))
     found = context.Validate(stage)
@@ -314,7 +315,7 @@ def validate_stage_report(path) -> dict[str, list[str]]:
             continue
         sites = ", ".join(site_name(s) for s in err.GetSites()) or file
         message = f"{sites}: {err.GetMessage()} ({err.GetIdentifier()})"
-        report[key].append(message.replace(anon, file))
+        report[key].append(message)
     return report
 
 

@@ -12,6 +12,7 @@ import numpy as np
 from pxr import Usd, Vt  # isort: skip
 
 from apak_scene.names import unique_name
+from exporters.usd_stage.layout import FALLBACK_COLOR
 
 
 
@@ -165,6 +166,13 @@ def extent(points: np.ndarray, width: float) -> Vt.Vec3fArray:
     lo = points.min(axis=0).astype(np.float64) - pad
     hi = points.max(axis=0).astype(np.float64) + pad
     return Vt.Vec3fArray([tuple(map(float, lo)), tuple(map(float, hi))])
+
+
+def mean_fill_color(face_colors) -> np.ndarray:
+    """An element's one colour, (3,) linear RGB: the mean of its fill's face colours (FALLBACK_COLOR
+    for an empty fill), as its spacetime guide and its Fill's material show it."""
+    colors = np.asarray(face_colors, dtype=np.float64).reshape(-1, 3)
+    return colors.mean(axis=0) if len(colors) else np.asarray(FALLBACK_COLOR, dtype=np.float64)
 
 
 def signed_mesh_area(points: np.ndarray, faces: np.ndarray) -> float:

@@ -14,8 +14,9 @@ from pxr import Sdf, Tf, Usd, UsdGeom, Vt  # isort: skip
 
 from solver.frames import ElementFrame, Frame, frames_from_packing, element_keys
 from solver.packing import Packing
-from exporters.usd_stage.layout import CONTAINER, CURVE_WIDTH_FRACTION, DEFAULT_METERS_PER_UNIT, ELEMENTS, ROOT, SPACETIME, UP_AXIS, USD_EXTENSIONS, CONTAINER_COLOR, FALLBACK_COLOR, OUTLINE_COLOR
-from exporters.usd_stage.values import extent, signed_mesh_area, tf_message, tool_version, usd_dict, xyz, unique_identifiers
+from exporters.usd_stage.dcc import Materials, author_camera, author_container_mesh, author_kinds
+from exporters.usd_stage.layout import CAMERA, CONTAINER, CURVE_WIDTH_FRACTION, ELEMENTS, ROOT, SPACETIME, UP_AXIS, USD_EXTENSIONS, CONTAINER_COLOR, OUTLINE_COLOR
+from exporters.usd_stage.values import extent, mean_fill_color, signed_mesh_area, tf_message, tool_version, usd_dict, xyz, unique_identifiers
 
 
 def write_packed_stage(
@@ -30,7 +31,7 @@ def write_packed_stage(
     """Write `packing` as a packed stage at `path` (.usda, .usdc or .usd); return the absolute path.
 
     `frames` defaults to `frames_from_packing(packing)`; `frames_per_second` to the packing's;
-    `meters_per_unit` to `packing.options["metersPerUnit"]`, else 0.01. The file appears
+    `meters_per_unit` to the packing's (its scene's metersPerUnit). The file appears
     whole or not at all: the stage goes to a temporary file beside the target, which is then
     renamed over it, so a failure leaves any earlier file as it was.
     """
@@ -53,7 +54,7 @@ def write_packed_stage(
         raise SceneError(f"frames per second must be a number, not {fps!r}", file=target) from None
     if not (math.isfinite(fps) and fps > 0.0):
         raise SceneError(f"frames per second must be positive, not {fps}", file=target)
-    mpu = meters_per_unit if meters_per_unit is not None else packing.options.get("metersPerUnit", DEFAULT_METERS_PER_UNIT)
+    mpu = packing.meters_per_unit if meters_per_unit is None else meters_per_unit
     try:
         mpu = float(mpu)
     except (TypeError, ValueError):
@@ -143,6 +144,9 @@ def _build_stage(packing: Packing, frames: list[Frame], fps: float, mpu: float, 
         "sourceEndTimeCode": packing.end_time_code,
         "elementCount": len(packing.elements),
         "upAxis": str(UP_AXIS),
+        "sourceUpAxis": str(packing.up_axis),
+        "sourceTimeCodesPerSecond": float(packing.time_codes_per_second),
+        "camera": CAMERA,
         "curveWidth": width,
         "spacetimeTimeScale": time_scale,
         "spacetimeAxes": "x, y, t * spacetimeTimeScale (t in [0, 1])",
@@ -164,11 +168,17 @@ def _build_stage(packing: Packing, frames: list[Frame], fps: float, mpu: float, 
         {"timeScale": time_scale, "axes": "x, y, t * timeScale; t in [0, 1] is animation time"}
     )
 
+    materials = Materials(stage)
+    author_container_mesh(stage, packing.container_outer, list(packing.container_holes), time_scale, materials)
+    author_camera(stage, lo, hi, time_scale)
+
     prim_names = unique_identifiers([e.name for e in packing.elements], fallback="element")
+    element_paths = [f"{ELEMENTS}/{prim_name}" for prim_name in prim_names]
     for k, (element, prim_name) in enumerate(zip(packing.elements, prim_names)):
         per_frame = [f.elements[k] for f in frames]
-        _author_element(stage, f"{ELEMENTS}/{prim_name}", element, per_frame, width)
+        _author_element(stage, element_paths[k], element, per_frame, width, materials)
         _author_spacetime(stage, f"{SPACETIME}/{prim_name}", element, per_frame[0], time_scale)
+    author_kinds(stage, element_paths)
     return stage
 
 
@@ -188,7 +198,8 @@ def _scripted_area_provenance(packing: Packing, frames: list[Frame]) -> dict | N
     return out or None
 
 
-def _author_element(stage: Usd.Stage, prim_path: str, element, per_frame: list[ElementFrame], width: float) -> None:
+def _author_element(stage: Usd.Stage, prim_path: str, element, per_frame: list[ElementFrame], width: float,
+                    materials: Materials) -> None:
     xform = UsdGeom.Xform.Define(stage, prim_path)
     xform.GetPrim().SetCustomData(
         {"elementName": str(element.name), "sourcePrim": str(element.source_prim), "guided": bool(element.guided)}
@@ -212,6 +223,7 @@ def _author_element(stage: Usd.Stage, prim_path: str, element, per_frame: list[E
     colors = np.asarray(first.fill_colors, dtype=np.float64).reshape(-1, 3)
     color_var = mesh.CreateDisplayColorPrimvar(UsdGeom.Tokens.uniform)
     color_var.Set(Vt.Vec3fArray.FromNumpy(colors.astype(np.float32)))
+    materials.bind_fill(mesh, colors, mean_fill_color(colors))
     points_attr, extent_attr = mesh.CreatePointsAttr(), mesh.CreateExtentAttr()
     for t, ef in zip(times, per_frame):
         pts = xyz(ef.fill_points)
@@ -249,8 +261,7 @@ def _author_spacetime(stage: Usd.Stage, prim_path: str, element, first: ElementF
     mesh.CreateFaceVertexIndicesAttr(Vt.IntArray.FromNumpy(faces.reshape(-1).astype(np.int32)))
     mesh.CreatePointsAttr(Vt.Vec3fArray.FromNumpy(pts))
     mesh.CreateExtentAttr(extent(pts, 0.0))
-    colors = np.asarray(first.fill_colors, dtype=np.float64).reshape(-1, 3)
-    color = colors.mean(axis=0) if len(colors) else np.asarray(FALLBACK_COLOR)
+    color = mean_fill_color(first.fill_colors)
     mesh.CreateDisplayColorPrimvar(UsdGeom.Tokens.constant).Set(Vt.Vec3fArray([tuple(map(float, color))]))
     mesh.GetPrim().SetCustomData({
         "elementName": str(element.name),
