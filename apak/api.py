@@ -41,17 +41,20 @@ def with_options(scene, **overrides):
 
 
 def pack(scene_or_path, *, device: str | None = None, method: str = "animationpak", progress=None,
-         checkpoint: str | None = None, checkpoint_every: int = 0, resume: str | None = None, **overrides):
+         checkpoint: str | None = None, checkpoint_every: int = 0, resume: str | None = None,
+         threads: int | None = None, **overrides):
     """Pack a Scene (or the scene file at a path) and return the solver's Packing.
 
     `overrides` are Options fields; `progress` is called with a solver Progress every few
     iterations (apak.progress.ProgressLine prints them); with `checkpoint`, Ctrl-C leaves a
-    checkpoint that `resume` continues from."""
+    checkpoint that `resume` continues from. `threads` splits the solver's kernels over that many
+    CPU threads on the cpu device (default: the CPUs this process may use); the packing is the
+    same for every count."""
     from apak.pipeline import pack_scene
 
     scene = scene_or_path if hasattr(scene_or_path, "options") else load(scene_or_path)
     return pack_scene(with_options(scene, **overrides), device=device, method=method, progress=progress,
-                      checkpoint=checkpoint, checkpoint_every=checkpoint_every, resume=resume)
+                      checkpoint=checkpoint, checkpoint_every=checkpoint_every, resume=resume, threads=threads)
 
 
 def save(packing, path) -> str:

@@ -95,6 +95,9 @@ def _check_pack_flags(args) -> None:
         raise UsageError(f"--checkpoint-every must be >= 0, got {args.checkpoint_every}")
     if args.device is not None and not re.fullmatch(r"cpu|cuda(:[0-9]+)?", args.device):
         raise UsageError(f"--device must be cpu, cuda or cuda:N, got {args.device!r}")
+    threads = getattr(args, "threads", None)
+    if threads is not None and threads < 1:
+        raise UsageError(f"--threads must be >= 1, got {threads}")
 
 
 def run_pack(scene, out: str, args, progress_stream=None, render_outputs=None):
@@ -112,7 +115,7 @@ def run_pack(scene, out: str, args, progress_stream=None, render_outputs=None):
         result = run(scene, out, render_outputs=render_outputs, progress=line, device=args.device, seed=args.seed,
                      max_iterations=args.max_iterations, checkpoint=checkpoint,
                      checkpoint_every=args.checkpoint_every, resume=args.resume,
-                     method=getattr(args, "method", "animationpak"))
+                     method=getattr(args, "method", "animationpak"), threads=getattr(args, "threads", None))
     except StageWriteError as exc:
         raise UsageError(f"{exc}; the finished run is kept: continue with --resume {checkpoint}") from None
     finally:
@@ -139,10 +142,11 @@ def cmd_pack(args) -> int:
 
 def cmd_render(args) -> int:
     outputs = dict(png=args.png, exr=args.exr, svg=args.svg, gif=args.gif, mp4=args.mp4, strip=args.strip,
-                   envelopes=args.envelopes, spacetime=args.spacetime)
+                   envelopes=args.envelopes, spacetime=args.spacetime, lottie=args.lottie,
+                   svg_animated=args.svg_animated)
     if not any(outputs.values()):
-        raise UsageError("render: name at least one output (--png, --exr, --svg, --gif, --mp4, --strip, "
-                         "--envelopes or --spacetime)")
+        raise UsageError("render: name at least one output (--png, --exr, --svg, --svg-animated, --lottie, --gif, "
+                         "--mp4, --strip, --envelopes or --spacetime)")
     if args.size < 1:
         raise UsageError(f"--size must be at least 1 pixel, got {args.size}")
     if args.frames is not None and args.frames < 1:
@@ -151,6 +155,10 @@ def cmd_render(args) -> int:
         raise UsageError(f"{args.strip}: --strip writes a .png")
     if args.envelopes and not args.envelopes.lower().endswith((".glb", ".ply")):
         raise UsageError(f"{args.envelopes}: --envelopes writes .glb or .ply")
+    if args.lottie and not args.lottie.lower().endswith(".json"):
+        raise UsageError(f"{args.lottie}: --lottie writes a .json")
+    if args.svg_animated and not args.svg_animated.lower().endswith(".svg"):
+        raise UsageError(f"{args.svg_animated}: --svg-animated writes a .svg")
     from apak.pipeline import render
 
     written = render(args.stage, size=args.size, frames=args.frames, outlines=args.outlines,
@@ -311,6 +319,9 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--checkpoint", default=None, metavar="PATH", help="default: OUT.checkpoint.npz")
         p.add_argument("--checkpoint-every", type=int, default=0, metavar="N")
         p.add_argument("--resume", default=None, metavar="PATH")
+        p.add_argument("--threads", type=int, default=None, metavar="N",
+                       help="CPU threads each solver kernel is split over on the cpu device; the result is the "
+                            "same for every N (default: the CPUs this process may use)")
         p.add_argument("--quiet", action="store_true")
 
     p = sub.add_parser("pack", help="simulate and write the packed stage")
@@ -332,6 +343,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--svg", metavar="DIR")
     p.add_argument("--gif", metavar="FILE")
     p.add_argument("--mp4", metavar="FILE")
+    p.add_argument("--svg-animated", metavar="FILE.svg", help="the whole animation in one SVG, animated by SMIL")
+    p.add_argument("--lottie", metavar="FILE.json", help="the whole animation as a Lottie (bodymovin) JSON file")
     p.add_argument("--strip", metavar="FILE", help="four evenly spaced frames side by side in one PNG")
     p.add_argument("--envelopes", metavar="FILE", help="the spacetime envelopes as a .glb or .ply mesh")
     p.add_argument("--spacetime", metavar="FILE", help="a PNG picture of the spacetime tubes (the paper's Fig. 5)")

@@ -41,7 +41,8 @@ def quiet_warp() -> None:
 
 
 def pack_scene(scene, *, progress: Callable | None = None, **pack_options):
-    """solver.pack with the front's Warp settings; `pack_options` are solver.pack's keywords."""
+    """solver.pack with the front's Warp settings; `pack_options` are solver.pack's keywords
+    (device, seed, threads, checkpoint, ...), passed on as they are."""
     from solver.run import pack
 
     quiet_warp()

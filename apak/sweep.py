@@ -307,7 +307,8 @@ def run_variant(scene_path, overrides: dict, out_dir) -> dict:
     scene = load(scene_path)
     if overrides:
         scene = replace(scene, options=replace(scene.options, **overrides))
-    result = run(scene, os.path.join(out_dir, PACKED), measured=True,
+    # One thread per variant: Ray already runs as many variants at once as there are CPUs.
+    result = run(scene, os.path.join(out_dir, PACKED), measured=True, threads=1,
                  render_outputs=dict(strip=os.path.join(out_dir, THUMBNAIL), size=THUMBNAIL_SIZE))
     packing, check = result.packing, result.report
     if result.interrupted:

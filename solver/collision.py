@@ -1,6 +1,8 @@
 """Collision between elements (paper Sect. 5.1): repulsion from, and overlap with, other elements'
 envelopes, for slice-boundary vertices and for the probes on time edges, found through the
 collision grid (solver.spatial); and the gather that hands each probe's results to its vertices.
+Both write only their own point's (or vertex's) slots and read nothing their launch writes, so
+solver.launch may split them over CPU threads; both take `offset` first for that.
 
 Kernel parameters come in groups, as in MuJoCo Warp: `# Model:` the static arrays and options,
 `# State in:` what changes during a pack (the State's arrays and this step's scratch: the
@@ -82,6 +84,7 @@ def collision_point(
 
 @wp.kernel
 def collision_kernel(
+    offset: int,  # first index of this part of a split launch (solver.launch)
     # State in:
     positions: wp.array(dtype=wp.vec3),
     # Model:
@@ -130,7 +133,7 @@ def collision_kernel(
     closest gaps are no growth pause (slices would stop growing wherever a neighbour's tube passes
     near between slices: 0.04 less coverage on the demo); an overlap between slices is.
     """
-    i = wp.tid()
+    i = wp.tid() + offset
     p, own = collision_point(i, positions, vertex_element, boundary_vertices, probe_a, probe_b, probe_w)
     is_vertex = i < boundary_vertices.shape[0]
     shell = int(1)
@@ -205,6 +208,7 @@ def collision_kernel(
 
 @wp.kernel
 def gather_probes_kernel(
+    offset: int,  # first index of this part of a split launch (solver.launch)
     # Model:
     probe_a: wp.array(dtype=wp.int32),
     probe_w: wp.array(dtype=wp.float32),
@@ -222,7 +226,7 @@ def gather_probes_kernel(
     """Every probe on a vertex's time edges hands it its share of the push (by the probe's
     weight on it) and its overlap and outside flags: a tube crossing another between two slices
     pauses both slices' growth, as an overlap at a slice does."""
-    v = wp.tid()
+    v = wp.tid() + offset
     total = wp.vec3(0.0)
     overlapping = vertex_overlap[v]
     outside = vertex_outside[v]

@@ -8,11 +8,13 @@ from __future__ import annotations
 import warp as wp
 
 from solver.forces import Workspace
+from solver.launch import Launcher, SplitFrom
 from solver.model import NO_NEIGHBOUR, Model, SliceKind, State
 
 
 @wp.kernel
 def integrate_kernel(
+    offset: int,  # first index of this part of a split launch (solver.launch)
     # State in:
     forces: wp.array(dtype=wp.vec3),
     # Model:
@@ -23,7 +25,7 @@ def integrate_kernel(
     velocities: wp.array(dtype=wp.vec3),
 ):
     """Explicit Euler with unit mass, velocities capped to dissipate energy (Sect. 5)."""
-    v = wp.tid()
+    v = wp.tid() + offset
     vel = velocities[v] + dt * forces[v]
     speed = wp.length(vel)
     if speed > velocity_cap:
@@ -34,6 +36,7 @@ def integrate_kernel(
 
 @wp.kernel
 def slice_time_kernel(
+    offset: int,  # first index of this part of a split launch (solver.launch)
     # Model:
     slice_first_vertex: wp.array(dtype=wp.int32),
     slice_vertex_count: wp.array(dtype=wp.int32),
@@ -48,7 +51,7 @@ def slice_time_kernel(
     Velocities are projected the same way: otherwise the t components the constraint keeps
     undoing pile up to the velocity cap and leave no room for motion in x and y.
     """
-    s = wp.tid()
+    s = wp.tid() + offset
     first = slice_first_vertex[s]
     n = slice_vertex_count[s]
     kind = slice_kind[s]
@@ -97,6 +100,7 @@ def loop_kernel(
 
 @wp.kernel
 def mirror_kernel(
+    offset: int,  # first index of this part of a split launch (solver.launch)
     # Model:
     axis: int,
     cut: float,
@@ -104,7 +108,7 @@ def mirror_kernel(
     positions: wp.array(dtype=wp.vec3),
 ):
     """With mirror symmetry no vertex crosses the mirror line: the reflected half then cannot overlap."""
-    v = wp.tid()
+    v = wp.tid() + offset
     x = positions[v]
     if x[axis] > cut:
         x[axis] = cut
@@ -138,6 +142,7 @@ def growth_cap(s: int, slice_element: wp.array(dtype=wp.int32), element_min_scal
 
 @wp.kernel
 def growth_kernel(
+    offset: int,  # first index of this part of a split launch (solver.launch)
     # Model:
     slice_first_vertex: wp.array(dtype=wp.int32),
     slice_vertex_count: wp.array(dtype=wp.int32),
@@ -167,7 +172,7 @@ def growth_kernel(
     The cap couples growth along the tube: each slice growing on its own (the paper) lets slices
     with room swell while their neighbours in time are held back, and the element pulses in size
     over the loop."""
-    s = wp.tid()
+    s = wp.tid() + offset
     first = slice_first_vertex[s]
     gap = float(NO_NEIGHBOUR)
     overlapping = int(0)
@@ -252,26 +257,29 @@ def progress_kernel(
 
 
 def integrate(model: Model, state: State, work: Workspace, dt: float) -> None:
-    wp.launch(
+    work.launcher.launch(
         integrate_kernel,
-        dim=model.vertex_count,
+        model.vertex_count,
         inputs=[work.forces, dt, model.options.velocity_cap],
         outputs=[state.positions, state.velocities],
         device=model.device,
     )
 
 
-def apply_slice_constraints(model: Model, state: State) -> None:
-    wp.launch(
+def apply_slice_constraints(model: Model, state: State, launcher: Launcher) -> None:
+    """Split: a slice writes only its own vertices, a vertex only itself. The loop pairs stay one
+    launch: few, and each thread writes its partner's vertex as well as its own."""
+    launcher.launch(
         slice_time_kernel,
-        dim=model.slice_count,
+        model.slice_count,
         inputs=[model.slice_first_vertex, model.slice_vertex_count, model.slice_kind, model.time_extent],
         outputs=[state.positions, state.velocities],
         device=model.device,
+        min_split_dim=SplitFrom.MEDIUM,
     )
     if model.mirror_axis >= 0:
-        wp.launch(mirror_kernel, dim=model.vertex_count, inputs=[model.mirror_axis, model.mirror_cut],
-                  outputs=[state.positions], device=model.device)
+        launcher.launch(mirror_kernel, model.vertex_count, inputs=[model.mirror_axis, model.mirror_cut],
+                        outputs=[state.positions], device=model.device)
     if model.loop_a.shape[0] > 0:
         wp.launch(
             loop_kernel, dim=model.loop_a.shape[0], inputs=[model.loop_a, model.loop_b],
@@ -287,11 +295,13 @@ def update_element_min_scale(model: Model, state: State, work: Workspace) -> Non
 
 
 def grow(model: Model, state: State, work: Workspace, slice_gap: wp.array, dt: float) -> None:
+    """The element minimum (a reduction over an element's slices, in slice order) and the loop pairs
+    stay single launches; growth itself is per slice, each writing only its own g and gap."""
     o = model.options
     update_element_min_scale(model, state, work)
-    wp.launch(
+    work.launcher.launch(
         growth_kernel,
-        dim=model.slice_count,
+        model.slice_count,
         inputs=[
             model.slice_first_vertex,
             model.slice_vertex_count,
@@ -307,6 +317,7 @@ def grow(model: Model, state: State, work: Workspace, slice_gap: wp.array, dt: f
         ],
         outputs=[state.slice_scale, slice_gap],
         device=model.device,
+        min_split_dim=SplitFrom.MEDIUM,
     )
     if model.loop_slice_a.shape[0] > 0:
         wp.launch(loop_growth_kernel, dim=model.loop_slice_a.shape[0], inputs=[model.loop_slice_a, model.loop_slice_b],

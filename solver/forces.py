@@ -1,7 +1,9 @@
 """The forces of paper Sect. 5, one Warp kernel each, and the `eval_*` functions that launch them.
 
-Every kernel runs one thread per vertex and gathers what acts on it, adding into `forces`;
-no kernel scatters into another vertex, so results do not depend on thread order.
+Every kernel runs one thread per vertex (or probe, or slice) and gathers what acts on it, adding
+into `forces`; no kernel scatters into another vertex, so results do not depend on thread order.
+That is also why every launch here goes through the Workspace's launcher, which may split it
+over CPU threads (solver.launch): each kernel takes `offset` first for that.
 Units are the simulation box's (see `solver.placement`). Collision between elements is in
 `solver.collision`.
 
@@ -15,6 +17,7 @@ from __future__ import annotations
 import warp as wp
 
 from solver.collision import collision_kernel, gather_probes_kernel
+from solver.launch import Launcher, SplitFrom
 from solver.model import (CLEARANCE_CELL, CLEARANCE_ORIGIN, NO_NEIGHBOUR, NOT_IN_FIELD, Model, SliceKind, SpringClass,
                           State)
 from solver.placement import BOX
@@ -25,6 +28,7 @@ TORSION_BAND = 0.1  # radians
 
 @wp.kernel
 def probe_boundary_kernel(
+    offset: int,  # first index of this part of a split launch (solver.launch)
     # State in:
     positions: wp.array(dtype=wp.vec3),
     # Model:
@@ -43,7 +47,7 @@ def probe_boundary_kernel(
 ):
     """Eq. 4 for the time-edge probes: in a container that is not convex, a tube can leave it
     between two slices whose vertices are all inside."""
-    j = wp.tid()
+    j = wp.tid() + offset
     w = probe_w[j]
     x = (1.0 - w) * positions[probe_a[j]] + w * positions[probe_b[j]]
     pull, outside = container_pull(wp.vec2(x[0], x[1]), container_a, container_b, clearance, clearance_origin,
@@ -54,6 +58,7 @@ def probe_boundary_kernel(
 
 @wp.kernel
 def overlap_kernel(
+    offset: int,  # first index of this part of a split launch (solver.launch)
     # State in:
     positions: wp.array(dtype=wp.vec3),
     vertex_overlap: wp.array(dtype=wp.int32),
@@ -66,7 +71,7 @@ def overlap_kernel(
     forces: wp.array(dtype=wp.vec3),
 ):
     """Eq. 3: an overlapping vertex moves toward the centroids of its incident slice triangles."""
-    v = wp.tid()
+    v = wp.tid() + offset
     if vertex_overlap[v] == 0:
         return
     x = positions[v]
@@ -96,6 +101,7 @@ def scaled_reference(
 
 @wp.kernel
 def spring_kernel(
+    offset: int,  # first index of this part of a split launch (solver.launch)
     # State in:
     positions: wp.array(dtype=wp.vec3),
     # Model:
@@ -124,7 +130,7 @@ def spring_kernel(
     Rest lengths come from the reference scaled by each endpoint's slice g. Edge and shear
     stiffness ease linearly from k to k * k_edge_end / k_edge as the slice grows to max scale.
     """
-    v = wp.tid()
+    v = wp.tid() + offset
     x = positions[v]
     rv = scaled_reference(v, reference, vertex_slice, slice_reference_centroid, slice_scale)
     g = slice_scale[vertex_slice[v]]
@@ -156,6 +162,7 @@ def spring_kernel(
 
 @wp.kernel
 def target_kernel(
+    offset: int,  # first index of this part of a split launch (solver.launch)
     # State in:
     positions: wp.array(dtype=wp.vec3),
     # Model:
@@ -166,7 +173,7 @@ def target_kernel(
     forces: wp.array(dtype=wp.vec3),
 ):
     """The target-point spring of a guided anchor: linear, k * distance toward its target (paper-facts)."""
-    v = wp.tid()
+    v = wp.tid() + offset
     i = vertex_target[v]
     if i < 0:
         return
@@ -225,6 +232,7 @@ def container_pull(
 
 @wp.kernel
 def boundary_kernel(
+    offset: int,  # first index of this part of a split launch (solver.launch)
     # State in:
     positions: wp.array(dtype=wp.vec3),
     # Model:
@@ -240,7 +248,7 @@ def boundary_kernel(
 ):
     """Eq. 4: a vertex outside the container (or inside a hole) moves toward the closest boundary point,
     and is flagged: its slice pauses growth, as it would on an overlap (solver.constraints.growth_kernel)."""
-    v = wp.tid()
+    v = wp.tid() + offset
     x = positions[v]
     pull, outside = container_pull(wp.vec2(x[0], x[1]), container_a, container_b, clearance, clearance_origin,
                                    clearance_cell, k_boundary)
@@ -260,6 +268,7 @@ def slice_xy_centroid(positions: wp.array(dtype=wp.vec3), first: int, n: int) ->
 
 @wp.kernel
 def slice_centroid_kernel(
+    offset: int,  # first index of this part of a split launch (solver.launch)
     # State in:
     positions: wp.array(dtype=wp.vec3),
     # Model:
@@ -268,7 +277,7 @@ def slice_centroid_kernel(
     # Out:
     centroids: wp.array(dtype=wp.vec2),
 ):
-    s = wp.tid()
+    s = wp.tid() + offset
     centroids[s] = slice_xy_centroid(positions, slice_first_vertex[s], slice_vertex_count[s])
 
 
@@ -291,6 +300,7 @@ def field_at(p: wp.vec2, grid: wp.array2d(dtype=wp.vec2), lo: wp.vec2, span: wp.
 
 @wp.kernel
 def torsion_kernel(
+    offset: int,  # first index of this part of a split launch (solver.launch)
     # State in:
     positions: wp.array(dtype=wp.vec3),
     # Model:
@@ -317,7 +327,7 @@ def torsion_kernel(
     A slice of an element oriented along the container's field follows the field where the slice
     is now: its rest orientation turns by how much the field's direction there differs from the
     direction at its reference centroid (Fig. 14: elements keep along the field as they move)."""
-    v = wp.tid()
+    v = wp.tid() + offset
     s = vertex_slice[v]
     if slice_torsion[s] == 0:
         return
@@ -347,6 +357,7 @@ def torsion_kernel(
 
 @wp.kernel
 def slice_turn_kernel(
+    offset: int,  # first index of this part of a split launch (solver.launch)
     # State in:
     positions: wp.array(dtype=wp.vec3),
     # Model:
@@ -361,7 +372,7 @@ def slice_turn_kernel(
 ):
     """How far each slice has turned from its scripted shape: the least-squares rotation angle
     from x_r - c_r to x - c over its vertices."""
-    s = wp.tid()
+    s = wp.tid() + offset
     first = slice_first_vertex[s]
     c = slice_centroid[s]
     cr = slice_reference_centroid[s]
@@ -384,6 +395,7 @@ def wrapped(angle: float) -> float:
 
 @wp.kernel
 def time_torsion_kernel(
+    offset: int,  # first index of this part of a split launch (solver.launch)
     # State in:
     positions: wp.array(dtype=wp.vec3),
     # Model:
@@ -403,7 +415,7 @@ def time_torsion_kernel(
     angle a are drawn shrunk by about cos^2(a / 2) halfway between them: an element that spins
     from slice to slice pulses in size. The time springs hold slices together only weakly; this
     holds their relative turn, whatever the element's absolute orientation (Eq. 5 holds that)."""
-    v = wp.tid()
+    v = wp.tid() + offset
     s = vertex_slice[v]
     kind = slice_kind[s]
     total = float(0.0)
@@ -424,6 +436,7 @@ def time_torsion_kernel(
 
 @wp.kernel
 def temporal_kernel(
+    offset: int,  # first index of this part of a split launch (solver.launch)
     # State in:
     positions: wp.array(dtype=wp.vec3),
     # Model:
@@ -434,16 +447,18 @@ def temporal_kernel(
     forces: wp.array(dtype=wp.vec3),
 ):
     """Eq. 6: k * (t - t') along the time axis, back toward the slice's own time."""
-    v = wp.tid()
+    v = wp.tid() + offset
     dt = slice_rest_t[vertex_slice[v]] - positions[v][2]
     forces[v] = forces[v] + wp.vec3(0.0, 0.0, k_temporal * dt)
 
 
 class Workspace:
-    """Per-run scratch arrays and the collision grid, allocated once."""
+    """Per-run scratch arrays, the collision grid, and the launcher every step's kernels go through
+    (a serial one unless the run gives one with threads: solver.launch)."""
 
-    def __init__(self, model: Model):
+    def __init__(self, model: Model, launcher: Launcher | None = None):
         device = model.device
+        self.launcher = launcher or Launcher(1)
         V, S = model.vertex_count, model.slice_count
         self.forces = wp.zeros(V, dtype=wp.vec3, device=device)
         # Interior vertices never get a gap or an overlap: they keep these values.
@@ -460,7 +475,7 @@ class Workspace:
         self.element_min_scale = wp.ones(model.element_count, dtype=wp.float32, device=device)
         cell = model.options.cell_size
         self.grid = CollisionGrid(model.envelope.shape[0], model.element_count, cell, BOX, model.time_extent, device,
-                                  time_cell=max(cell, model.slice_spacing))
+                                  time_cell=max(cell, model.slice_spacing), launcher=self.launcher)
 
 
 def eval_collision_forces(model: Model, state: State, work: Workspace) -> None:
@@ -470,9 +485,11 @@ def eval_collision_forces(model: Model, state: State, work: Workspace) -> None:
     grid = work.grid
     grid.build(state.positions, model.envelope, model.envelope_element)
     probes = model.probe_a.shape[0]
-    wp.launch(
+    boundary = model.boundary_vertices.shape[0]
+    # A vertex searches 5x5x5 cells, a probe 3x3x3: each thread gets its share of both kinds.
+    work.launcher.launch(
         collision_kernel,
-        dim=model.boundary_vertices.shape[0] + probes,
+        boundary + probes,
         inputs=[
             state.positions,
             model.vertex_element,
@@ -500,21 +517,24 @@ def eval_collision_forces(model: Model, state: State, work: Workspace) -> None:
         ],
         outputs=[work.forces, work.vertex_gap, work.vertex_overlap, work.probe_force, work.probe_overlap],
         device=model.device,
+        min_split_dim=SplitFrom.HEAVY,
+        segments=(boundary,),
     )
     if probes == 0:
         return
-    wp.launch(
+    work.launcher.launch(
         probe_boundary_kernel,
-        dim=probes,
+        probes,
         inputs=[state.positions, model.probe_a, model.probe_b, model.probe_w, model.container_a, model.container_b,
                 model.container_clearance, wp.vec2(CLEARANCE_ORIGIN, CLEARANCE_ORIGIN), CLEARANCE_CELL,
                 o.k_boundary],
         outputs=[work.probe_force, work.probe_outside],
         device=model.device,
+        min_split_dim=SplitFrom.MEDIUM,
     )
-    wp.launch(
+    work.launcher.launch(
         gather_probes_kernel,
-        dim=model.vertex_count,
+        model.vertex_count,
         inputs=[model.probe_a, model.probe_w, model.vertex_probe_offsets, model.vertex_probes, work.probe_force,
                 work.probe_overlap, work.probe_outside],
         outputs=[work.forces, work.vertex_overlap, work.vertex_outside],
@@ -523,9 +543,9 @@ def eval_collision_forces(model: Model, state: State, work: Workspace) -> None:
 
 
 def eval_overlap_forces(model: Model, state: State, work: Workspace) -> None:
-    wp.launch(
+    work.launcher.launch(
         overlap_kernel,
-        dim=model.vertex_count,
+        model.vertex_count,
         inputs=[
             state.positions,
             work.vertex_overlap,
@@ -541,9 +561,9 @@ def eval_overlap_forces(model: Model, state: State, work: Workspace) -> None:
 
 def eval_spring_forces(model: Model, state: State, work: Workspace) -> None:
     o = model.options
-    wp.launch(
+    work.launcher.launch(
         spring_kernel,
-        dim=model.vertex_count,
+        model.vertex_count,
         inputs=[
             state.positions,
             model.reference,
@@ -564,13 +584,14 @@ def eval_spring_forces(model: Model, state: State, work: Workspace) -> None:
         ],
         outputs=[work.forces],
         device=model.device,
+        min_split_dim=SplitFrom.HEAVY,
     )
 
 
 def eval_target_forces(model: Model, state: State, work: Workspace) -> None:
-    wp.launch(
+    work.launcher.launch(
         target_kernel,
-        dim=model.vertex_count,
+        model.vertex_count,
         inputs=[state.positions, model.vertex_target, model.target_points, model.options.k_target],
         outputs=[work.forces],
         device=model.device,
@@ -578,27 +599,29 @@ def eval_target_forces(model: Model, state: State, work: Workspace) -> None:
 
 
 def eval_boundary_forces(model: Model, state: State, work: Workspace) -> None:
-    wp.launch(
+    work.launcher.launch(
         boundary_kernel,
-        dim=model.vertex_count,
+        model.vertex_count,
         inputs=[state.positions, model.container_a, model.container_b, model.container_clearance,
                 wp.vec2(CLEARANCE_ORIGIN, CLEARANCE_ORIGIN), CLEARANCE_CELL, model.options.k_boundary],
         outputs=[work.forces, work.vertex_outside],
         device=model.device,
+        min_split_dim=SplitFrom.MEDIUM,
     )
 
 
 def eval_torsion_forces(model: Model, state: State, work: Workspace) -> None:
-    wp.launch(
+    work.launcher.launch(
         slice_centroid_kernel,
-        dim=model.slice_count,
+        model.slice_count,
         inputs=[state.positions, model.slice_first_vertex, model.slice_vertex_count],
         outputs=[work.slice_centroid],
         device=model.device,
+        min_split_dim=SplitFrom.MEDIUM,
     )
-    wp.launch(
+    work.launcher.launch(
         torsion_kernel,
-        dim=model.vertex_count,
+        model.vertex_count,
         inputs=[
             state.positions,
             model.reference,
@@ -614,6 +637,7 @@ def eval_torsion_forces(model: Model, state: State, work: Workspace) -> None:
         ],
         outputs=[work.forces],
         device=model.device,
+        min_split_dim=SplitFrom.MEDIUM,
     )
 
 
@@ -621,28 +645,30 @@ def eval_time_torsion_forces(model: Model, state: State, work: Workspace) -> Non
     """Run after `eval_torsion_forces`, which leaves the slice centroids in work.slice_centroid."""
     if model.options.k_time_torsion == 0.0:
         return
-    wp.launch(
+    work.launcher.launch(
         slice_turn_kernel,
-        dim=model.slice_count,
+        model.slice_count,
         inputs=[state.positions, model.reference, model.slice_first_vertex, model.slice_vertex_count,
                 model.slice_reference_centroid, work.slice_centroid],
         outputs=[work.slice_turn],
         device=model.device,
+        min_split_dim=SplitFrom.MEDIUM,
     )
-    wp.launch(
+    work.launcher.launch(
         time_torsion_kernel,
-        dim=model.vertex_count,
+        model.vertex_count,
         inputs=[state.positions, model.vertex_slice, model.slice_kind, work.slice_centroid, work.slice_turn,
                 model.options.k_time_torsion],
         outputs=[work.forces],
         device=model.device,
+        min_split_dim=SplitFrom.MEDIUM,
     )
 
 
 def eval_temporal_forces(model: Model, state: State, work: Workspace) -> None:
-    wp.launch(
+    work.launcher.launch(
         temporal_kernel,
-        dim=model.vertex_count,
+        model.vertex_count,
         inputs=[state.positions, model.vertex_slice, model.slice_rest_t, model.options.k_temporal],
         outputs=[work.forces],
         device=model.device,

@@ -10,6 +10,7 @@ comes from the registry in solver.baselines.
 
 from __future__ import annotations
 
+import os
 import signal
 import threading
 import time
@@ -24,6 +25,7 @@ from apak_scene.scene import Scene
 from solver.baselines import METHODS
 from solver.checkpoint import CheckpointError, load_checkpoint, restore, save_checkpoint, scene_digest, snapshot
 from solver.coarse_to_fine import coarse_layout, coarse_slice_indices, lift_into
+from solver.launch import Launcher
 from solver.mirror import MirrorError, half_scene, mirror_packing
 from solver.model import Layout, Model, State
 from solver.model_build import build_model, is_static, layout_scene
@@ -208,15 +210,22 @@ def pack(
     check_every: int = 10,
     method: str = "animationpak",
     layout: Layout | None = None,
+    threads: int | None = None,
 ) -> Packing:
     """Pack a scene to its stop criterion and return the Packing.
 
     `method` picks the paper's method or one of the baselines it compares with (solver.baselines).
     With `coarseSlices` set, the pack runs a coarse stage first (solver.coarse_to_fine); a
     checkpoint records its stage, so a resumed run goes on where it stood. `layout` replaces the
-    placement `layout_scene` would make (for the scene as simulated: its half, with mirror on)."""
+    placement `layout_scene` would make (for the scene as simulated: its half, with mirror on).
+    `threads` (default: the CPUs this process may run on) splits the step's kernels on the CPU
+    device (solver.launch); the result is bit-identical for every count, so it is no part of the
+    checkpoint's digest and a run may resume with another."""
     if method not in METHODS:
         raise SolverError(f"unknown method {method!r}: choose one of {', '.join(METHODS)}")
+    threads = len(os.sched_getaffinity(0)) if threads is None else int(threads)
+    if threads < 1:
+        raise SolverError(f"threads must be at least 1, not {threads}")
     chosen = METHODS[method]
     if chosen.direct is not None:
         started = time.perf_counter()
@@ -255,34 +264,35 @@ def pack(
         stages = stages[names.index(cp.stage):]
         run = _Run(iteration=cp.iteration, dt=cp.timestep, retries=cp.retries, elapsed_before=cp.elapsed_s,
                    stall_reference=cp.stall_reference, stage_start=cp.stage_start)
-    previous = None  # (stage, its final state), to carry onto the next stage
-    for k, stage in enumerate(stages):
-        setup_started = time.perf_counter()
-        model, state, _ = build_model(scene, device=device, layout=stage.layout)
-        solver = Solver(model, projection=chosen.projection)
-        final = k == len(stages) - 1
-        if cp is not None and k == 0:
-            try:
-                restore(state, cp, model)
-            except CheckpointError as exc:
-                raise SolverError(str(exc)) from None
-        elif previous is not None:
-            _lift(previous[0], stage, model, previous[1], state)
-            run.stall_reference = -1.0  # growth windows start afresh at full resolution
-            run.stage_start = run.iteration
-        run.elapsed_before += time.perf_counter() - setup_started  # a stage's model and lift count as run time
-        if cp is not None and k == 0 and final and cp.stop_reason in FINISHED:
-            run.stop_reason = cp.stop_reason  # a finished run is returned as it was, without stepping
-        else:
-            _run_stage(stage, model, state, solver, run, digest=digest, seed=options.seed, checkpoint=checkpoint,
-                       checkpoint_every=checkpoint_every, progress=progress, check_every=check_every, final=final)
-        if run.stop_reason == "interrupted" and not final:
-            # The result of an interrupted run is only a preview: the coarse state carried onto every slice.
-            model, lifted, _ = build_model(scene, device=device, layout=stages[-1].layout)
-            _lift(stage, stages[-1], model, state, lifted)
-            state, layout = lifted, stages[-1].layout
-            break
-        previous = (stage, state)
+    with Launcher(threads) as launcher:  # one pool of threads for all stages, ended with the run
+        previous = None  # (stage, its final state), to carry onto the next stage
+        for k, stage in enumerate(stages):
+            setup_started = time.perf_counter()
+            model, state, _ = build_model(scene, device=device, layout=stage.layout)
+            solver = Solver(model, projection=chosen.projection, launcher=launcher)
+            final = k == len(stages) - 1
+            if cp is not None and k == 0:
+                try:
+                    restore(state, cp, model)
+                except CheckpointError as exc:
+                    raise SolverError(str(exc)) from None
+            elif previous is not None:
+                _lift(previous[0], stage, model, previous[1], state)
+                run.stall_reference = -1.0  # growth windows start afresh at full resolution
+                run.stage_start = run.iteration
+            run.elapsed_before += time.perf_counter() - setup_started  # a stage's model and lift count as run time
+            if cp is not None and k == 0 and final and cp.stop_reason in FINISHED:
+                run.stop_reason = cp.stop_reason  # a finished run is returned as it was, without stepping
+            else:
+                _run_stage(stage, model, state, solver, run, digest=digest, seed=options.seed, checkpoint=checkpoint,
+                           checkpoint_every=checkpoint_every, progress=progress, check_every=check_every, final=final)
+            if run.stop_reason == "interrupted" and not final:
+                # The result of an interrupted run is only a preview: the coarse state carried onto every slice.
+                model, lifted, _ = build_model(scene, device=device, layout=stages[-1].layout)
+                _lift(stage, stages[-1], model, state, lifted)
+                state, layout = lifted, stages[-1].layout
+                break
+            previous = (stage, state)
     packing = packing_from_state(scene, model, layout, state, iterations=run.iteration,
                                  stop_reason=run.stop_reason, wall_time_s=run.elapsed_before)
     if options.mirror != "none":

@@ -17,6 +17,8 @@ from __future__ import annotations
 import numpy as np
 import warp as wp
 
+from solver.launch import Launcher
+
 SHELL = 2  # cells around the query cell: the 5x5x5 block
 MARGIN = 3  # cells of slack around the simulation box, where vertices may stray
 
@@ -38,6 +40,7 @@ def cell_index(c: wp.vec3i, dims: wp.vec3i) -> int:
 
 @wp.kernel
 def triangle_keys_kernel(
+    offset: int,  # first index of this part of a split launch (solver.launch)
     # State in:
     positions: wp.array(dtype=wp.vec3),
     # Model:
@@ -52,7 +55,7 @@ def triangle_keys_kernel(
     keys: wp.array(dtype=wp.int32),
     values: wp.array(dtype=wp.int32),
 ):
-    f = wp.tid()
+    f = wp.tid() + offset
     tri = envelope[f]
     c = (positions[tri[0]] + positions[tri[1]] + positions[tri[2]]) / 3.0
     centroids[f] = c
@@ -62,12 +65,13 @@ def triangle_keys_kernel(
 
 @wp.kernel
 def segment_heads_kernel(
+    offset: int,  # first index of this part of a split launch (solver.launch)
     # State in: this build's sorted keys
     keys: wp.array(dtype=wp.int32),
     # Out:
     heads: wp.array(dtype=wp.int32),
 ):
-    i = wp.tid()
+    i = wp.tid() + offset
     if i == 0 or keys[i] != keys[i - 1]:
         heads[i] = 1
     else:
@@ -157,8 +161,9 @@ class CollisionGrid:
     one cell of both, however coarsely time is sliced."""
 
     def __init__(self, triangle_count: int, element_count: int, cell: float, extent: float, time_extent: float,
-                 device: str, time_cell: float | None = None):
+                 device: str, time_cell: float | None = None, launcher: Launcher | None = None):
         self.device = device
+        self.launcher = launcher or Launcher(1)
         self.cell = float(cell)
         self.time_cell = float(time_cell or cell)
         self.inv_cell = wp.vec3(1.0 / self.cell, 1.0 / self.cell, 1.0 / self.time_cell)
@@ -196,12 +201,15 @@ class CollisionGrid:
         if n == 0:
             return
         d = self.device
-        wp.launch(triangle_keys_kernel, dim=n,
-                  inputs=[positions, envelope, envelope_element, self.origin, self.inv_cell, self.dims,
-                          self.element_count],
-                  outputs=[self.centroids, self.keys, self.values], device=d)
+        # Per-triangle gathers go through the launcher (split over its threads on CPU). The sort, the
+        # scan and the two scatters into segment and cell slots (segments_kernel, segment_points_kernel:
+        # a thread writes the slots of the segment or cell it opens or closes) stay single launches.
+        self.launcher.launch(triangle_keys_kernel, n,
+                             inputs=[positions, envelope, envelope_element, self.origin, self.inv_cell, self.dims,
+                                     self.element_count],
+                             outputs=[self.centroids, self.keys, self.values], device=d)
         wp.utils.radix_sort_pairs(self.keys, self.values, n)
-        wp.launch(segment_heads_kernel, dim=n, inputs=[self.keys], outputs=[self.heads], device=d)
+        self.launcher.launch(segment_heads_kernel, n, inputs=[self.keys], outputs=[self.heads], device=d)
         wp.utils.array_scan(self.heads, self.segment_number, inclusive=True)
         wp.launch(segments_kernel, dim=n, inputs=[self.keys, self.segment_number, n],
                   outputs=[self.segment_start, self.segment_end, self.segment_key, self.segment_count], device=d)

@@ -10,6 +10,7 @@ import warp as wp
 
 from solver.constraints import apply_slice_constraints, grow, integrate, progress_figures
 from solver.forces import Workspace, eval_forces
+from solver.launch import Launcher
 from solver.model import Model, State
 
 # Read back by `read_figures`: min g, mean g, widest open gap, open slices, diverged flag.
@@ -18,18 +19,20 @@ PROGRESS_FIGURES = 5
 
 class Solver:
     """Advances a State by one step; `projection` (a method's, e.g. the rigid baseline's) runs
-    after the slice constraints."""
+    after the slice constraints. `launcher` (solver.launch) splits the step's kernels over CPU
+    threads; without one every launch is a single `wp.launch`. Its owner closes it."""
 
-    def __init__(self, model: Model, projection: Callable[[Model, State], None] | None = None):
+    def __init__(self, model: Model, projection: Callable[[Model, State], None] | None = None,
+                 launcher: Launcher | None = None):
         self.model = model
         self.projection = projection
-        self.work = Workspace(model)
+        self.work = Workspace(model, launcher)
         self.figures = wp.zeros(PROGRESS_FIGURES, dtype=wp.float32, device=model.device)
 
     def step(self, state: State, dt: float) -> None:
         eval_forces(self.model, state, self.work)
         integrate(self.model, state, self.work, dt)
-        apply_slice_constraints(self.model, state)
+        apply_slice_constraints(self.model, state, self.work.launcher)
         if self.projection is not None:
             self.projection(self.model, state)
         grow(self.model, state, self.work, state.slice_gap, dt)

@@ -44,7 +44,7 @@ def launch_collision(positions, vertex_element, boundary, envelope, grid, k=10.0
     wp.launch(
         F.collision_kernel,
         len(boundary) + count,
-        inputs=[positions, ints(vertex_element), ints(boundary), probe_a, probe_b, probe_w, envelope, grid.values,
+        inputs=[0, positions, ints(vertex_element), ints(boundary), probe_a, probe_b, probe_w, envelope, grid.values,
                 grid.segment_start, grid.segment_end, grid.segment_point, grid.segment_weight, grid.segment_element,
                 grid.segment_lo, grid.segment_hi, grid.cell_first, grid.cell_last, grid.origin, grid.inv_cell,
                 grid.dims, k, softness, k_penetration],
@@ -118,7 +118,7 @@ def run_spring(positions, reference, scale=1.0, spring_class=0, k_edge=20.0, k_e
     wp.launch(
         F.spring_kernel,
         2,
-        inputs=[vec3s(positions), vec3s(reference), ints([0, 0]),
+        inputs=[0, vec3s(positions), vec3s(reference), ints([0, 0]),
                 wp.array(np.array([centroid], dtype=np.float32), dtype=wp.vec2),
                 wp.array(np.array([scale], dtype=np.float32), dtype=wp.float32),
                 ints([0]), ints([1]), ints([spring_class]), ints([0, 1, 2]), ints([0, 0]),
@@ -161,7 +161,7 @@ def test_time_spring_uses_its_own_constant():
 
 def test_target_spring_is_linear():
     forces = wp.zeros(2, dtype=wp.vec3)
-    wp.launch(F.target_kernel, 2, inputs=[vec3s([[1, 2, 3], [0, 0, 0]]), ints([0, -1]), vec3s([[4, 6, 3]]), 0.1],
+    wp.launch(F.target_kernel, 2, inputs=[0, vec3s([[1, 2, 3], [0, 0, 0]]), ints([0, -1]), vec3s([[4, 6, 3]]), 0.1],
               outputs=[forces])
     np.testing.assert_allclose(forces.numpy(), [[0.3, 0.4, 0.0], [0, 0, 0]], rtol=1e-6)
 
@@ -180,7 +180,7 @@ def run_boundary(points, loops, k=10.0, use_clearance=True, outside_flags=False)
     forces = wp.zeros(len(points), dtype=wp.vec3)
     outside = wp.full(len(points), 7, dtype=wp.int32)  # every entry is rewritten
     wp.launch(F.boundary_kernel, len(points),
-              inputs=[vec3s(points), wp.array(a, dtype=wp.vec2), wp.array(b, dtype=wp.vec2),
+              inputs=[0, vec3s(points), wp.array(a, dtype=wp.vec2), wp.array(b, dtype=wp.vec2),
                       wp.array(clearance.astype(np.float32), dtype=wp.float32),
                       wp.vec2(CLEARANCE_ORIGIN, CLEARANCE_ORIGIN), CLEARANCE_CELL, k], outputs=[forces, outside])
     return (forces.numpy(), outside.numpy()) if outside_flags else forces.numpy()
@@ -220,9 +220,9 @@ def test_torsion_restores_rest_orientation_eq5():
     current = [[10 - 3 * np.cos(a), 20 - 3 * np.sin(a), 0], [10 + 3 * np.cos(a), 20 + 3 * np.sin(a), 0]]
     forces = wp.zeros(2, dtype=wp.vec3)
     centroid = wp.zeros(1, dtype=wp.vec2)
-    wp.launch(F.slice_centroid_kernel, 1, inputs=[vec3s(current), ints([0]), ints([2])], outputs=[centroid])
+    wp.launch(F.slice_centroid_kernel, 1, inputs=[0, vec3s(current), ints([0]), ints([2])], outputs=[centroid])
     wp.launch(F.torsion_kernel, 2,
-              inputs=[vec3s(current), vec3s(reference), ints([0, 0]), ints([1]),
+              inputs=[0, vec3s(current), vec3s(reference), ints([0, 0]), ints([1]),
                       wp.array(np.zeros((1, 2), np.float32), dtype=wp.vec2), centroid, *NO_FIELD, 0.2],
               outputs=[forces])
     f = forces.numpy()
@@ -235,7 +235,7 @@ def test_torsion_off_for_elements_without_it():
     forces = wp.zeros(1, dtype=wp.vec3)
     centroid = wp.zeros(1, dtype=wp.vec2)
     wp.launch(F.torsion_kernel, 1,
-              inputs=[vec3s([[0, 1, 0]]), vec3s([[1, 0, 0]]), ints([0]), ints([0]),
+              inputs=[0, vec3s([[0, 1, 0]]), vec3s([[1, 0, 0]]), ints([0]), ints([0]),
                       wp.array(np.zeros((1, 2), np.float32), dtype=wp.vec2), centroid, *NO_FIELD, 0.2],
               outputs=[forces])
     np.testing.assert_array_equal(forces.numpy(), 0.0)
@@ -259,7 +259,7 @@ def test_torsion_follows_the_field_where_the_slice_is():
     centroid = wp.array(np.array([[50, 50]], np.float32), dtype=wp.vec2)
     up = np.tile([0.0, 1.0], (2, 2, 1))
     wp.launch(F.torsion_kernel, 2,
-              inputs=[vec3s(current), vec3s(reference), ints([0, 0]), ints([1]),
+              inputs=[0, vec3s(current), vec3s(reference), ints([0, 0]), ints([1]),
                       wp.array(np.zeros((1, 2), np.float32), dtype=wp.vec2), centroid, *field_inputs([0.0], up),
                       0.5],
               outputs=[forces])
@@ -268,7 +268,7 @@ def test_torsion_follows_the_field_where_the_slice_is():
     along = np.tile([3.0, 0.0], (2, 2, 1))
     forces.zero_()
     wp.launch(F.torsion_kernel, 2,
-              inputs=[vec3s(current), vec3s(reference), ints([0, 0]), ints([1]),
+              inputs=[0, vec3s(current), vec3s(reference), ints([0, 0]), ints([1]),
                       wp.array(np.zeros((1, 2), np.float32), dtype=wp.vec2), centroid, *field_inputs([0.0], along),
                       0.5],
               outputs=[forces])
@@ -291,7 +291,7 @@ def test_field_grid_is_bilinear_and_clamped():
 
 def test_temporal_force_eq6():
     forces = wp.zeros(1, dtype=wp.vec3)
-    wp.launch(F.temporal_kernel, 1, inputs=[vec3s([[3, 4, 102.5]]), ints([0]),
+    wp.launch(F.temporal_kernel, 1, inputs=[0, vec3s([[3, 4, 102.5]]), ints([0]),
                                             wp.array(np.array([100.0], np.float32), dtype=wp.float32), 1.0],
               outputs=[forces])
     np.testing.assert_allclose(forces.numpy()[0], [0, 0, -2.5], rtol=1e-6)
@@ -303,7 +303,8 @@ def test_overlap_force_eq3_toward_incident_centroids():
     tris = wp.array(np.array([[0, 1, 2], [0, 2, 3]], np.int32), dtype=wp.vec3i)
     forces = wp.zeros(4, dtype=wp.vec3)
     wp.launch(F.overlap_kernel, 4,
-              inputs=[vec3s(positions), ints([1, 0, 0, 0]), tris, ints([0, 2, 3, 5, 6]), ints([0, 1, 0, 0, 1, 1]), 5.0],
+              inputs=[0, vec3s(positions), ints([1, 0, 0, 0]), tris, ints([0, 2, 3, 5, 6]), ints([0, 1, 0, 0, 1, 1]),
+                      5.0],
               outputs=[forces])
     # Centroids (1, 1) and (-1, 1): sum (0, 2), times k = 5.
     np.testing.assert_allclose(forces.numpy()[0], [0, 10, 0], rtol=1e-6)
@@ -313,7 +314,7 @@ def test_overlap_force_eq3_toward_incident_centroids():
 def test_integration_caps_velocity():
     positions = vec3s([[0, 0, 0]])
     velocities = vec3s([[0, 0, 0]])
-    wp.launch(C.integrate_kernel, 1, inputs=[vec3s([[1000, 0, 0]]), 0.05, 10.0], outputs=[positions, velocities])
+    wp.launch(C.integrate_kernel, 1, inputs=[0, vec3s([[1000, 0, 0]]), 0.05, 10.0], outputs=[positions, velocities])
     np.testing.assert_allclose(velocities.numpy()[0], [10, 0, 0], rtol=1e-6)
     np.testing.assert_allclose(positions.numpy()[0], [0.5, 0, 0], rtol=1e-6)
 
@@ -322,7 +323,7 @@ def test_slice_constraints_end_to_end_and_simultaneity():
     # Three slices of two vertices: first, inner, last.
     positions = vec3s([[0, 0, 3], [1, 0, -2], [0, 1, 240], [1, 1, 250], [0, 2, 490], [1, 2, 503]])
     velocities = vec3s([[1, 2, 3], [1, 2, -3], [0, 0, 1], [0, 0, 3], [4, 5, 6], [0, 0, 1]])
-    wp.launch(C.slice_time_kernel, 3, inputs=[ints([0, 2, 4]), ints([2, 2, 2]), ints([0, 1, 2]), 500.0],
+    wp.launch(C.slice_time_kernel, 3, inputs=[0, ints([0, 2, 4]), ints([2, 2, 2]), ints([0, 1, 2]), 500.0],
               outputs=[positions, velocities])
     t = positions.numpy()[:, 2]
     np.testing.assert_array_equal(t, [0, 0, 245, 245, 500, 500])
@@ -344,7 +345,7 @@ def test_growth_pauses_on_overlap_and_near_neighbours():
     # Slice 0 free (gap 10), slice 1 overlapping, slice 2 too close (gap 2 < 3).
     # Each slice its own element, so the steady-size cap does not bind.
     wp.launch(C.growth_kernel, 3,
-              inputs=[ints([0, 2, 4]), ints([2, 2, 2]), ints([0, 1, 2]), floats([1, 1, 1]),
+              inputs=[0, ints([0, 2, 4]), ints([2, 2, 2]), ints([0, 1, 2]), floats([1, 1, 1]),
                       floats([10, 20, 10, 20, 2, 20]), ints([0, 0, 1, 0, 0, 0]), ints([0] * 6), 0.01, 3.0, 0.05, 15.0],
               outputs=[scale, gap_out])
     np.testing.assert_allclose(scale.numpy(), [1.01, 1.0, 1.0], rtol=1e-6)
@@ -356,7 +357,7 @@ def test_growth_pauses_for_a_slice_outside_the_container():
     gap_out = wp.zeros(2, dtype=wp.float32)
     # Both slices far from any neighbour; one vertex of slice 1 lies outside the container.
     wp.launch(C.growth_kernel, 2,
-              inputs=[ints([0, 2]), ints([2, 2]), ints([0, 1]), floats([1, 1]), floats(np.full(4, 50)),
+              inputs=[0, ints([0, 2]), ints([2, 2]), ints([0, 1]), floats([1, 1]), floats(np.full(4, 50)),
                       ints([0, 0, 0, 0]), ints([0, 0, 0, 1]), 0.01, 3.0, 0.05, 15.0],
               outputs=[scale, gap_out])
     np.testing.assert_allclose(scale.numpy(), [1.01, 1.0], rtol=1e-6)
@@ -430,7 +431,7 @@ def test_gather_hands_each_end_vertex_its_share_of_a_probe():
     forces = vec3s([[1, 0, 0], [0, 0, 0], [0, 0, 0]])
     overlap, outside = ints([0, 0, 0]), ints([0, 0, 0])
     wp.launch(F.gather_probes_kernel, 3,
-              inputs=[probe_a, probe_w, ints(offsets), ints(rows), vec3s([[8, 0, 0], [0, 4, 0]]), ints([1, 0]),
+              inputs=[0, probe_a, probe_w, ints(offsets), ints(rows), vec3s([[8, 0, 0], [0, 4, 0]]), ints([1, 0]),
                       ints([0, 1])],
               outputs=[forces, overlap, outside])
     np.testing.assert_allclose(forces.numpy(), [[1 + 0.75 * 8, 0, 0], [0.25 * 8, 0.5 * 4, 0], [0, 0.5 * 4, 0]])
@@ -446,7 +447,7 @@ def test_growth_cap_holds_a_slice_near_its_elements_smallest_scale():
     assert minimum.numpy()[0] == pytest.approx(1.0)
     gap_out = wp.zeros(3, dtype=wp.float32)
     wp.launch(C.growth_kernel, 3,
-              inputs=[ints([0, 2, 4]), ints([2, 2, 2]), ints([0, 0, 0]), minimum, floats(np.full(6, 50)),
+              inputs=[0, ints([0, 2, 4]), ints([2, 2, 2]), ints([0, 0, 0]), minimum, floats(np.full(6, 50)),
                       ints([0] * 6), ints([0] * 6), 0.02, 3.0, 0.05, 15.0],
               outputs=[scale, gap_out])
     np.testing.assert_allclose(scale.numpy(), [1.02, 1.05, 1.06], rtol=1e-6)
@@ -458,11 +459,11 @@ def test_time_torsion_turns_a_slice_toward_its_neighbour_in_time():
     positions = vec3s([[1, 0, 0], [-1, 0, 0], [0, 1, 500], [0, -1, 500]])
     centroids = wp.array(np.zeros((2, 2), np.float32), dtype=wp.vec2)
     turn = wp.zeros(2, dtype=wp.float32)
-    wp.launch(F.slice_turn_kernel, 2, inputs=[positions, reference, ints([0, 2]), ints([2, 2]), centroids, centroids],
-              outputs=[turn])
+    wp.launch(F.slice_turn_kernel, 2,
+              inputs=[0, positions, reference, ints([0, 2]), ints([2, 2]), centroids, centroids], outputs=[turn])
     np.testing.assert_allclose(turn.numpy(), [0.0, np.pi / 2], atol=1e-6)
     forces = wp.zeros(4, dtype=wp.vec3)
-    wp.launch(F.time_torsion_kernel, 4, inputs=[positions, ints([0, 0, 1, 1]), ints([0, 2]), centroids, turn, 2.0],
+    wp.launch(F.time_torsion_kernel, 4, inputs=[0, positions, ints([0, 0, 1, 1]), ints([0, 2]), centroids, turn, 2.0],
               outputs=[forces])
     # Slice 0 is pushed a quarter turn forward (counter-clockwise), slice 1 as far back:
     # k * dphi * u_perp with u_perp = (-u_y, u_x).
@@ -481,7 +482,7 @@ def test_a_probe_sees_a_tube_leave_the_container_between_two_slices():
     force = vec3s([[1, 2, 0], [0, 0, 0]])  # what the collision kernel left: added to, not replaced
     outside = wp.full(2, 7, dtype=wp.int32)
     wp.launch(F.probe_boundary_kernel, 2,
-              inputs=[vec3s([[30, 50, 0], [70, 50, 20], [10, 10, 0]]), ints([0, 2]), ints([1, 2]),
+              inputs=[0, vec3s([[30, 50, 0], [70, 50, 20], [10, 10, 0]]), ints([0, 2]), ints([1, 2]),
                       floats([0.5, 0.5]), wp.array(a, dtype=wp.vec2), wp.array(b, dtype=wp.vec2),
                       wp.array(clearance.astype(np.float32), dtype=wp.float32),
                       wp.vec2(CLEARANCE_ORIGIN, CLEARANCE_ORIGIN), CLEARANCE_CELL, 10.0],
