@@ -3,7 +3,7 @@ PYTHON ?= python3.11
 VENV := .venv
 STAMP := $(VENV)/.installed
 
-.PHONY: install demo test clean
+.PHONY: install demo test test-dcc clean
 
 install: $(STAMP)
 
@@ -21,5 +21,21 @@ test: install
 	$(VENV)/bin/lint-imports --no-cache
 	$(VENV)/bin/python -m pytest -q
 
+# A real DCC client: Blender as a Python module (bpy 4.2, Python 3.11 only; a 500 MB wheel, 1.6 GB
+# installed) in its own venv, importing a small packed stage with its own USD importer (tests/dcc/).
+# The stage is packed by the main venv in a subprocess, so Blender's USD and usd-core's pxr never
+# share a process.
+DCC_VENV := .venv-dcc
+DCC_STAMP := $(DCC_VENV)/.installed
+
+$(DCC_STAMP):
+	$(PYTHON) -m venv $(DCC_VENV)
+	$(DCC_VENV)/bin/python -m pip install --quiet --upgrade pip
+	$(DCC_VENV)/bin/python -m pip install --quiet bpy==4.2.0 'pytest>=8'
+	touch $(DCC_STAMP)
+
+test-dcc: install $(DCC_STAMP)
+	APAK_PYTHON=$(abspath $(VENV))/bin/python $(DCC_VENV)/bin/python -m pytest -q -p no:cacheprovider tests/dcc
+
 clean:
-	rm -rf $(VENV) demo_out
+	rm -rf $(VENV) .venv-dcc demo_out
