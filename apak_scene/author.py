@@ -13,7 +13,8 @@ Layout written (see load.py for what is read):
     /Scene                  Xform, default prim, ApakSceneAPI (non-default options only)
     /Scene/Container        BasisCurves, ApakContainerAPI (outer loop, then holes; orientation field)
     /Scene/Library/<name>   Xform, ApakElementAPI; children BasisCurves, one per VectorPath
-    /Scene/Guides/<name>    Xform, ApakElementAPI + ApakGuideAPI
+    /Scene/Guides/<name>    Xform, ApakElementAPI + ApakGuideAPI (apak:guide:targets, or with
+                            guides_as="xform" time samples on its xformOp:translate)
     /_ElementDefaults       class prim holding values every inline element shares
 
 Keyframe time t is stored at time code t * time_codes (startTimeCode 0,
@@ -54,6 +55,9 @@ from .polygon import signed_area
 from .scene import Container, Element, Guide, Options, PathKey, Scene, TransformKeys, VectorPath
 
 DEFAULT_TIME_CODES = 100.0
+# How write_scene authors a guide's path: the apak:guide:targets array, or the DCC way, as time
+# samples on the guide prim's xformOp:translate that a timeline plays (load/guide.py reads both).
+GUIDES_AS = ("targets", "xform")
 DEFAULT_METERS_PER_UNIT = 0.01  # USD's own fallback, centimetres
 
 # Element fields <-> ApakElementAPI attributes.
@@ -262,12 +266,14 @@ def _names(scene: Scene) -> tuple[dict[int, str], dict[int, str]]:
 
 
 def author_stage(scene: Scene, stage: Usd.Stage, *, time_codes: float = DEFAULT_TIME_CODES,
-                 library_file: str | None = None) -> None:
+                 library_file: str | None = None, guides_as: str = "targets") -> None:
     """Author `scene` into an empty stage (on disk or in memory).
 
     library_file: an asset path (relative to the stage's file, or absolute) of a
     library written by write_library; library elements whose names it holds are
-    written as references to it rather than inline."""
+    written as references to it rather than inline. guides_as: one of GUIDES_AS."""
+    if guides_as not in GUIDES_AS:
+        raise SceneError(f"guides_as must be one of {', '.join(GUIDES_AS)}, got {guides_as!r}")
     library = _library_layer(stage, library_file) if library_file else None
     # A scene says the rate of the library it references: USD rescales the time samples of a
     # reference whose layer says another rate (USD's 24 where it says none), its animation with them.
@@ -326,10 +332,12 @@ def author_stage(scene: Scene, stage: Usd.Stage, *, time_codes: float = DEFAULT_
     by_name = {g.name: guide_names[id(g)] for g in scene.guides}
     for g in scene.guides:
         path = f"{SCENE_ROOT}/Guides/{guide_names[id(g)]}"
-        prim = _author_element(stage, path, g.element, time_codes, inherit=CLASS_PATH, baseline=baseline)
-        prim.ApplyAPI(GUIDE_API)
         tg = np.asarray(g.targets, dtype=np.float64).reshape(-1, 3)
-        prim.GetAttribute("apak:guide:targets").Set(Vt.Vec3fArray.FromNumpy(tg.astype(np.float32)))
+        element = _guide_element(g.element, tg, path, guides_as)
+        prim = _author_element(stage, path, element, time_codes, inherit=CLASS_PATH, baseline=baseline)
+        prim.ApplyAPI(GUIDE_API)
+        if guides_as == "targets":
+            prim.GetAttribute("apak:guide:targets").Set(Vt.Vec3fArray.FromNumpy(tg.astype(np.float32)))
         if g.scales is not None and len(g.scales):
             prim.GetAttribute("apak:guide:scales").Set(Vt.FloatArray([float(s) for s in g.scales]))
         if g.orientations is not None and len(g.orientations):
@@ -340,6 +348,21 @@ def author_stage(scene: Scene, stage: Usd.Stage, *, time_codes: float = DEFAULT_
                                  attribute="apak:guide:loopTo")
             prim.CreateRelationship("apak:guide:loopTo").SetTargets(
                 [Sdf.Path(f"{SCENE_ROOT}/Guides/{by_name[g.loop_to]}")])
+
+
+def _guide_element(e: Element, targets: np.ndarray, path: str, guides_as: str) -> Element:
+    """The element a guide prim is authored from: with guides_as "xform", its targets as its
+    translate keys (t, x, y), which the loader reads back as its path."""
+    own = np.asarray(e.transform.translate, dtype=np.float64).reshape(-1, 3)
+    keyed = len(own) > 1 or (len(own) == 1 and own[0, 0] != 0.0)
+    # The loader takes a guide's translate keys as its path, so it can hold no translate of its own.
+    if keyed or (guides_as == "xform" and np.any(own[:, 1:] != 0.0)):
+        raise SceneError("a guided element cannot have a translate animation of its own: a guide's "
+                         "xformOp:translate keys are its path", prim=path, attribute="xformOp:translate")
+    if guides_as != "xform":
+        return e
+    keys = np.column_stack([targets[:, 2], targets[:, 0], targets[:, 1]])
+    return replace(e, transform=replace(e.transform, translate=keys))
 
 
 def _author_orientation_field(prim: Usd.Prim, c: Container) -> None:
@@ -398,18 +421,21 @@ def _remove(p: str) -> None:
 
 
 def write_scene(scene: Scene, path, *, time_codes: float = DEFAULT_TIME_CODES,
-                library_file: str | None = None, validate: bool = True) -> str:
+                library_file: str | None = None, validate: bool = True, guides_as: str = "targets") -> str:
     """Write `scene` to `path` (.usda or .usdc) atomically; returns the path.
 
     library_file: path of a library written by `write_library`, relative to
     `path`'s folder or absolute; library elements with a matching name are
     written as references into it. validate: load the written file back (with
-    every check of `load`) before it replaces `path`."""
+    every check of `load`) before it replaces `path`. guides_as: "targets" writes
+    each guide's path as apak:guide:targets, "xform" as time samples on the guide
+    prim's xformOp:translate, which usdview or Houdini play in their timeline."""
     if time_codes <= 0:
         raise SceneError("time_codes must be > 0", file=os.fspath(path))
     return _atomic_export(
         path,
-        lambda stage: author_stage(scene, stage, time_codes=time_codes, library_file=library_file),
+        lambda stage: author_stage(scene, stage, time_codes=time_codes, library_file=library_file,
+                                   guides_as=guides_as),
         load if validate else None,
     )
 
@@ -540,7 +566,8 @@ class SceneBuilder:
                   loop_to: str | None = None, **attrs) -> Guide:
         """Add a guided instance of `element` (an Element, or the name of a library element added before).
 
-        targets: (n, 3) rows of x, y, t with t from 0 to 1."""
+        targets: (n, 3) rows of x, y, t with t from 0 to 1. `save(path, guides_as="xform")` writes
+        them as time samples on the guide prim's xformOp:translate, to scrub in a DCC timeline."""
         if isinstance(element, str):
             found = [e for e in self.library if e.name == element]
             if not found:

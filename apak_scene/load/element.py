@@ -15,6 +15,8 @@ degrees (or the z of `xformOp:rotateXYZ`, whose x and y must be 0), `xformOp:sca
 A `xformOp:translate:pivot` pair is accepted and ignored: the transform is always about the
 element's rest centroid (scene.TransformKeys). An op or attribute with no time samples
 gives one key at t = 0.
+On a guide whose `apak:guide:targets` is unset, the translate keys are its path instead
+(guide.py takes them out of the element's transform).
 """
 
 from __future__ import annotations

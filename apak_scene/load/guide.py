@@ -4,6 +4,14 @@
 in scene units, at least two, t strictly increasing from 0 to 1, every (x, y) inside the
 container; scales and orientations empty or one per target.
 
+A guide's path can be keyed the DCC way instead, so that it plays in a timeline: with
+`apak:guide:targets` unset (or empty), time samples on the guide prim's own `xformOp:translate`
+are its targets, each sample at time code c a target (x, y, t) with t = (c - start) / (end - start)
+of the stage's time range (samples beyond the range clamped, as for every animation; ancestors'
+transforms ignored, as for an element's). They are then its path and no longer a translate
+animation of its element, so the artwork should lie around the prim's origin for the app to show it
+where it packs. Targets authored and the translate keyed both is an error: neither can silently win.
+
 Loops (`apak:guide:loopTo`): at most one target, a guided element; no two guides loop to
 the same partner. With `apak:option:loop` on, a guide without loopTo loops to itself
 (Guide.loop_to = None) -- unless any guide sets loopTo, in which case every guide must set
@@ -13,14 +21,19 @@ option off loopTo is checked the same way but has no effect.
 
 from __future__ import annotations
 
-import numpy as np
-from pxr import Sdf, Usd
+from dataclasses import replace
 
-from ..scene import Container, Guide, Options
+import numpy as np
+from pxr import Sdf, Usd, UsdGeom
+
+from ..scene import Container, Element, Guide, Options
 from .attributes import authored_specs, is_finite, typed_value
 from .element import read_element
 from .schema import ELEMENT_API, GUIDE_API
 from .stage import LoadContext
+
+TARGETS = "apak:guide:targets"
+TRANSLATE = "xformOp:translate"
 
 
 def check_guide_prims(ctx: LoadContext, prims: list[Usd.Prim]) -> None:
@@ -31,8 +44,7 @@ def check_guide_prims(ctx: LoadContext, prims: list[Usd.Prim]) -> None:
 
 
 def read_guide(ctx: LoadContext, prim: Usd.Prim, container: Container) -> Guide:
-    element = read_element(ctx, prim)
-    targets = read_targets(ctx, prim, container)
+    element, targets = read_path(ctx, prim, read_element(ctx, prim), container)
     scales = per_target(ctx, prim, "apak:guide:scales", len(targets))
     if scales is not None and np.any(scales <= 0):
         raise ctx.error("scales must be > 0", prim, "apak:guide:scales")
@@ -40,13 +52,38 @@ def read_guide(ctx: LoadContext, prim: Usd.Prim, container: Container) -> Guide:
     return Guide(element=element, targets=targets, scales=scales, orientations=orientations, loop_to=None)
 
 
-def read_targets(ctx: LoadContext, prim: Usd.Prim, container: Container) -> np.ndarray:
-    """apak:guide:targets as (n, 3) rows (x, y, t), t exactly 0 and 1 at the ends."""
+def keys_translate(prim: Usd.Prim) -> bool:
+    """The prim's own xformOp:translate is in its op order and time-sampled."""
+    x = UsdGeom.Xformable(prim)
+    if not x:
+        return False
+    ops = [op for op in x.GetOrderedXformOps() if op.GetOpName() == TRANSLATE]
+    return bool(ops) and ops[0].GetNumTimeSamples() > 0
+
+
+def read_path(ctx: LoadContext, prim: Usd.Prim, element: Element,
+              container: Container) -> tuple[Element, np.ndarray]:
+    """The guide's targets, from apak:guide:targets or from its translate keys (the module
+    docstring); with the latter, the element without them as its own translate animation."""
+    tv = typed_value(ctx, prim, TARGETS)
+    targets = np.array(tv if tv is not None else [], dtype=np.float64).reshape(-1, 3)
+    if not keys_translate(prim):
+        return element, check_targets(ctx, prim, container, targets, TARGETS)
+    if len(targets):
+        raise ctx.error(f"is authored and {TRANSLATE} is time-sampled too: a guide's path is one or the "
+                        "other; remove the targets to follow the translate keys, or the keys to follow the "
+                        "targets", prim, TARGETS)
+    # read_element read the keys as (t, x, y) rows, clamped to the time range.
+    keyed = element.transform.translate[:, [1, 2, 0]].copy()
+    element = replace(element, transform=replace(element.transform, translate=np.zeros((0, 3))))
+    return element, check_targets(ctx, prim, container, keyed, TRANSLATE)
+
+
+def check_targets(ctx: LoadContext, prim: Usd.Prim, container: Container, targets: np.ndarray,
+                  name: str) -> np.ndarray:
+    """(n, 3) rows (x, y, t) checked, t snapped to exactly 0 and 1 at the ends; errors name `name`."""
     from shapely.geometry import Point, Polygon
 
-    name = "apak:guide:targets"
-    tv = typed_value(ctx, prim, name)
-    targets = np.array(tv if tv is not None else [], dtype=np.float64).reshape(-1, 3)
     if len(targets) == 0:
         raise ctx.error("a guided element needs targets (x, y, t): at least one at t = 0 and one at t = 1",
                         prim, name)

@@ -7,8 +7,12 @@ registration, so this small script does that part of usdGenSchema's work:
     python apak_scene/schema/generate.py          # rewrite both files
     python apak_scene/schema/generate.py --check  # exit 1 if they are stale
 
-It also enforces the house rules: every attribute has a doc string and a
-default value, every schema is a single-apply API schema.
+It also enforces the house rules: every schema is a single-apply API schema;
+every property has a doc string and a displayName (the label DCC apps show),
+every attribute a default value and uniform variability (the loader reads no
+schema attribute over time, so an app should offer no keyframes on one); the
+prim types named in a class's customData apiSchemaCanOnlyApplyTo exist, and go
+into plugInfo.json, where USD's schema registry reads them.
 """
 
 from __future__ import annotations
@@ -18,7 +22,7 @@ import json
 import os
 import sys
 
-from pxr import Sdf
+from pxr import Sdf, Usd
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 SCHEMA = os.path.join(HERE, "schema.usda")
@@ -32,6 +36,11 @@ def _schema_classes(layer: Sdf.Layer) -> list[Sdf.PrimSpec]:
     return [p for p in layer.rootPrims if p.specifier == Sdf.SpecifierClass and p.name != "GLOBAL"]
 
 
+def can_only_apply_to(prim: Sdf.PrimSpec) -> list[str]:
+    """The prim type names a schema class restricts itself to (empty: any prim)."""
+    return [str(n) for n in prim.customData.get("apiSchemaCanOnlyApplyTo", [])]
+
+
 def _check(prim: Sdf.PrimSpec) -> None:
     problems = []
     if not prim.name.endswith("API"):
@@ -40,11 +49,20 @@ def _check(prim: Sdf.PrimSpec) -> None:
         problems.append("only single-apply API schemas are supported")
     if not prim.documentation:
         problems.append("missing doc")
+    for name in can_only_apply_to(prim):
+        # A misspelt type would make the API applicable to nothing, silently.
+        if Usd.SchemaRegistry.GetTypeFromSchemaTypeName(name).isUnknown:
+            problems.append(f"apiSchemaCanOnlyApplyTo: unknown prim type '{name}'")
     for prop in prim.properties:
         if not prop.documentation:
             problems.append(f"{prop.name}: missing doc")
-        if isinstance(prop, Sdf.AttributeSpec) and not prop.HasDefaultValue():
-            problems.append(f"{prop.name}: missing default")
+        if not prop.GetInfo("displayName"):
+            problems.append(f"{prop.name}: missing displayName")
+        if isinstance(prop, Sdf.AttributeSpec):
+            if not prop.HasDefaultValue():
+                problems.append(f"{prop.name}: missing default")
+            if prop.variability != Sdf.VariabilityUniform:
+                problems.append(f"{prop.name}: must be uniform")
     if problems:
         raise SystemExit(f"{SCHEMA}: {prim.path}: " + "; ".join(problems))
 
@@ -83,6 +101,8 @@ def plug_info() -> dict:
             "schemaIdentifier": prim.name,
             "schemaKind": "singleApplyAPI",
         }
+        if can_only_apply_to(prim):
+            types[prim.name]["apiSchemaCanOnlyApplyTo"] = can_only_apply_to(prim)
     return {
         "Plugins": [
             {
