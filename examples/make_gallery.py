@@ -77,6 +77,7 @@ def main(argv=None) -> int:
     parser.add_argument("--full", action="store_true", help="the examples at their own (full) resolution")
     parser.add_argument("--only", action="append", help="pack only these examples (repeatable)")
     parser.add_argument("--out", default=os.path.join(os.path.dirname(HERE), "docs"))
+    parser.add_argument("--table-only", action="store_true", help="rewrite the table from the JSON rows, packing nothing")
     args = parser.parse_args(argv)
     suffix = "_full" if args.full else ""
     pictures = os.path.join("gallery", "full") if args.full else "gallery"
@@ -86,7 +87,7 @@ def main(argv=None) -> int:
         with open(results) as f:
             rows = json.load(f)
     for name, scene in sorted(scenes_for(args.full).items()):
-        if args.only and name not in args.only:
+        if args.table_only or (args.only and name not in args.only):
             continue
         os.makedirs(os.path.join(args.out, pictures), exist_ok=True)
         with tempfile.TemporaryDirectory() as folder:
