@@ -13,6 +13,7 @@ solver and the exporters are imported on first use, so `import apak` stays quick
 from __future__ import annotations
 
 import os
+import warnings
 from dataclasses import fields, replace
 
 
@@ -23,9 +24,33 @@ def load(path):
     return load_scene(os.fspath(path))
 
 
+class OptionAdjusted(UserWarning):
+    """An override left another option of the scene invalid, and `with_options` changed that
+    one to fit; the warning's text says what changed."""
+
+
+def _fit_coarse_slices(options):
+    """`options` with coarse_slices turned off (0) where it is not below `slices`, and the note
+    that says so (None when nothing changed).
+
+    A scene's coarse stage (coarseSlices) is sized for its own slice count; a smaller slice
+    count asked for afterwards (`--slices 8` on a scene with coarseSlices 10) leaves no room
+    for it. Off rather than shrunk: at so few slices the coarse stage saves little, and a
+    shrunk one would be a stage the scene's author never chose."""
+    if options.slices > 1 and options.coarse_slices >= options.slices:
+        note = (f"slices {options.slices} leaves no room for the scene's coarse stage of {options.coarse_slices} "
+                f"slices (coarseSlices must be below slices): packing without it (coarseSlices 0)")
+        return replace(options, coarse_slices=0), note
+    return options, None
+
+
 def with_options(scene, **overrides):
     """`scene` with some Options fields replaced (snake_case names: slices=16, k_repulsion=8, ...),
-    checked as the loader checks a file's options."""
+    checked as the loader checks a file's options.
+
+    A `slices` override too small for the scene's coarse stage turns the coarse stage off
+    (coarse_slices=0), with an OptionAdjusted warning, unless coarse_slices is overridden too
+    (then both are checked as given)."""
     from apak_scene.load import check_options
     from apak_scene.scene import Options
 
@@ -35,8 +60,13 @@ def with_options(scene, **overrides):
         raise TypeError(f"unknown option(s) {', '.join(unknown)}; known: {', '.join(sorted(known))}")
     if not overrides:
         return scene
-    scene = replace(scene, options=replace(scene.options, **overrides))
+    options, note = replace(scene.options, **overrides), None
+    if "slices" in overrides and "coarse_slices" not in overrides:
+        options, note = _fit_coarse_slices(options)
+    scene = replace(scene, options=options)
     check_options(scene.options, file=scene.path, prim=scene.settings_prim)
+    if note:
+        warnings.warn(note, OptionAdjusted, stacklevel=2)
     return scene
 
 
@@ -67,21 +97,23 @@ def save(packing, path) -> str:
 
 def render(stage_path, **outputs) -> dict:
     """Pictures, video and SVG of a packed stage: png=DIR, exr=DIR, svg=DIR, gif=FILE, mp4=FILE,
-    strip=FILE, envelopes=FILE, spacetime=FILE, size=PX, frames=N, outlines=, meshes=.
-    Returns what was written, by kind."""
+    strip=FILE, envelopes=FILE, spacetime=FILE, size=PX, frames=N, outlines=, meshes=; and
+    progress=, called as progress(what, done, total) along the way (apak.progress.WorkLine
+    prints it). Returns what was written, by kind."""
     from apak.pipeline import render as render_stage
 
     return render_stage(os.fspath(stage_path), **outputs)
 
 
-def check(stage_path, *, fail_on: str | None = None, mujoco: bool = False) -> dict:
+def check(stage_path, *, fail_on: str | None = None, mujoco: bool = False, progress=None) -> dict:
     """`apak check`'s report of a packed stage. With `fail_on` ("crossing=0.1,size=1.15", as the
-    CLI's --fail-on), the report's "broken" lists the bounds the packing breaks."""
+    CLI's --fail-on), the report's "broken" lists the bounds the packing breaks. `progress` is
+    called as progress(what, done, total) while the frames are measured."""
     from apak.pipeline import measure
     from exporters.metrics import broken_bounds, parse_bounds
 
     bounds = parse_bounds(fail_on) if fail_on else {}
-    options = {}
+    options = {"progress": progress}
     if mujoco:
         from solver.mujoco_reference import mujoco_overlaps
 

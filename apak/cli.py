@@ -9,15 +9,16 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import re
 import sys
+import warnings
+from contextlib import contextmanager
+
+from apak.cli_checks import (USD_EXTENSIONS, UsageError, check_check_request, check_device_available,
+                             check_device_flag, check_extension, check_pack_request, check_render_request,
+                             folder_can_be_made, mjcf_frame, output_folder_ok)
 
 EXIT_BAD_INPUT = 2
 EXIT_INTERRUPTED = 130
-
-
-class UsageError(Exception):
-    """A bad command line or output location: reported like a bad input."""
 
 
 def _known_errors() -> tuple[type[BaseException], ...]:
@@ -35,14 +36,6 @@ def _known_errors() -> tuple[type[BaseException], ...]:
     return (SceneError, UsageError, *loaded)
 
 
-def _output_folder_ok(path: str, what: str) -> None:
-    folder = os.path.dirname(os.path.abspath(path))
-    if not os.path.isdir(folder):
-        raise UsageError(f"{path}: the folder for the {what} does not exist")
-    if not os.access(folder, os.W_OK):
-        raise UsageError(f"{path}: the folder for the {what} is not writable")
-
-
 def _load(path: str):
     from apak_scene.load import load
 
@@ -50,19 +43,26 @@ def _load(path: str):
 
 
 def cmd_validate(args) -> int:
+    """Every scene given is read: each bad one gets its one-line error, each good one its summary."""
     from apak_scene.load import summarize
 
+    bad = 0
     for path in args.scenes:
-        scene = _load(path)
+        try:
+            scene = _load(path)
+        except _known_errors() as exc:
+            print(f"apak: error: {exc}", file=sys.stderr)
+            bad += 1
+            continue
         print(f"{path}: ok")
         print(summarize(scene))
-    return 0
+    return EXIT_BAD_INPUT if bad else 0
 
 
 def cmd_stats(args) -> int:
     from solver.model_build import layout_scene
 
-    scene = _load(args.scene)
+    scene = _apply_overrides(_load(args.scene), args)
     sizes = layout_scene(scene).sizes
     if args.json:
         print(json.dumps(sizes, indent=2))
@@ -80,47 +80,43 @@ def cmd_stats(args) -> int:
 
 
 def _apply_overrides(scene, args):
-    from apak.api import with_options
+    """The scene with --slices and --frames applied, checked as a file's options are; where
+    --slices leaves no room for the scene's coarse stage, that stage is turned off, with a note."""
+    from apak.api import OptionAdjusted, with_options
 
     changes = {name: getattr(args, name) for name in ("slices", "frames") if getattr(args, name, None) is not None}
-    return with_options(scene, **changes)
-
-
-def _check_pack_flags(args) -> None:
-    if args.seed is not None and args.seed < 0:
-        raise UsageError(f"--seed must be >= 0, got {args.seed}")
-    if args.max_iterations is not None and args.max_iterations < 1:
-        raise UsageError(f"--max-iterations must be >= 1, got {args.max_iterations}")
-    if args.checkpoint_every < 0:
-        raise UsageError(f"--checkpoint-every must be >= 0, got {args.checkpoint_every}")
-    if args.device is not None and not re.fullmatch(r"cpu|cuda(:[0-9]+)?", args.device):
-        raise UsageError(f"--device must be cpu, cuda or cuda:N, got {args.device!r}")
-    threads = getattr(args, "threads", None)
-    if threads is not None and threads < 1:
-        raise UsageError(f"--threads must be >= 1, got {threads}")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", OptionAdjusted)
+        scene = with_options(scene, **changes)
+    for w in caught:
+        if not issubclass(w.category, OptionAdjusted):
+            warnings.showwarning(w.message, w.category, w.filename, w.lineno)
+        elif not getattr(args, "quiet", False):
+            print(f"apak: note: {w.message}", file=sys.stderr)
+    return scene
 
 
 def run_pack(scene, out: str, args, progress_stream=None, render_outputs=None):
     """Pack a scene, write the packed stage and render `render_outputs` from it; returns the
-    pipeline's result, or None when interrupted."""
+    pipeline's result, or None when interrupted. The caller has run check_pack_request."""
     from apak.pipeline import StageWriteError, run
-    from apak.progress import ProgressLine
+    from apak.progress import ProgressLine, StopCriteria
 
-    _output_folder_ok(out, "packed stage")
-    _check_pack_flags(args)
+    if args.device:
+        check_device_available(args.device, "--device")
+    else:
+        check_device_available(scene.options.device, f"{scene.path}: {scene.settings_prim}: apak:option:device",
+                               "; pack with --device cpu")
     checkpoint = args.checkpoint or (out + ".checkpoint.npz")
-    _output_folder_ok(checkpoint, "checkpoint")
-    line = None if args.quiet else ProgressLine(progress_stream)
+    line = None if args.quiet else ProgressLine(progress_stream, criteria=StopCriteria.of(scene.options))
     try:
-        result = run(scene, out, render_outputs=render_outputs, progress=line, device=args.device, seed=args.seed,
-                     max_iterations=args.max_iterations, checkpoint=checkpoint,
-                     checkpoint_every=args.checkpoint_every, resume=args.resume,
-                     method=getattr(args, "method", "animationpak"), threads=getattr(args, "threads", None))
+        with _closing(line):
+            result = run(scene, out, render_outputs=render_outputs, progress=line, device=args.device,
+                         seed=args.seed, max_iterations=args.max_iterations, checkpoint=checkpoint,
+                         checkpoint_every=args.checkpoint_every, resume=args.resume,
+                         method=getattr(args, "method", "animationpak"), threads=getattr(args, "threads", None))
     except StageWriteError as exc:
         raise UsageError(f"{exc}; the finished run is kept: continue with --resume {checkpoint}") from None
-    finally:
-        if line is not None:
-            line.close()
     packing = result.packing
     if result.interrupted:
         print(f"apak: interrupted at iteration {packing.iterations}; checkpoint written to {checkpoint}; "
@@ -135,34 +131,39 @@ def run_pack(scene, out: str, args, progress_stream=None, render_outputs=None):
 
 
 def cmd_pack(args) -> int:
+    check_pack_request(args.output, args)
     scene = _apply_overrides(_load(args.scene), args)
     outputs = dict(png=args.render, size=args.size) if args.render else None
     return EXIT_INTERRUPTED if run_pack(scene, args.output, args, render_outputs=outputs) is None else 0
+
+
+@contextmanager
+def _closing(line):
+    """A status line (apak.progress), or None, ended when the work is done or fails."""
+    try:
+        yield line
+    finally:
+        if line is not None:
+            line.close()
+
+
+def _work_line(command: str, args):
+    """The progress line of a long render or check, None with --quiet."""
+    from apak.progress import WorkLine
+
+    return None if args.quiet else WorkLine(command)
 
 
 def cmd_render(args) -> int:
     outputs = dict(png=args.png, exr=args.exr, svg=args.svg, gif=args.gif, mp4=args.mp4, strip=args.strip,
                    envelopes=args.envelopes, spacetime=args.spacetime, lottie=args.lottie,
                    svg_animated=args.svg_animated)
-    if not any(outputs.values()):
-        raise UsageError("render: name at least one output (--png, --exr, --svg, --svg-animated, --lottie, --gif, "
-                         "--mp4, --strip, --envelopes or --spacetime)")
-    if args.size < 1:
-        raise UsageError(f"--size must be at least 1 pixel, got {args.size}")
-    if args.frames is not None and args.frames < 1:
-        raise UsageError(f"--frames must be at least 1, got {args.frames}")
-    if args.strip and not args.strip.lower().endswith(".png"):
-        raise UsageError(f"{args.strip}: --strip writes a .png")
-    if args.envelopes and not args.envelopes.lower().endswith((".glb", ".ply")):
-        raise UsageError(f"{args.envelopes}: --envelopes writes .glb or .ply")
-    if args.lottie and not args.lottie.lower().endswith(".json"):
-        raise UsageError(f"{args.lottie}: --lottie writes a .json")
-    if args.svg_animated and not args.svg_animated.lower().endswith(".svg"):
-        raise UsageError(f"{args.svg_animated}: --svg-animated writes a .svg")
+    check_render_request(args, outputs)
     from apak.pipeline import render
 
-    written = render(args.stage, size=args.size, frames=args.frames, outlines=args.outlines,
-                             meshes=args.meshes, **outputs)
+    with _closing(_work_line("render", args)) as line:
+        written = render(args.stage, size=args.size, frames=args.frames, outlines=args.outlines,
+                         meshes=args.meshes, progress=line, **outputs)
     for what, where in written.items():
         print(f"{what}: {where}")
     return 0
@@ -171,14 +172,13 @@ def cmd_render(args) -> int:
 def _write_json_atomically(data: dict, path: str) -> None:
     from apak_scene.atomic import write_text_atomic
 
-    _output_folder_ok(path, "report")
+    output_folder_ok(path, "report")  # checked before the measuring too; the folder may have gone since
     write_text_atomic(path, json.dumps(data, indent=2))
 
 
 def cmd_check(args) -> int:
     from apak.pipeline import measure
     from exporters.metrics import broken_bounds, parse_bounds
-    from exporters.plots import write_metric_plots
 
     bounds = {}
     if args.fail_on is not None:
@@ -187,26 +187,32 @@ def cmd_check(args) -> int:
         except ValueError as exc:
             # Before the stage is read: a mistyped gate fails at once, not after the measuring.
             raise UsageError(f"--fail-on: {exc}") from None
+    check_check_request(args)
+    mjcf_index = mjcf_frame(args)
+    if mjcf_index is not None:
+        from exporters.usd_stage import read_packed_stage
+
+        # The frame is checked against the stage before the measuring, which takes far longer.
+        container, frames, _ = read_packed_stage(args.stage)
+        if mjcf_index >= len(frames):
+            raise UsageError(f"--export-mjcf: frame {mjcf_index} is not in 0..{len(frames) - 1}")
     mujoco = False
     if args.mujoco:
         from solver.mujoco_reference import mujoco_overlaps
 
         mujoco = mujoco_overlaps
-    report = measure(args.stage, mujoco=mujoco)
+    with _closing(_work_line("check", args)) as line:
+        report = measure(args.stage, mujoco=mujoco, progress=line)
     if args.json:
         _write_json_atomically(report, args.json)
     if args.plots:
+        from exporters.plots import write_metric_plots
+
         write_metric_plots(report, args.plots)
-    if args.export_mjcf:
-        from exporters.usd_stage import read_packed_stage
+    if mjcf_index is not None:
         from solver.mujoco_reference import export_mjcf
 
-        index, target = int(args.export_mjcf[0]), args.export_mjcf[1]
-        container, frames, _ = read_packed_stage(args.stage)
-        if not 0 <= index < len(frames):
-            raise UsageError(f"--export-mjcf: frame {index} is not in 0..{len(frames) - 1}")
-        _output_folder_ok(target, "MJCF file")
-        export_mjcf(frames[index], target, container=container)
+        export_mjcf(frames[mjcf_index], args.export_mjcf[1], container=container)
 
     def number(value, spec=".3f") -> str:
         # None: not measured (a loop error of frames that do not loop, evenness with no free space).
@@ -259,7 +265,8 @@ def cmd_import_svg(args) -> int:
     from apak_scene.scene import Options, Scene
     from apak_scene.svg import read_svg_container, read_svg_element
 
-    _output_folder_ok(args.output, "scene")
+    check_extension(args.output, "-o", USD_EXTENSIONS)
+    output_folder_ok(args.output, "scene")
     elements = [read_svg_element(p) for p in args.elements]
     names = [e.name for e in elements]
     if len(set(names)) != len(names):
@@ -278,15 +285,18 @@ def cmd_demo(args) -> int:
     from apak_scene.author import write_scene
     from apak_scene.examples import demo_scene
 
+    folder_can_be_made(args.out, "--out")
+    check_device_flag(args.device)  # before the folder and the scene are written
     out = os.path.abspath(args.out)
+    stage = os.path.join(out, "demo_packed.usda")
+    pack_args = argparse.Namespace(device=args.device, seed=None, max_iterations=None, checkpoint=None,
+                                   checkpoint_every=0, resume=None, quiet=args.quiet, size=args.size)
     os.makedirs(out, exist_ok=True)
+    check_pack_request(stage, pack_args)
     scene = demo_scene()
     scene_path = os.path.join(out, "demo_scene.usda")
     write_scene(scene, scene_path)
     scene = _load(scene_path)
-    stage = os.path.join(out, "demo_packed.usda")
-    pack_args = argparse.Namespace(device=args.device, seed=None, max_iterations=None, checkpoint=None,
-                                   checkpoint_every=0, resume=None, quiet=args.quiet)
     outputs = dict(png=os.path.join(out, "frames"), gif=os.path.join(out, "demo.gif"),
                    mp4=os.path.join(out, "demo.mp4"), strip=os.path.join(out, "demo_strip.png"), size=args.size)
     result = run_pack(scene, stage, pack_args, render_outputs=outputs)
@@ -299,101 +309,135 @@ def cmd_demo(args) -> int:
     return 0
 
 
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("animationpak")
+    except PackageNotFoundError:
+        return "unknown (not installed)"
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="apak", description="Pack animated 2D elements into a container (AnimationPak).")
-    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    parser.add_argument("--version", action="version", version=f"apak {_version()}",
+                        help="print the installed animationpak version and exit")
+    verbose_help = "let Warp print its banner, module loads, warnings and CUDA driver notices"
+    parser.add_argument("--verbose", action="store_true", help=verbose_help)
+    # Also after the command (apak pack ... --verbose); not set there unless given, so the global one counts.
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("--verbose", action="store_true", default=argparse.SUPPRESS, help=verbose_help)
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND", help="what to do")
 
-    p = sub.add_parser("validate", help="check scenes and print a summary")
-    p.add_argument("scenes", nargs="+", metavar="SCENE.usda")
-    p.set_defaults(run=cmd_validate)
+    def command(name: str, help_text: str, run):
+        p = sub.add_parser(name, help=help_text, description=help_text, parents=[common])
+        p.set_defaults(run=run)
+        return p
 
-    p = sub.add_parser("stats", help="model sizes without simulating")
-    p.add_argument("scene", metavar="SCENE.usda")
+    quiet_help = "no progress line and no notes on stderr"
+    slices_help = "override the scene's apak:option:slices (a coarse stage that no longer fits is turned off)"
+    frames_help = "override the scene's apak:option:frames (output frames)"
+
+    p = command("validate", "check scenes and print a summary of each", cmd_validate)
+    p.add_argument("scenes", nargs="+", metavar="SCENE.usda", help="scene files; every one is checked")
+
+    p = command("stats", "model sizes without simulating", cmd_stats)
+    p.add_argument("scene", metavar="SCENE.usda", help="the scene file")
+    p.add_argument("--slices", type=int, default=None, metavar="N", help=slices_help)
+    p.add_argument("--frames", type=int, default=None, metavar="N", help=frames_help)
     p.add_argument("--json", action="store_true", help="print JSON")
-    p.set_defaults(run=cmd_stats)
 
     def pack_options(p):
-        p.add_argument("--device", default=None, help="cpu or cuda (default: the scene's apak:option:device)")
-        p.add_argument("--seed", type=int, default=None)
-        p.add_argument("--max-iterations", type=int, default=None)
-        p.add_argument("--checkpoint", default=None, metavar="PATH", help="default: OUT.checkpoint.npz")
-        p.add_argument("--checkpoint-every", type=int, default=0, metavar="N")
-        p.add_argument("--resume", default=None, metavar="PATH")
+        p.add_argument("--device", default=None, metavar="cpu|cuda|cuda:N",
+                       help="where the solver runs (default: the scene's apak:option:device)")
+        p.add_argument("--seed", type=int, default=None, metavar="N",
+                       help="seed of the element placement (default: the scene's apak:option:seed)")
+        p.add_argument("--max-iterations", type=int, default=None, metavar="N",
+                       help="stop after N iterations at the latest (default: the scene's apak:option:maxIterations)")
+        p.add_argument("--checkpoint", default=None, metavar="PATH",
+                       help="where Ctrl-C and --checkpoint-every write the run's state (default: OUT.checkpoint.npz)")
+        p.add_argument("--checkpoint-every", type=int, default=0, metavar="N",
+                       help="also write the checkpoint every N iterations (default 0: only when interrupted)")
+        p.add_argument("--resume", default=None, metavar="PATH", help="continue the run a checkpoint holds")
         p.add_argument("--threads", type=int, default=None, metavar="N",
                        help="CPU threads each solver kernel is split over on the cpu device; the result is the "
                             "same for every N (default: the CPUs this process may use)")
-        p.add_argument("--quiet", action="store_true")
+        p.add_argument("--quiet", action="store_true", help=quiet_help + ", no summary line")
 
-    p = sub.add_parser("pack", help="simulate and write the packed stage")
-    p.add_argument("scene", metavar="SCENE.usda")
-    p.add_argument("-o", "--output", required=True, metavar="OUT.usda")
-    p.add_argument("--slices", type=int, default=None)
-    p.add_argument("--frames", type=int, default=None)
+    p = command("pack", "simulate and write the packed stage", cmd_pack)
+    p.add_argument("scene", metavar="SCENE.usda", help="the scene file")
+    p.add_argument("-o", "--output", required=True, metavar="OUT.usda",
+                   help="the packed stage to write (.usda, .usdc or .usd)")
+    p.add_argument("--slices", type=int, default=None, metavar="N", help=slices_help)
+    p.add_argument("--frames", type=int, default=None, metavar="N", help=frames_help)
     p.add_argument("--render", default=None, metavar="DIR", help="also write PNG frames to DIR")
-    p.add_argument("--size", type=int, default=512)
+    p.add_argument("--size", type=int, default=512, metavar="PX", help="size of the --render frames (default 512)")
     p.add_argument("--method", default="animationpak", choices=["animationpak", "static", "rigid", "cavd"],
                    help="the paper's method, or a baseline it compares with")
     pack_options(p)
-    p.set_defaults(run=cmd_pack)
 
-    p = sub.add_parser("render", help="images, video and SVG from a packed stage")
-    p.add_argument("stage", metavar="OUT.usda")
-    p.add_argument("--png", metavar="DIR")
-    p.add_argument("--exr", metavar="DIR")
-    p.add_argument("--svg", metavar="DIR")
-    p.add_argument("--gif", metavar="FILE")
-    p.add_argument("--mp4", metavar="FILE")
+    p = command("render", "images, video and SVG from a packed stage", cmd_render)
+    p.add_argument("stage", metavar="OUT.usda", help="the packed stage")
+    p.add_argument("--png", metavar="DIR", help="a PNG per frame in DIR")
+    p.add_argument("--exr", metavar="DIR", help="a linear half-float EXR per frame in DIR")
+    p.add_argument("--svg", metavar="DIR", help="an SVG per frame in DIR")
+    p.add_argument("--gif", metavar="FILE.gif", help="the animation as a looping GIF")
+    p.add_argument("--mp4", metavar="FILE.mp4", help="the animation as an H.264 MP4")
     p.add_argument("--svg-animated", metavar="FILE.svg", help="the whole animation in one SVG, animated by SMIL")
     p.add_argument("--lottie", metavar="FILE.json", help="the whole animation as a Lottie (bodymovin) JSON file")
-    p.add_argument("--strip", metavar="FILE", help="four evenly spaced frames side by side in one PNG")
+    p.add_argument("--strip", metavar="FILE.png", help="four evenly spaced frames side by side in one PNG")
     p.add_argument("--envelopes", metavar="FILE", help="the spacetime envelopes as a .glb or .ply mesh")
-    p.add_argument("--spacetime", metavar="FILE", help="a PNG picture of the spacetime tubes (the paper's Fig. 5)")
-    p.add_argument("--size", type=int, default=512, metavar="PX")
+    p.add_argument("--spacetime", metavar="FILE.png", help="a PNG picture of the spacetime tubes (the paper's Fig. 5)")
+    p.add_argument("--size", type=int, default=512, metavar="PX", help="image size in pixels (default 512)")
     p.add_argument("--frames", type=int, default=None, metavar="N", help="render N evenly spaced frames")
     p.add_argument("--outlines", action="store_true", help="stroke element silhouettes")
     p.add_argument("--meshes", action="store_true",
                    help="draw each frame's simulated slice meshes over the artwork (PNG, EXR, GIF, MP4, strip)")
-    p.set_defaults(run=cmd_render)
+    p.add_argument("--quiet", action="store_true", help="no progress line on stderr")
 
-    p = sub.add_parser("check", help="packing-quality metrics of a packed stage")
-    p.add_argument("stage", metavar="OUT.usda")
-    p.add_argument("--json", metavar="FILE")
-    p.add_argument("--plots", metavar="DIR")
+    p = command("check", "packing-quality metrics of a packed stage", cmd_check)
+    p.add_argument("stage", metavar="OUT.usda", help="the packed stage")
+    p.add_argument("--json", metavar="FILE.json", help="write the whole report as JSON")
+    p.add_argument("--plots", metavar="DIR", help="write per-frame metric plots (PNG) to DIR")
     p.add_argument("--mujoco", action="store_true", help="also check contacts with MuJoCo on a few frames")
-    p.add_argument("--export-mjcf", nargs=2, metavar=("FRAME", "FILE"), help="write one frame as MJCF")
+    p.add_argument("--export-mjcf", nargs=2, metavar=("FRAME", "FILE.xml"), help="write one frame as MJCF")
     p.add_argument("--fail-on", default=None, metavar="NAME=BOUND,...",
                    help="exit 1 when a bound is broken; names: crossing, crossing_frames, overlap, containment "
                         "(upper bounds on the max over frames), size, size_max (median and max size steadiness), "
                         "coverage (a lower bound on the mean), e.g. crossing=0.1,overlap=0.005,size=1.15")
-    p.set_defaults(run=cmd_check)
+    p.add_argument("--quiet", action="store_true", help="no progress line on stderr")
 
-    p = sub.add_parser("sweep", help="pack the cross product of option values and seeds as Ray tasks")
-    p.add_argument("scene", metavar="SCENE.usda")
-    p.add_argument("--set", dest="sets", action="append", default=[], metavar="NAME=V1,V2,...")
-    p.add_argument("--seeds", default=None, metavar="A..B")
-    p.add_argument("--out", required=True, metavar="DIR")
+    p = command("sweep", "pack the cross product of option values and seeds as Ray tasks", cmd_sweep)
+    p.add_argument("scene", metavar="SCENE.usda", help="the scene file")
+    p.add_argument("--set", dest="sets", action="append", default=[], metavar="NAME=V1,V2,...",
+                   help="values of one option (its USD or Python name) to sweep; repeat for more options")
+    p.add_argument("--seeds", default=None, metavar="A..B", help="also sweep the seeds A to B")
+    p.add_argument("--out", required=True, metavar="DIR", help="one folder per variant, and the summary table")
     p.add_argument("--address", default=None, help="an existing Ray cluster (default: start a local one)")
-    p.add_argument("--workers", type=int, default=None, metavar="N")
-    p.add_argument("--quiet", action="store_true")
-    p.set_defaults(run=cmd_sweep)
+    p.add_argument("--workers", type=int, default=None, metavar="N", help="variants packed at once")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
 
-    p = sub.add_parser("import-svg", help="make a scene from SVG elements and an SVG or PNG container")
-    p.add_argument("elements", nargs="+", metavar="ELEMENT.svg")
-    p.add_argument("--container", required=True, metavar="C.svg|C.png")
-    p.add_argument("-o", "--output", required=True, metavar="SCENE.usda")
-    p.set_defaults(run=cmd_import_svg)
+    p = command("import-svg", "make a scene from SVG elements and an SVG or PNG container", cmd_import_svg)
+    p.add_argument("elements", nargs="+", metavar="ELEMENT.svg", help="one SVG file per element")
+    p.add_argument("--container", required=True, metavar="C.svg|C.png",
+                   help="the container: an SVG outline, or a PNG mask (inside where alpha, or else "
+                        "brightness, is at least 0.5)")
+    p.add_argument("-o", "--output", required=True, metavar="SCENE.usda",
+                   help="the scene to write (.usda, .usdc or .usd)")
 
-    p = sub.add_parser("demo", help="the built-in example, packed and rendered end to end")
-    p.add_argument("--out", default="demo_out", metavar="DIR")
-    p.add_argument("--device", default=None)
-    p.add_argument("--size", type=int, default=384)
-    p.add_argument("--quiet", action="store_true")
-    p.set_defaults(run=cmd_demo)
+    p = command("demo", "the built-in example, packed and rendered end to end", cmd_demo)
+    p.add_argument("--out", default="demo_out", metavar="DIR", help="where everything goes (default demo_out)")
+    p.add_argument("--device", default=None, metavar="cpu|cuda|cuda:N", help="where the solver runs (default cpu)")
+    p.add_argument("--size", type=int, default=384, metavar="PX", help="image size in pixels (default 384)")
+    p.add_argument("--quiet", action="store_true", help=quiet_help)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
+    from apak.pipeline import show_warp_output
+
     args = build_parser().parse_args(argv)
+    show_warp_output(args.verbose)
     try:
         return args.run(args)
     except _known_errors() as exc:

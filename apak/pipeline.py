@@ -7,7 +7,10 @@ through `run`, so a packed stage means the same wherever it was made.
 from __future__ import annotations
 
 import os
+import sys
+import tempfile
 from collections.abc import Callable, Mapping
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 
@@ -32,12 +35,71 @@ class PipelineResult:
         return self.stage is None
 
 
-def quiet_warp() -> None:
-    """Warp's start-up banner and per-module load lines would drown the progress line.
-    Set here, by the front, rather than as a side effect of importing the solver."""
+# Whether Warp may print its banner, log messages and native notices (`apak --verbose`).
+_warp_verbose = False
+
+
+def show_warp_output(verbose: bool) -> None:
+    """Let Warp print (True) or keep it quiet (False, the default) from now on."""
+    global _warp_verbose
+    _warp_verbose = bool(verbose)
+    if "warp" in sys.modules:
+        _set_warp_log_level()
+
+
+def _set_warp_log_level() -> None:
     import warp as wp
 
-    wp.config.log_level = wp.LOG_WARNING
+    wp.config.log_level = wp.LOG_INFO if _warp_verbose else wp.LOG_ERROR
+
+
+# The one line Warp's C++ library prints on a machine without an NVIDIA driver. It writes it
+# with fprintf(stderr) while `wp.init()` loads the driver, and no Warp setting turns it off.
+WARP_DRIVER_NOTICE = "Warp CUDA warning: Could not find or load the NVIDIA CUDA driver"
+
+
+@contextmanager
+def _native_stderr_without(line_start: str):
+    """Run the body with file descriptor 2 (what C code writes to) sent to a temporary file, then
+    pass on what was written except the lines that begin with `line_start`."""
+    sys.stderr.flush()
+    saved = os.dup(2)
+    with tempfile.TemporaryFile() as sink:
+        os.dup2(sink.fileno(), 2)
+        try:
+            yield
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+            sink.seek(0)
+            kept = [line for line in sink.read().decode("utf-8", "replace").splitlines(keepends=True)
+                    if not line.startswith(line_start)]
+            if kept:
+                sys.stderr.write("".join(kept))
+                sys.stderr.flush()
+
+
+def quiet_warp() -> None:
+    """Set Warp's output as `show_warp_output` chose and start Warp's runtime: unless verbose,
+    its start-up banner, per-module load lines and warnings (log level), and the native CUDA
+    driver notice would drown the progress line and the one-line errors. Set here, by the front,
+    rather than as a side effect of importing the solver."""
+    import warp as wp
+
+    _set_warp_log_level()
+    if _warp_verbose:
+        wp.init()
+        return
+    with _native_stderr_without(WARP_DRIVER_NOTICE):
+        wp.init()  # a no-op once the runtime has started
+
+
+def cuda_device_count() -> int:
+    """How many CUDA devices Warp finds on this machine (0 without a driver), found quietly."""
+    import warp as wp
+
+    quiet_warp()
+    return wp.get_cuda_device_count()
 
 
 def pack_scene(scene, *, progress: Callable | None = None, **pack_options):

@@ -51,7 +51,6 @@ import os
 import re
 import sys
 import time
-from dataclasses import replace
 
 from apak_scene.atomic import write_text_atomic
 from apak_scene.errors import SceneError
@@ -297,6 +296,7 @@ def summary_metrics(check: dict) -> dict:
 def run_variant(scene_path, overrides: dict, out_dir) -> dict:
     """Load the scene, override its options, pack, and write packed.usda, check.json,
     thumbnail.png and lastly done.json into `out_dir`; return the row done.json holds."""
+    from apak.api import with_options
     from apak.pipeline import run
     from apak_scene.load import load
 
@@ -305,8 +305,8 @@ def run_variant(scene_path, overrides: dict, out_dir) -> dict:
     out_dir = os.path.abspath(os.fspath(out_dir))
     os.makedirs(out_dir, exist_ok=True)
     scene = load(scene_path)
-    if overrides:
-        scene = replace(scene, options=replace(scene.options, **overrides))
+    # As `apak pack` overrides options: checked, and a coarse stage that no longer fits the slices is off.
+    scene = with_options(scene, **overrides)
     # One thread per variant: Ray already runs as many variants at once as there are CPUs.
     result = run(scene, os.path.join(out_dir, PACKED), measured=True, threads=1,
                  render_outputs=dict(strip=os.path.join(out_dir, THUMBNAIL), size=THUMBNAIL_SIZE))

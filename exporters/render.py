@@ -12,6 +12,8 @@ the stage (`read_spacetime`) hold the slices.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
 from solver.frames import slice_vertices_at
@@ -82,9 +84,11 @@ def write_strip(frames: list, container, path, size: int, count: int = 4, outlin
 
 def render_packed_stage(stage_path, png=None, exr=None, svg=None, gif=None, mp4=None, size=512, frames=None,
                         outlines=False, strip=None, envelopes=None, spacetime=None, meshes=False, lottie=None,
-                        svg_animated=None) -> dict:
+                        svg_animated=None, progress: Callable[[str, int, int], None] | None = None) -> dict:
     """Write the requested outputs; returns {what: where}. `meshes` draws the slice meshes over
-    the raster outputs (not the vector ones: SVG, Lottie, animated SVG)."""
+    the raster outputs (not the vector ones: SVG, Lottie, animated SVG). `progress` is called
+    as progress(what, done, total): after each rasterised frame ("frames", i, frames), and before
+    each other output is written ("writing gif", k, outputs)."""
     container, all_frames, info = read_packed_stage(stage_path)
     tubes = read_spacetime(stage_path)[1] if meshes else None
     chosen = pick_frames(all_frames, frames)
@@ -95,6 +99,14 @@ def render_packed_stage(stage_path, png=None, exr=None, svg=None, gif=None, mp4=
         if target:
             ensure_parent(target)
     written: dict[str, str] = {}
+    writers = [kind for kind, target in (("svg", svg), ("svg_animated", svg_animated), ("lottie", lottie),
+                                         ("gif", gif), ("mp4", mp4), ("strip", strip), ("envelopes", envelopes),
+                                         ("spacetime", spacetime)) if target]
+
+    def writing(kind: str) -> None:
+        if progress is not None:
+            progress(f"writing {kind}", writers.index(kind), len(writers))
+
     video_frames = []
     for i, frame in enumerate(chosen):
         if not (png_dir or exr_dir or gif or mp4):
@@ -107,35 +119,45 @@ def render_packed_stage(stage_path, png=None, exr=None, svg=None, gif=None, mp4=
                         LINEAR_COLORSPACE, {"compression": "zip"})
         if gif or mp4:
             video_frames.append(to_uint8(rgba, alpha=False))
+        if progress is not None:
+            progress("frames", i + 1, len(chosen))
     if png_dir:
         written["png"] = f"{png_dir} ({len(chosen)} frames)"
     if exr_dir:
         written["exr"] = f"{exr_dir} ({len(chosen)} frames)"
     if svg:
+        writing("svg")
         write_svg_sequence(chosen, container, svg)
         written["svg"] = f"{svg} ({len(chosen)} frames)"
     if svg_animated:
+        writing("svg_animated")
         write_animated_svg(chosen, container, svg_animated, fps, size)
         written["svg_animated"] = f"{svg_animated} ({len(chosen)} frames)"
     if lottie:
+        writing("lottie")
         write_lottie(chosen, container, lottie, fps, size)
         written["lottie"] = f"{lottie} ({len(chosen)} frames)"
     if gif:
+        writing("gif")
         write_gif(video_frames, gif, fps, loop=True)
         written["gif"] = str(gif)
     if mp4:
+        writing("mp4")
         write_mp4(video_frames, mp4, fps)
         written["mp4"] = str(mp4)
     if strip:
+        writing("strip")
         write_strip(all_frames, container, strip, size, outlines=outlines, tubes=tubes)
         written["strip"] = str(strip)
     if envelopes or spacetime:
         if tubes is None:
             tubes = read_spacetime(stage_path)[1]
         if envelopes:
+            writing("envelopes")
             write_envelope_mesh(tubes, envelopes)
             written["envelopes"] = str(envelopes)
         if spacetime:
+            writing("spacetime")
             render_spacetime_picture(tubes, container, spacetime, size)
             written["spacetime"] = str(spacetime)
     return written

@@ -21,6 +21,25 @@ from .values import _as_array, _stats, _summary
 SLICE_TIME_TOLERANCE = 1.0e-6
 
 
+class _Reporting(Sequence):
+    """Frames that call progress(what, done, total) as a loop over them finishes each one: the
+    per-frame measuring is most of a check, and it only loops over its frames."""
+
+    def __init__(self, frames: Sequence[Frame], progress: Callable[[str, int, int], None], what: str):
+        self.frames, self.progress, self.what = frames, progress, what
+
+    def __len__(self) -> int:
+        return len(self.frames)
+
+    def __getitem__(self, k):
+        return self.frames[k]
+
+    def __iter__(self):
+        for k, frame in enumerate(self.frames):
+            yield frame
+            self.progress(self.what, k + 1, len(self.frames))
+
+
 def _check_consistent(frames: Sequence[Frame]) -> None:
     if not frames:
         raise ValueError("there are no frames to measure")
@@ -57,6 +76,7 @@ def check_frames(
     *,
     closing_frame: Frame | None = None,
     evenness_spacing: float = DEFAULT_EVENNESS_SPACING,
+    progress: Callable[[str, int, int], None] | None = None,
 ) -> dict:
     """The packing-quality report of `frames` in `container` (the schema is the package doc of
     `exporters.metrics`).
@@ -65,7 +85,8 @@ def check_frames(
     to provenance["loop"] or False). slice_frames: the indices of frames that sit at slice
     times, for overlap at slices versus in between; by default from the provenance
     (`slice_frame_indices`), else every frame counts as a slice frame. closing_frame: the
-    packing cut at t = 1, for an exact loop error.
+    packing cut at t = 1, for an exact loop error. progress: called as progress("measuring
+    frames", done, frames) as each frame's areas are measured.
     """
     frames = list(frames)
     _check_consistent(frames)
@@ -81,7 +102,8 @@ def check_frames(
     scale = float(max(hi_x - lo_x, hi_y - lo_y))
     names = element_keys([e.name for e in frames[0].elements])
     grid = _evenness_grid(box, float(evenness_spacing) * scale)
-    figures = _measure_areas(frames, names, box, grid)
+    measured = frames if progress is None else _Reporting(frames, progress, "measuring frames")
+    figures = _measure_areas(measured, names, box, grid)
 
     if loop or closing_frame is not None:
         partners, partners_from = loop_partners(frames, names, info, closing_frame)
@@ -156,22 +178,26 @@ def _stage_loop_error(file: str, frames: Sequence[Frame], report: dict) -> dict 
     }
 
 
-def check_packed_stage(path, mujoco: bool | Callable = False, mujoco_frames=None, **options) -> dict:
+def check_packed_stage(path, mujoco: bool | Callable = False, mujoco_frames=None,
+                       progress: Callable[[str, int, int], None] | None = None, **options) -> dict:
     """The report of a packed stage (read with `exporters.usd_stage.read_packed_stage`).
 
     Adds "file" (the absolute path), and with `mujoco` a "mujoco" section (`mujoco_check`:
     MuJoCo's overlapping pairs against the polygon overlaps, on `mujoco_frames`: indices, or
     a count of evenly spaced frames, default 8). `mujoco` may also be the overlap function to
-    use. Other keyword options go to `check_frames`.
+    use. `progress` is called as progress(what, done, total) (see `check_frames`; and
+    ("mujoco", 0, 1) before the MuJoCo check). Other keyword options go to `check_frames`.
     """
     from exporters.usd_stage import read_packed_stage  # lazily: check_frames needs no USD
 
     file = os.path.abspath(os.fspath(path))
     container, frames, info = read_packed_stage(file)
-    report = {"file": file, **check_frames(container, frames, info, **options)}
+    report = {"file": file, **check_frames(container, frames, info, progress=progress, **options)}
     if report["loop"] and options.get("closing_frame") is None:
         report["loop_error"] = _stage_loop_error(file, frames, report) or report["loop_error"]
     if mujoco:
+        if progress is not None:
+            progress("mujoco", 0, 1)
         report["mujoco"] = mujoco_check(container, frames, report, mujoco_frames,
                                         overlaps=mujoco if callable(mujoco) else None)
     return report
