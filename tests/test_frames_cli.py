@@ -102,6 +102,9 @@ def test_demo_end_to_end(tmp_path):
         assert (tmp_path / name).exists()
     assert len(os.listdir(tmp_path / "frames")) == 60
     assert count_mp4_frames(str(tmp_path / "demo.mp4")) == 60
+    # The demo is a clean packing on every output frame: what `make demo`'s users see.
+    bounds = "overlap=0.005,containment=0.005,coverage=0.35,crossing=0.1,size=1.15"
+    assert main(["check", str(tmp_path / "demo_packed.usda"), "--quiet", "--fail-on", bounds]) == 0
 
 
 def test_check_writes_json_plots_and_mjcf(packed_stage, capsys):

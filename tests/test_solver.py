@@ -10,7 +10,6 @@ import shapely
 import warp as wp
 from shapely.geometry import Polygon
 
-from apak_scene.examples import demo_scene
 from solver.frames import element_frame
 from scenes import small_scene
 from solver.model_build import build_model, layout_scene
@@ -95,12 +94,8 @@ def test_small_scene_packs_within_bounds():
     assert_packing_bounds(scene, packing)
 
 
-@pytest.mark.slow
-def test_demo_scene_packs_within_bounds():
-    scene = demo_scene()
-    packing = pack(scene)
-    assert packing.stop_reason in FINISHED
-    assert_packing_bounds(scene, packing)
+# The demo scene's bounds are checked on every output frame of `apak demo`'s own pack
+# (tests/test_frames_cli.py::test_demo_end_to_end), so the suite packs it once.
 
 
 def test_same_seed_same_packing_bit_for_bit():
