@@ -80,13 +80,8 @@ def typed_value(ctx: LoadContext, prim: Usd.Prim, name: str, allow_samples: bool
     """The composed value of schema attribute `name`, with its authored type checked."""
     schema = ctx.properties[name]
     expected = str(schema_definition(schema).GetSchemaAttributeSpec(name).typeName)
-    ok = COMPATIBLE_TYPES.get(expected, {expected})
-    for spec in authored_specs(prim, name):
-        if not isinstance(spec, Sdf.AttributeSpec):
-            raise ctx.error(f"must be an attribute of type {expected}, not a relationship", prim, name)
-        got = str(spec.typeName)
-        if got not in ok:
-            raise ctx.error(f"has type {got}, expected {expected}", prim, name)
+    # The schema's own type first: it is the one the error names.
+    check_type(ctx, prim, name, (expected, *sorted(COMPATIBLE_TYPES.get(expected, {expected}) - {expected})))
     attr = prim.GetAttribute(name)
     if not allow_samples and attr.GetNumTimeSamples() > 0:
         raise ctx.error("must not be time-sampled (animated); author a default value", prim, name)

@@ -47,20 +47,10 @@ def write_packed_stage(
     if os.path.isdir(target):
         raise SceneError("the output path is a folder", file=target)
 
-    fps = packing.frames_per_second if frames_per_second is None else frames_per_second
-    try:
-        fps = float(fps)
-    except (TypeError, ValueError):
-        raise SceneError(f"frames per second must be a number, not {fps!r}", file=target) from None
-    if not (math.isfinite(fps) and fps > 0.0):
-        raise SceneError(f"frames per second must be positive, not {fps}", file=target)
-    mpu = packing.meters_per_unit if meters_per_unit is None else meters_per_unit
-    try:
-        mpu = float(mpu)
-    except (TypeError, ValueError):
-        raise SceneError(f"metersPerUnit must be a number, not {mpu!r}", file=target) from None
-    if not (math.isfinite(mpu) and mpu > 0.0):
-        raise SceneError(f"metersPerUnit must be positive, not {mpu}", file=target)
+    fps = _positive_number(packing.frames_per_second if frames_per_second is None else frames_per_second,
+                           "frames per second", target)
+    mpu = _positive_number(packing.meters_per_unit if meters_per_unit is None else meters_per_unit,
+                           "metersPerUnit", target)
 
     if frames is None:
         frames = frames_from_packing(packing)
@@ -73,6 +63,17 @@ def write_packed_stage(
     stage = _build_stage(packing, frames, fps, mpu, metrics)
     _export_atomically(stage.GetRootLayer(), target)
     return target
+
+
+def _positive_number(value, what: str, target: str) -> float:
+    """`value` as a finite positive float, else a SceneError naming the output file."""
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        raise SceneError(f"{what} must be a number, not {value!r}", file=target) from None
+    if not (math.isfinite(number) and number > 0.0):
+        raise SceneError(f"{what} must be positive, not {number}", file=target)
+    return number
 
 
 def _check_frames(packing: Packing, frames: list[Frame]) -> None:
