@@ -90,8 +90,12 @@ def snake_bird_scene() -> Scene:
     b = SceneBuilder.from_container(artwork.annulus_container(250.0, 90.0))
     b.add_element(artwork.bird())
     b.add_element(artwork.snake())
-    b.add_guide(artwork.snake(), _arc_targets(170.0, 0.0, -360.0, 13), name="snake_lead")
-    b.add_guide(artwork.bird(), _arc_targets(170.0, 180.0, -360.0, 13), name="bird_lead")
+    # Both lead with their heads (+x in the artwork) along the clockwise path, a quarter turn behind
+    # the path's angle, and torsion holds that heading: dragged by its anchor alone, the snake swung
+    # about it, turning up to 94 degrees between two slices, and was drawn squashed in between.
+    for element, start, name in ((artwork.snake(), 0.0, "snake_lead"), (artwork.bird(), 180.0, "bird_lead")):
+        targets = _arc_targets(170.0, start, -360.0, 13)
+        b.add_guide(element, targets, name=name, orientations=start - 90.0 - 360.0 * targets[:, 2], torsion=True)
     b.set_options(element_count=35, k_boundary=40.0, **FAST_ROUTE)
     return b.build(validate=False)
 

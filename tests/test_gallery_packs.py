@@ -46,11 +46,7 @@ def test_every_frame_is_clear(name):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", [
-    pytest.param(n, marks=pytest.mark.xfail(strict=True, reason=(
-        "the guided snake, dragged 67 box units a slice by its anchor at 16 slices, turns 47 degrees between "
-        "slices and is squeezed: its area ranges about twice over the loop (1.58 at 2,500 iterations, 2.18 at 1,500)"))) if n == "snake_bird" else n
-    for n in BOUNDED])
+@pytest.mark.parametrize("name", BOUNDED)
 def test_every_element_keeps_its_size(name):
     size = frame_report(name)["size_steadiness"]
     assert size["median"] <= 1.15 and size["max"] <= 1.5, size["worst"]
