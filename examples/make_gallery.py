@@ -77,6 +77,8 @@ def main(argv=None) -> int:
     parser.add_argument("--full", action="store_true", help="the examples at their own (full) resolution")
     parser.add_argument("--only", action="append", help="pack only these examples (repeatable)")
     parser.add_argument("--out", default=os.path.join(os.path.dirname(HERE), "docs"))
+    parser.add_argument("--stages", help="keep the packed stages in this folder (default: a temporary one)")
+    parser.add_argument("--threads", type=int, help="CPU threads per pack (default: every core)")
     parser.add_argument("--table-only", action="store_true", help="rewrite the table from the JSON rows, packing nothing")
     args = parser.parse_args(argv)
     suffix = "_full" if args.full else ""
@@ -91,7 +93,9 @@ def main(argv=None) -> int:
             continue
         os.makedirs(os.path.join(args.out, pictures), exist_ok=True)
         with tempfile.TemporaryDirectory() as folder:
-            result = run(scene, os.path.join(folder, f"{name}.usda"), measured=True,
+            stages = args.stages or folder
+            os.makedirs(stages, exist_ok=True)
+            result = run(scene, os.path.join(stages, f"{name}.usda"), measured=True, threads=args.threads,
                          render_outputs=dict(strip=os.path.join(args.out, pictures, f"{name}.png"), size=200))
         packing = result.packing
         rows[name] = gallery_row(name, f"{pictures}/{name}.png", packing, packing.wall_time_s, result.report)
