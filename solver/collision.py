@@ -1,6 +1,8 @@
 """Collision between elements (paper Sect. 5.1): repulsion from, and overlap with, other elements'
 envelopes, for slice-boundary vertices and for the probes on time edges, found through the
-collision grid (solver.spatial); and the gather that hands each probe's results to its vertices.
+collision grid (solver.spatial) or through a point's neighbour list of grid cells and elements,
+kept across iterations (solver.neighbours); and the gather that hands each probe's results to its
+vertices.
 Both write only their own point's (or vertex's) slots and read nothing their launch writes, so
 solver.launch may split them over CPU threads; both take `offset` first for that.
 
@@ -15,6 +17,24 @@ import warp as wp
 
 from solver.model import NO_NEIGHBOUR
 from solver.spatial import SHELL, cell_coords, cell_index
+
+# Neighbour lists (solver.neighbours), box units: a cell's list holds every (cell, element) pair of
+# its block that a triangle may reach before any vertex has moved more than NEIGHBOUR_SKIN / 2 since
+# the list was made; 0 turns them off (a walk over the grid's cells every step, with the same bits).
+# Some vertex always moves at the velocity cap, velocityCap x timestep = 0.5 a step by default,
+# so the lists last about NEIGHBOUR_SKIN steps; a longer skin lengthens every list, as each
+# cell is widened by NEIGHBOUR_SKIN / 2 on each side (a quarter of a 20-unit cell at 10).
+# On the Aquatic row 5 and 10 measure the same within noise, 20 is slower (benchmarks/README.md,
+# "Neighbour lists"); 10 rebuilds half as often as 5.
+NEIGHBOUR_SKIN = 10.0
+# Models with fewer collision points (slice-boundary vertices and probes) than this walk the grid
+# unless told otherwise: the lists' dozen launches a step cost about 0.5 ms on the CPU device,
+# more than they save on small models (collision 3 % slower at 7,350 points, 8 % at 3,822; 13 %
+# faster at 20,790: reduced gallery examples early in growth, benchmarks/README.md).
+NEIGHBOUR_MIN_POINTS = 16384
+# A probe skips a segment whose box is this much farther than the nearest triangle found so far:
+# far more than float32 rounding of distances in the 500-unit box (a few 1e-4), far less than any gap.
+PROBE_PRUNE_MARGIN = wp.constant(0.01)
 
 
 @wp.func
@@ -82,6 +102,67 @@ def collision_point(
     return (1.0 - w) * positions[probe_a[j]] + w * positions[probe_b[j]], vertex_element[probe_a[j]]
 
 
+@wp.func
+def segment_contact(
+    s: int,
+    near: bool,
+    p: wp.vec3,
+    is_vertex: bool,
+    positions: wp.array(dtype=wp.vec3),
+    envelope: wp.array(dtype=wp.vec3i),
+    sorted_triangles: wp.array(dtype=wp.int32),
+    segment_start: wp.array(dtype=wp.int32),
+    segment_end: wp.array(dtype=wp.int32),
+    segment_point: wp.array(dtype=wp.vec3),
+    segment_weight: wp.array(dtype=wp.float32),
+    segment_lo: wp.array(dtype=wp.vec3),
+    segment_hi: wp.array(dtype=wp.vec3),
+    cell_width: float,
+    softness: float,
+    push: wp.vec3,
+    nearest: float,
+    nearest_side: float,
+    nearest_point: wp.vec3,
+):
+    """Segment s (another element's triangles in one cell) seen from p, added to the running push
+    and nearest surface point. `near`: the cell is in the inner 3x3x3 block around p's cell.
+
+    A probe needs only the nearest triangle, so it skips a segment whose box is farther than the
+    nearest found so far: none of its triangles could pass the tie test below (d < nearest + 1e-6),
+    as every one is at least the box's distance away (PROBE_PRUNE_MARGIN covers float rounding).
+    Skipping a test that would change nothing keeps the result bit for bit."""
+    exact = near
+    box = float(0.0)
+    if exact:
+        gap = wp.max(wp.max(segment_lo[s] - p, p - segment_hi[s]), wp.vec3(0.0))
+        box = wp.length(gap)
+        exact = box <= cell_width
+    if not exact:
+        if is_vertex:
+            push += segment_weight[s] * repulsion_term(p - segment_point[s], softness)
+        return push, nearest, nearest_side, nearest_point
+    if not is_vertex and box > nearest + PROBE_PRUNE_MARGIN:
+        return push, nearest, nearest_side, nearest_point
+    for k in range(segment_start[s], segment_end[s]):
+        tri = envelope[sorted_triangles[k]]
+        a = positions[tri[0]]
+        b = positions[tri[1]]
+        cc = positions[tri[2]]
+        q = closest_point_on_triangle(p, a, b, cc)
+        u = p - q
+        d = wp.length(u)
+        if is_vertex:  # a probe's push is never used
+            push += repulsion_term(u, softness)
+        # Outward normal; at a shared edge or corner prefer the face whose plane is farther.
+        n = wp.normalize(wp.cross(b - a, cc - a))
+        side = wp.dot(u, n)
+        if d < nearest - 1.0e-6 or (d < nearest + 1.0e-6 and wp.abs(side) > wp.abs(nearest_side)):
+            nearest = wp.min(d, nearest)
+            nearest_side = side
+            nearest_point = q
+    return push, nearest, nearest_side, nearest_point
+
+
 @wp.kernel
 def collision_kernel(
     offset: int,  # first index of this part of a split launch (solver.launch)
@@ -105,10 +186,15 @@ def collision_kernel(
     segment_hi: wp.array(dtype=wp.vec3),
     cell_first: wp.array(dtype=wp.int32),
     cell_last: wp.array(dtype=wp.int32),
+    # State in: the neighbour lists, resolved for this step (solver.neighbours; empty when off)
+    list_begin: wp.array(dtype=wp.int32),
+    resolved: wp.array(dtype=wp.int32),
+    resolved_count: wp.array(dtype=wp.int32),
     # Model:
     origin: wp.vec3,
     inv_cell: wp.vec3,
     dims: wp.vec3i,
+    element_bits: int,  # of a resolved list entry (solver.neighbours)
     k_repulsion: float,
     softness: float,
     k_penetration: float,
@@ -132,6 +218,10 @@ def collision_kernel(
     Probes only detect and push out: their repulsion would double the vertices', and their
     closest gaps are no growth pause (slices would stop growing wherever a neighbour's tube passes
     near between slices: 0.04 less coverage on the demo); an overlap between slices is.
+
+    The segments come from the neighbour list of the point's cell when there is one
+    (solver.neighbours), else from a walk over the grid's cells; both visit the same segments in
+    the same order, so the results are the same bits.
     """
     i = wp.tid() + offset
     p, own = collision_point(i, positions, vertex_element, boundary_vertices, probe_a, probe_b, probe_w)
@@ -145,44 +235,42 @@ def collision_kernel(
     nearest = float(NO_NEIGHBOUR)
     nearest_side = float(0.0)
     nearest_point = p
-    for dz in range(-shell, shell + 1):
-        for dy in range(-shell, shell + 1):
-            for dx in range(-shell, shell + 1):
-                c = wp.vec3i(home[0] + dx, home[1] + dy, home[2] + dz)
-                inside_grid = c[0] >= 0 and c[1] >= 0 and c[2] >= 0
-                inside_grid = inside_grid and c[0] < dims[0] and c[1] < dims[1] and c[2] < dims[2]
-                if not inside_grid:
-                    continue
-                cell = cell_index(c, dims)
-                near = wp.max(wp.max(wp.abs(dx), wp.abs(dy)), wp.abs(dz)) <= 1
-                for s in range(cell_first[cell], cell_last[cell]):
-                    if segment_element[s] == own:
+    # The list of the point's cell (for vertices, then for probes), if the cell kept one at the last rebuild.
+    part = int(-1)
+    begin = int(-1)
+    if list_begin.shape[0] > 0:
+        part = 2 * cell_index(home, dims)
+        if not is_vertex:
+            part += 1
+        begin = list_begin[part]
+    if begin >= 0:
+        element_mask = (1 << element_bits) - 1
+        for k in range(begin, begin + resolved_count[part]):
+            entry = resolved[k]  # ((segment << element_bits) | element) * 2 + inner-block bit
+            if ((entry >> 1) & element_mask) == own:
+                continue
+            push, nearest, nearest_side, nearest_point = segment_contact(
+                entry >> (element_bits + 1), (entry & 1) == 1, p, is_vertex, positions, envelope, sorted_triangles,
+                segment_start, segment_end, segment_point, segment_weight, segment_lo, segment_hi, cell_width,
+                softness, push, nearest, nearest_side, nearest_point)
+    else:
+        for dz in range(-shell, shell + 1):
+            for dy in range(-shell, shell + 1):
+                for dx in range(-shell, shell + 1):
+                    c = wp.vec3i(home[0] + dx, home[1] + dy, home[2] + dz)
+                    inside_grid = c[0] >= 0 and c[1] >= 0 and c[2] >= 0
+                    inside_grid = inside_grid and c[0] < dims[0] and c[1] < dims[1] and c[2] < dims[2]
+                    if not inside_grid:
                         continue
-                    # `near` is the cell's flag; `exact` is this segment's (its box within a cell of p).
-                    exact = near
-                    if exact:
-                        gap = wp.max(wp.max(segment_lo[s] - p, p - segment_hi[s]), wp.vec3(0.0))
-                        exact = wp.length(gap) <= cell_width
-                    if not exact:
-                        if is_vertex:
-                            push += segment_weight[s] * repulsion_term(p - segment_point[s], softness)
-                        continue
-                    for k in range(segment_start[s], segment_end[s]):
-                        tri = envelope[sorted_triangles[k]]
-                        a = positions[tri[0]]
-                        b = positions[tri[1]]
-                        cc = positions[tri[2]]
-                        q = closest_point_on_triangle(p, a, b, cc)
-                        u = p - q
-                        d = wp.length(u)
-                        push += repulsion_term(u, softness)
-                        # Outward normal; at a shared edge or corner prefer the face whose plane is farther.
-                        n = wp.normalize(wp.cross(b - a, cc - a))
-                        side = wp.dot(u, n)
-                        if d < nearest - 1.0e-6 or (d < nearest + 1.0e-6 and wp.abs(side) > wp.abs(nearest_side)):
-                            nearest = wp.min(d, nearest)
-                            nearest_side = side
-                            nearest_point = q
+                    cell = cell_index(c, dims)
+                    near = wp.max(wp.max(wp.abs(dx), wp.abs(dy)), wp.abs(dz)) <= 1
+                    for s in range(cell_first[cell], cell_last[cell]):
+                        if segment_element[s] == own:
+                            continue
+                        push, nearest, nearest_side, nearest_point = segment_contact(
+                            s, near, p, is_vertex, positions, envelope, sorted_triangles, segment_start, segment_end,
+                            segment_point, segment_weight, segment_lo, segment_hi, cell_width, softness, push,
+                            nearest, nearest_side, nearest_point)
     inside = int(0)
     if nearest < NO_NEIGHBOUR and nearest_side < 0.0:
         inside = 1

@@ -16,10 +16,11 @@ from __future__ import annotations
 
 import warp as wp
 
-from solver.collision import collision_kernel, gather_probes_kernel
+from solver.collision import NEIGHBOUR_MIN_POINTS, NEIGHBOUR_SKIN, collision_kernel, gather_probes_kernel
 from solver.launch import Launcher, SplitFrom
 from solver.model import (CLEARANCE_CELL, CLEARANCE_ORIGIN, NO_NEIGHBOUR, NOT_IN_FIELD, Model, SliceKind, SpringClass,
                           State)
+from solver.neighbours import MAX_NEIGHBOURS, NeighbourLists
 from solver.placement import BOX
 from solver.spatial import CollisionGrid
 
@@ -453,10 +454,13 @@ def temporal_kernel(
 
 
 class Workspace:
-    """Per-run scratch arrays, the collision grid, and the launcher every step's kernels go through
-    (a serial one unless the run gives one with threads: solver.launch)."""
+    """Per-run scratch arrays, the collision grid and its neighbour lists (solver.neighbours;
+    `neighbour_skin` 0: none; by default NEIGHBOUR_SKIN on models of NEIGHBOUR_MIN_POINTS
+    collision points or more), and the launcher every step's kernels go through (a serial one
+    unless the run gives one with threads: solver.launch)."""
 
-    def __init__(self, model: Model, launcher: Launcher | None = None):
+    def __init__(self, model: Model, launcher: Launcher | None = None, neighbour_skin: float | None = None,
+                 neighbour_capacity: int = MAX_NEIGHBOURS):
         device = model.device
         self.launcher = launcher or Launcher(1)
         V, S = model.vertex_count, model.slice_count
@@ -476,6 +480,10 @@ class Workspace:
         cell = model.options.cell_size
         self.grid = CollisionGrid(model.envelope.shape[0], model.element_count, cell, BOX, model.time_extent, device,
                                   time_cell=max(cell, model.slice_spacing), launcher=self.launcher)
+        if neighbour_skin is None:
+            points = model.boundary_vertices.shape[0] + P
+            neighbour_skin = NEIGHBOUR_SKIN if points >= NEIGHBOUR_MIN_POINTS else 0.0
+        self.neighbours = NeighbourLists(model, self.grid, neighbour_skin, neighbour_capacity, self.launcher)
 
 
 def eval_collision_forces(model: Model, state: State, work: Workspace) -> None:
@@ -484,6 +492,8 @@ def eval_collision_forces(model: Model, state: State, work: Workspace) -> None:
     o = model.options
     grid = work.grid
     grid.build(state.positions, model.envelope, model.envelope_element)
+    lists = work.neighbours
+    lists.update(model, state.positions, grid)
     probes = model.probe_a.shape[0]
     boundary = model.boundary_vertices.shape[0]
     # A vertex searches 5x5x5 cells, a probe 3x3x3: each thread gets its share of both kinds.
@@ -508,9 +518,13 @@ def eval_collision_forces(model: Model, state: State, work: Workspace) -> None:
             grid.segment_hi,
             grid.cell_first,
             grid.cell_last,
+            lists.list_begin,
+            lists.resolved,
+            lists.resolved_count,
             grid.origin,
             grid.inv_cell,
             grid.dims,
+            lists.element_bits,
             o.k_repulsion,
             o.repulsion_softness,
             o.k_penetration,

@@ -28,6 +28,10 @@ def floats(values):
     return wp.array(np.asarray(values, dtype=np.float32), dtype=wp.float32)
 
 
+# No neighbour lists (where each cell's list starts, the lists, their lengths): the kernel walks the grid.
+NO_LISTS = tuple(wp.zeros(0, dtype=wp.int32) for _ in range(3))
+
+
 def launch_collision(positions, vertex_element, boundary, envelope, grid, k=10.0, softness=1.0, k_penetration=0.0,
                      probes=((), (), ())):
     """The collision kernel over `boundary` vertices and `probes` (a, b, w); returns the per-vertex
@@ -46,8 +50,8 @@ def launch_collision(positions, vertex_element, boundary, envelope, grid, k=10.0
         len(boundary) + count,
         inputs=[0, positions, ints(vertex_element), ints(boundary), probe_a, probe_b, probe_w, envelope, grid.values,
                 grid.segment_start, grid.segment_end, grid.segment_point, grid.segment_weight, grid.segment_element,
-                grid.segment_lo, grid.segment_hi, grid.cell_first, grid.cell_last, grid.origin, grid.inv_cell,
-                grid.dims, k, softness, k_penetration],
+                grid.segment_lo, grid.segment_hi, grid.cell_first, grid.cell_last, *NO_LISTS, grid.origin,
+                grid.inv_cell, grid.dims, 1, k, softness, k_penetration],
         outputs=[forces, gap, overlap, probe_force, probe_overlap],
     )
     return (forces.numpy(), gap.numpy(), overlap.numpy()), (probe_force.numpy(), probe_overlap.numpy())
