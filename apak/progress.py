@@ -71,11 +71,11 @@ class StopCriteria:
     @classmethod
     def of(cls, options) -> StopCriteria:
         """The criteria of a scene's Options (apak_scene.scene.Options)."""
-        coarse = 0 < options.coarse_slices < options.slices
+        coarse = options.coarse_stage_slices()
         return cls(stall_window=options.stall_window if options.stall_growth > 0 else 0,
                    stall_growth=options.stall_growth,
                    refine_iterations=options.refine_iterations if coarse else 0,
-                   coarse_share=options.coarse_slices / options.slices if coarse else 1.0)
+                   coarse_share=coarse / options.slices if coarse else 1.0)
 
 
 class TimeLeft:

@@ -63,17 +63,12 @@ def library_elements() -> list[Element]:
             artwork.penguin_giraffe(), artwork.mane_lock()]
 
 
-# The full-resolution examples pack coarse to fine and stop when growth stalls (solver.coarse_to_fine;
-# benchmarks/README.md has what that saves and what it costs in coverage).
-FAST_ROUTE = dict(coarse_slices=10, stall_window=200)
-
-
 def aquatic_scene() -> Scene:
     b = SceneBuilder.from_container(artwork.circle_container(250.0))
     for e in aquatic_library():
         b.add_element(e)
     b.guides.extend(penguin_swap())
-    b.set_options(element_count=35, k_boundary=40.0, **FAST_ROUTE)
+    b.set_options(element_count=35, k_boundary=40.0)
     return b.build(validate=False)
 
 
@@ -96,7 +91,7 @@ def snake_bird_scene() -> Scene:
     for element, start, name in ((artwork.snake(), 0.0, "snake_lead"), (artwork.bird(), 180.0, "bird_lead")):
         targets = _arc_targets(170.0, start, -360.0, 13)
         b.add_guide(element, targets, name=name, orientations=start - 90.0 - 360.0 * targets[:, 2], torsion=True)
-    b.set_options(element_count=35, k_boundary=40.0, **FAST_ROUTE)
+    b.set_options(element_count=35, k_boundary=40.0)
     return b.build(validate=False)
 
 
@@ -111,7 +106,7 @@ def heart_stars_scene() -> Scene:
     b.add_element(artwork.star(6, +1, name="star6_ccw", pulsate=True, color=(0.95, 0.35, 0.45)), **upright)
     b.add_element(artwork.star(4, -1, name="star4_cw", pulsate=True, pulse_phase=0.5,
                                color=(0.85, 0.2, 0.3)), **upright)
-    b.set_options(element_count=26, k_boundary=40.0, **FAST_ROUTE)
+    b.set_options(element_count=26, k_boundary=40.0)
     return b.build(validate=False)
 
 
@@ -122,7 +117,7 @@ def penguins_giraffes_scene() -> Scene:
     b.add_element(artwork.penguin_giraffe(), orientation="preferred", preferred_angle=0.0, torsion=True)
     # A quarter of the default torsion: at 0.2 the turning penguins hold their angles so firmly that
     # neighbours cannot turn out of each other's way (0.56 % of the container overlapped, reduced test).
-    b.set_options(element_count=24, k_boundary=40.0, k_torsion=0.05, **FAST_ROUTE)
+    b.set_options(element_count=24, k_boundary=40.0, k_torsion=0.05)
     return b.build(validate=False)
 
 
@@ -135,7 +130,7 @@ def lion_mane_scene() -> Scene:
     b.add_element(artwork.mane_lock(), weight=2.0, **field)
     b.add_element(artwork.mane_lock("mane_lock_dark", color=(0.55, 0.27, 0.08), highlight_color=(0.8, 0.45, 0.15),
                                     curl_deg=-80.0, sway_deg=16.0), **field)
-    b.set_options(element_count=16, mirror="x", k_boundary=40.0, **FAST_ROUTE)
+    b.set_options(element_count=16, mirror="x", k_boundary=40.0)
     return b.build(validate=False)
 
 
@@ -148,7 +143,7 @@ def blender_scene() -> Scene:
     b.add_guide(artwork.beam(direction=-1), centre, name="beam", scales=[3.5, 3.5, 3.5],
                 orientation="preferred", preferred_angle=0.0, torsion=True)
     # Direct, not coarse to fine: ten slices cannot follow the beam (coverage 0.07 lower in benchmarks/coarse_to_fine).
-    b.set_options(element_count=12, k_boundary=40.0, stall_window=200)
+    b.set_options(element_count=12, k_boundary=40.0, coarse_slices=0)
     return b.build(validate=False)
 
 
@@ -159,7 +154,7 @@ def demo_scene() -> Scene:
     b.add_element(artwork.star(5, +1, name="star"))
     b.add_element(artwork.pacman_fish())
     b.guides.extend(penguin_swap())
-    b.set_options(element_count=10, slices=16, frames=60, growth_rate=0.2, k_boundary=40.0, stall_window=200)
+    b.set_options(element_count=10, slices=16, frames=60, growth_rate=0.2, k_boundary=40.0)
     return b.build(validate=False)
 
 

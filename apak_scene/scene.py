@@ -107,6 +107,11 @@ class Container:
     orientation_grid: np.ndarray | None = None
 
 
+# Options.coarse_slices: pick the coarse stage from the slice count (Options.coarse_stage_slices).
+AUTO_COARSE = -1
+AUTO_COARSE_SLICES = 10
+
+
 @dataclass
 class Options:
     """`apak:option:*` and `apak:force:*`, with the authors' defaults.
@@ -128,9 +133,9 @@ class Options:
     growth_threshold: float = 3.0  # a slice grows only while its closest gap exceeds this
     stop_distance: float = 3.0  # stop when the largest per-slice closest gap falls below this
     max_iterations: int = 30000
-    coarse_slices: int = 0  # > 0: pack with this many of the slices first, then refine at full resolution
+    coarse_slices: int = -1  # > 0: pack with this many of the slices first, then refine; 0: off; -1: automatic (coarse_stage_slices)
     refine_iterations: int = 300  # iterations at full resolution after a coarse stage before the stop test
-    stall_window: int = 0  # > 0: stop a stage when mean g grew by less than stall_growth over this many iterations
+    stall_window: int = 200  # > 0: stop a stage when mean g grew by less than stall_growth over this many iterations
     stall_growth: float = 0.0005  # relative growth of mean g over one stall window below which growth has stalled
     time_probes: int = 1  # collision probes on every time edge between two slices (0: slice vertices only, as the paper)
     growth_spread: float = 0.05  # a slice grows only while its g is within this fraction above its element's smallest g
@@ -159,6 +164,17 @@ class Options:
     k_torsion: float = 0.2
     k_time_torsion: float = 1.0  # a slice turns toward its neighbours in time (steady sizes between slices)
     k_temporal: float = 1.0
+
+    def coarse_stage_slices(self) -> int:
+        """Slices of the coarse stage, 0 for none.
+
+        coarse_slices as set, or for AUTO_COARSE (the default) AUTO_COARSE_SLICES where the scene has
+        at least twice as many slices: the quick route for a scene that sets nothing, several
+        times faster at the gallery's frame bounds (README, "Coarse to fine"). Fewer slices than
+        that pack directly: the coarse stage would save little."""
+        if self.coarse_slices != AUTO_COARSE:
+            return self.coarse_slices if 2 <= self.coarse_slices < self.slices else 0
+        return AUTO_COARSE_SLICES if self.slices >= 2 * AUTO_COARSE_SLICES else 0
 
 
 @dataclass

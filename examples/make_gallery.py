@@ -104,7 +104,7 @@ def main(argv=None) -> int:
     table = "\n".join([HEADER, "|" + "---|" * COLUMNS, *(markdown_row(rows[n]) for n in sorted(rows))])
     if args.full:
         intro = ("Made by `.venv/bin/python examples/make_gallery.py --full`: every example as `examples/<name>.usda` "
-                 "authors it (100 slices, 500 frames, packed coarse to fine: `coarseSlices` 10, `stallWindow` 200), "
+                 "authors it (100 slices, 500 frames, packed coarse to fine by default: 10 coarse slices, `stallWindow` 200), "
                  "the same as `apak pack examples/<name>.usda -o <name>.usda`. Pack time is the run's own (model builds included) on "
                  "this 2-core machine's CPU device.")
     else:

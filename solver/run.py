@@ -95,9 +95,10 @@ class Stage:
 def plan_stages(scene: Scene, layout: Layout) -> list[Stage]:
     """The full-resolution stage, preceded by a coarse one when `coarseSlices` asks for it."""
     o = scene.options
-    if not o.coarse_slices or is_static(o) or o.coarse_slices >= o.slices:
+    coarse_slices = o.coarse_stage_slices()
+    if not coarse_slices or is_static(o):
         return [Stage("full", layout, 0, o.max_iterations)]
-    indices = coarse_slice_indices(o.slices, o.coarse_slices)
+    indices = coarse_slice_indices(o.slices, coarse_slices)
     settle = min(o.refine_iterations, o.max_iterations - 1)
     return [Stage("coarse", coarse_layout(layout, indices), 0, o.max_iterations - settle, indices),
             Stage("full", layout, settle, o.max_iterations)]

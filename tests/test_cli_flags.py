@@ -120,12 +120,12 @@ def test_export_mjcf_frame_is_checked_before_measuring(packed, tmp_path, capfd):
 # --------------------------------------------------------------------------- 2. --slices and coarseSlices
 
 
-def test_slices_below_the_coarse_stage_turn_it_off_with_a_note(capfd):
-    assert apak.load(AQUATIC).options.coarse_slices >= 8, "the example no longer has a coarse stage to clash"
+def test_an_automatic_coarse_stage_fits_any_slice_count(capfd):
+    """The examples leave coarseSlices automatic: --slices 8 packs directly, with nothing to note."""
+    options = apak.load(AQUATIC).options
+    assert (options.coarse_slices, options.coarse_stage_slices()) == (-1, 10)
     code, out, err = run_main(["stats", AQUATIC, "--slices", "8", "--json"], capfd)
-    assert code == 0, err
-    notes = [line for line in err.splitlines() if line.strip()]
-    assert len(notes) == 1 and notes[0].startswith("apak: note: slices 8 ") and "coarseSlices 0" in notes[0], err
+    assert code == 0 and not [line for line in err.splitlines() if line.strip()], err
     assert '"slices"' in out
 
 

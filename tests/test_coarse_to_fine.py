@@ -125,8 +125,22 @@ def test_stages_follow_the_options():
                                         layout)] == ["full"]
 
 
+def test_an_automatic_coarse_stage_has_ten_slices_from_twenty_slices_up():
+    """coarseSlices -1 (the default): 10 coarse slices where there are at least 20, else none; a
+    set value is kept where it fits and 0 is off."""
+    def stage(slices, coarse=-1):
+        return replace(small_scene(slices=slices).options, coarse_slices=coarse).coarse_stage_slices()
+
+    assert small_scene(slices=16).options.coarse_slices == -1
+    assert [stage(n) for n in (1, 16, 19, 20, 100)] == [0, 0, 0, 10, 10]
+    assert (stage(16, 6), stage(100, 25), stage(100, 0)) == (6, 25, 0)
+    scene = small_scene(count=2, slices=20)
+    coarse, full = plan_stages(scene, layout_scene(scene))
+    assert (coarse.name, coarse.layout.placed[0].spacetime.slices, full.name) == ("coarse", 10, "full")
+
+
 def test_coarse_slices_out_of_range_is_a_clear_error():
-    for value in (-1, 1, 16, 40):
+    for value in (-2, 1, 16, 40):
         with pytest.raises(SceneError, match="apak:option:coarseSlices"):
             check_options(replace(small_scene(slices=16).options, coarse_slices=value))
     with pytest.raises(SceneError, match="apak:option:refineIterations"):

@@ -20,7 +20,7 @@ from dataclasses import fields
 from pxr import Usd
 
 from ..errors import SceneError
-from ..scene import Options, Scene
+from ..scene import AUTO_COARSE, Options, Scene
 from .attributes import flag, number, typed_value
 from .schema import SCENE_API, camel_to_snake, schema_definition, snake_to_camel
 from .stage import LoadContext
@@ -70,8 +70,9 @@ def check_options(o: Options, file: str = "", prim: str = "") -> None:
                             f"rendered positions per element; the limit is {MAX_FRAMES}")
     if o.max_iterations < 1:
         raise bad("max_iterations", f"must be >= 1, got {o.max_iterations}")
-    if o.coarse_slices < 0 or o.coarse_slices == 1 or (o.slices > 1 and o.coarse_slices >= o.slices):
-        raise bad("coarse_slices", f"must be 0 (off) or from 2 to slices - 1 = {o.slices - 1}, got {o.coarse_slices}")
+    if o.coarse_slices < AUTO_COARSE or o.coarse_slices == 1 or (o.slices > 1 and o.coarse_slices >= o.slices):
+        raise bad("coarse_slices", f"must be -1 (automatic), 0 (off) or from 2 to slices - 1 = {o.slices - 1}, "
+                                   f"got {o.coarse_slices}")
     if o.stall_window < 0:
         raise bad("stall_window", f"must be >= 0 (0 is off), got {o.stall_window}")
     if not 0 <= o.time_probes <= MAX_TIME_PROBES:
