@@ -75,3 +75,15 @@ def test_estimate_from_capped_run_and_grown_profile():
     assert row["iterations"] == 20000
     assert row["estimate_s"] == pytest.approx(2000.0) and row["lower_bound_s"] == pytest.approx(600.0)
     assert "| lion | 39,000 | 20,000" in estimate.markdown([row])
+
+
+def test_pack_example_writes_the_stage_and_its_figures(tmp_path, capsys):
+    from benchmarks import pack_example
+
+    assert pack_example.overrides(["growth_rate=0.1", "slices=8"]) == {"growth_rate": 0.1, "slices": 8}
+    assert pack_example.main(["demo", "max_iterations=20", "--reduced", "--out", str(tmp_path)]) == 0
+    figures = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert (figures["iterations"], figures["stop"]) == (20, "max-iterations")
+    assert 0.0 < figures["coverage"] < 1.0 and figures["crossing_frames"] >= 0
+    assert json.loads((tmp_path / "summary.json").read_text()) == figures
+    assert (tmp_path / "demo.usda").stat().st_size > 0 and (tmp_path / "demo.png").stat().st_size > 0
