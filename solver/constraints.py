@@ -281,17 +281,14 @@ def apply_slice_constraints(model: Model, state: State, launcher: Launcher) -> N
         launcher.launch(mirror_kernel, model.vertex_count, inputs=[model.mirror_axis, model.mirror_cut],
                         outputs=[state.positions], device=model.device)
     if model.loop_a.shape[0] > 0:
-        wp.launch(
-            loop_kernel, dim=model.loop_a.shape[0], inputs=[model.loop_a, model.loop_b],
-            outputs=[state.positions, state.velocities],
-            device=model.device,
-        )
+        launcher.launch_whole(loop_kernel, model.loop_a.shape[0], inputs=[model.loop_a, model.loop_b],
+                              outputs=[state.positions, state.velocities], device=model.device)
 
 
 def update_element_min_scale(model: Model, state: State, work: Workspace) -> None:
-    wp.launch(element_min_scale_kernel, dim=model.element_count,
-              inputs=[model.element_first_slice, model.element_slice_count, state.slice_scale],
-              outputs=[work.element_min_scale], device=model.device)
+    work.launcher.launch_whole(element_min_scale_kernel, model.element_count,
+                               inputs=[model.element_first_slice, model.element_slice_count, state.slice_scale],
+                               outputs=[work.element_min_scale], device=model.device)
 
 
 def grow(model: Model, state: State, work: Workspace, slice_gap: wp.array, dt: float) -> None:
@@ -320,8 +317,9 @@ def grow(model: Model, state: State, work: Workspace, slice_gap: wp.array, dt: f
         min_split_dim=SplitFrom.MEDIUM,
     )
     if model.loop_slice_a.shape[0] > 0:
-        wp.launch(loop_growth_kernel, dim=model.loop_slice_a.shape[0], inputs=[model.loop_slice_a, model.loop_slice_b],
-                  outputs=[state.slice_scale, slice_gap], device=model.device)
+        work.launcher.launch_whole(loop_growth_kernel, model.loop_slice_a.shape[0],
+                                   inputs=[model.loop_slice_a, model.loop_slice_b],
+                                   outputs=[state.slice_scale, slice_gap], device=model.device)
 
 
 def progress_figures(model: Model, state: State, slice_gap: wp.array, figures: wp.array) -> None:

@@ -463,6 +463,8 @@ class Workspace:
                  neighbour_capacity: int = MAX_NEIGHBOURS):
         device = model.device
         self.launcher = launcher or Launcher(1)
+        # An earlier workspace's recorded launches (a run's coarse stage) hold its arrays: let them go.
+        self.launcher.forget()
         V, S = model.vertex_count, model.slice_count
         self.forces = wp.zeros(V, dtype=wp.vec3, device=device)
         # Interior vertices never get a gap or an overlap: they keep these values.

@@ -459,34 +459,33 @@ class NeighbourLists:
         resolve them against this step's segments."""
         if not self.enabled:
             return
-        d = self.device
+        d, whole = self.device, self.launcher.launch_whole
         # The displacement is an atomic max and the marks are scatters (several points or triangles
         # may set one slot): single launches, as solver.launch asks.
-        wp.launch(displacement_kernel, dim=positions.shape[0], inputs=[positions, self.saved_positions],
-                  outputs=[self.largest], device=d)
-        wp.launch(decide_kernel, dim=1, inputs=[(0.5 * self.skin) ** 2],
-                  outputs=[self.largest, self.built, self.rebuilding, self.stamp], device=d)
+        whole(displacement_kernel, positions.shape[0], inputs=[positions, self.saved_positions],
+              outputs=[self.largest], device=d)
+        whole(decide_kernel, 1, inputs=[(0.5 * self.skin) ** 2],
+              outputs=[self.largest, self.built, self.rebuilding, self.stamp], device=d)
         self.rebuild(model, positions, grid)
         table = [grid.segment_key, grid.segment_element, grid.segment_count, self.element_bits]
-        wp.launch(pair_segments_kernel, dim=grid.triangle_count, inputs=[*table, 0], outputs=[self.segment_table],
-                  device=d)
+        whole(pair_segments_kernel, grid.triangle_count, inputs=[*table, 0], outputs=[self.segment_table], device=d)
         self.launcher.launch(resolve_kernel, self.cells,
                              inputs=[self.segment_table, self.list_offsets, self.list_count, self.list_entries,
                                      self.list_begin],
                              outputs=[self.resolved, self.resolved_count], device=d, min_split_dim=SplitFrom.MEDIUM)
-        wp.launch(pair_segments_kernel, dim=grid.triangle_count, inputs=[*table, 1], outputs=[self.segment_table],
-                  device=d)
+        whole(pair_segments_kernel, grid.triangle_count, inputs=[*table, 1], outputs=[self.segment_table], device=d)
 
     def rebuild(self, model: Model, positions: wp.array, grid: CollisionGrid) -> None:
         """The rebuild's launches; each does nothing unless this step's flag says to rebuild."""
         d, launcher, elements, flag = self.device, self.launcher, self.element_count, [self.rebuilding, self.stamp]
-        wp.launch(mark_homes_kernel, dim=self.points, inputs=[*self.point_inputs(model, positions, grid), *flag],
-                  outputs=[self.home_stamp], device=d)
+        launcher.launch_whole(mark_homes_kernel, self.points,
+                              inputs=[*self.point_inputs(model, positions, grid), *flag], outputs=[self.home_stamp],
+                              device=d)
         reach = wp.vec3(*((0.5 * self.skin + REACH_SLACK) * grid.inv_cell[k] for k in range(3)))
-        wp.launch(mark_pairs_kernel, dim=grid.triangle_count,
-                  inputs=[grid.centroids, *flag, model.envelope_element, grid.origin, grid.inv_cell, grid.dims,
-                          elements, reach],
-                  outputs=[self.pair_stamp], device=d)
+        launcher.launch_whole(mark_pairs_kernel, grid.triangle_count,
+                              inputs=[grid.centroids, *flag, model.envelope_element, grid.origin, grid.inv_cell,
+                                      grid.dims, elements, reach],
+                              outputs=[self.pair_stamp], device=d)
         launcher.launch(compact_pairs_kernel, self.cells, inputs=[*flag, self.pair_stamp, elements],
                         outputs=[self.cell_elements, self.cell_pair_count], device=d, min_split_dim=SplitFrom.MEDIUM)
         for fill in (0, 1):

@@ -211,10 +211,13 @@ class CollisionGrid:
         wp.utils.radix_sort_pairs(self.keys, self.values, n)
         self.launcher.launch(segment_heads_kernel, n, inputs=[self.keys], outputs=[self.heads], device=d)
         wp.utils.array_scan(self.heads, self.segment_number, inclusive=True)
-        wp.launch(segments_kernel, dim=n, inputs=[self.keys, self.segment_number, n],
-                  outputs=[self.segment_start, self.segment_end, self.segment_key, self.segment_count], device=d)
-        wp.launch(segment_points_kernel, dim=n,
-                  inputs=[envelope, self.element_count, positions, self.segment_start, self.segment_end,
-                          self.segment_key, self.segment_count, self.values, self.centroids],
-                  outputs=[self.segment_point, self.segment_weight, self.segment_element, self.segment_lo,
-                           self.segment_hi, self.cell_first, self.cell_last], device=d)
+        self.launcher.launch_whole(segments_kernel, n, inputs=[self.keys, self.segment_number, n],
+                                   outputs=[self.segment_start, self.segment_end, self.segment_key,
+                                            self.segment_count], device=d)
+        self.launcher.launch_whole(segment_points_kernel, n,
+                                   inputs=[envelope, self.element_count, positions, self.segment_start,
+                                           self.segment_end, self.segment_key, self.segment_count, self.values,
+                                           self.centroids],
+                                   outputs=[self.segment_point, self.segment_weight, self.segment_element,
+                                            self.segment_lo, self.segment_hi, self.cell_first, self.cell_last],
+                                   device=d)

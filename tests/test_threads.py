@@ -49,9 +49,9 @@ def count_split_launches(monkeypatch):
     counts: dict[str, int] = {}
     run_parts = launch_module._launch_parts
 
-    def counted(kernel, parts, *args):
+    def counted(kernel, launches):
         counts[kernel.key] = counts.get(kernel.key, 0) + 1
-        return run_parts(kernel, parts, *args)
+        return run_parts(kernel, launches)
 
     monkeypatch.setattr(launch_module, "_launch_parts", counted)
     return counts
@@ -162,10 +162,8 @@ def run_stage(stage, threads: int) -> dict[str, bytes]:
     model, state = perturbed_state()
     with Launcher(threads) as launcher:
         work = Workspace(model, launcher)
-        stage(model, state, work)  # the first launch of a kernel runs whole (its module loads)
-        model, state = perturbed_state()
-        work = Workspace(model, launcher)
-        stage(model, state, work)
+        stage(model, state, work)  # records the stage's launches (their modules load on this thread)
+        stage(model, state, work)  # replays them, on the first pass's outputs
     out = {name: getattr(work, name).numpy().tobytes() for name in OUTPUTS}
     out.update({name: getattr(state, name).numpy().tobytes()
                 for name in ("positions", "velocities", "slice_scale", "slice_gap")})
@@ -189,7 +187,7 @@ def test_split_mirror_kernel_gives_the_bits_of_one_launch(split_everything):
     for threads in (1, 3):
         positions = wp.array(points, dtype=wp.vec3, device="cpu")
         with Launcher(threads) as launcher:
-            for _ in range(2):  # the second launch is the split one
+            for _ in range(2):  # the second launch replays the parts the first recorded
                 launcher.launch(mirror_kernel, len(points), inputs=[0, 50.0], outputs=[positions], device="cpu")
         results.append(positions.numpy().tobytes())
     assert results[0] == results[1]
