@@ -87,3 +87,11 @@ def test_pack_example_writes_the_stage_and_its_figures(tmp_path, capsys):
     assert 0.0 < figures["coverage"] < 1.0 and figures["crossing_frames"] >= 0
     assert json.loads((tmp_path / "summary.json").read_text()) == figures
     assert (tmp_path / "demo.usda").stat().st_size > 0 and (tmp_path / "demo.png").stat().st_size > 0
+
+
+def test_growth_blocks_reports_every_200_iterations(capsys):
+    from benchmarks import growth_blocks
+
+    assert growth_blocks.main(["demo", "--slices", "4", "--iterations", "200", "--reduced"]) == 0
+    line = capsys.readouterr().out.strip().splitlines()[-1]
+    assert line.startswith("iteration 200: g ") and "smallest slice held by" in line and "step median" in line
