@@ -210,6 +210,10 @@ class TimeLeft:
         settle = self.settle(p.max_iterations)
         if p.stage == "coarse":
             return 0, p.max_iterations - settle
+        if p.stage == "secondary":
+            # The secondary pass (solver.secondary) has a budget of its own, counted from its start.
+            start = self.stage_start or 0
+            return start + settle, start + p.max_iterations
         # The full stage after a coarse one cannot stop within its settle period.
         return (self.stage_start + settle if self.stage_start is not None else 0), p.max_iterations
 
@@ -257,7 +261,7 @@ class ProgressLine(_StatusLine):
         if not self.due():
             return
         gap = "none yet" if p.closest_gap >= 1e8 else f"{p.closest_gap:.2f}"
-        stage = "coarse stage, " if p.stage == "coarse" else ""
+        stage = {"coarse": "coarse stage, ", "secondary": "secondary pass, "}.get(p.stage, "")
         # In a coarse stage the full stage's length past its settle period is not known yet.
         bound = "at least" if p.stage == "coarse" else "about"
         timing = f"elapsed {_clock(p.elapsed_s)}" + ("" if left is None else f", {bound} {_clock(left)} left")

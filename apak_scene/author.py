@@ -67,6 +67,7 @@ ELEMENT_ATTRS = {
     "orientation": "apak:element:orientation",
     "preferred_angle": "apak:element:preferredAngle",
     "torsion": "apak:element:torsion",
+    "secondary": "apak:element:secondary",
 }
 _ELEMENT_DEFAULTS = {f.name: f.default for f in fields(Element) if f.name in ELEMENT_ATTRS}
 
@@ -197,7 +198,7 @@ def _set_element_attrs(prim: Usd.Prim, values: dict, baseline: dict) -> None:
         if f in baseline and baseline[f] == v:
             continue
         attr = prim.GetAttribute(ELEMENT_ATTRS[f])
-        if f == "torsion":
+        if f in ("torsion", "secondary"):
             attr.Set(bool(v))
         elif f == "orientation":
             attr.Set(str(v))
@@ -549,7 +550,7 @@ class SceneBuilder:
     def add_element(self, name, paths=None, *, transform: TransformKeys | None = None, **attrs) -> Element:
         """Add a library element: an Element, or a name with its paths (see `_as_paths`).
 
-        attrs: offset, weight, orientation, preferred_angle, torsion."""
+        attrs: offset, weight, orientation, preferred_angle, torsion, secondary."""
         if isinstance(name, Element):
             e = copy.deepcopy(name)
             if attrs:

@@ -72,6 +72,7 @@ class Element:
     orientation: str = "random"  # "random" | "preferred" | "field" (the container's orientation field)
     preferred_angle: float = 0.0  # degrees CCW; with "field", added to the field's direction
     torsion: bool = False  # torsional forces keep slice orientations
+    secondary: bool = False  # only for the secondary pass: fills tubes of negative space left by the main pack
 
     @property
     def is_animated(self) -> bool:
@@ -138,6 +139,7 @@ class Options:
     stall_window: int = 200  # > 0: stop a stage when mean g grew by less than stall_growth over this many iterations
     stall_growth: float = 0.0005  # relative growth of mean g over one stall window below which growth has stalled
     time_probes: int = 1  # collision probes on every time edge between two slices (0: slice vertices only, as the paper)
+    secondary_elements: int = 0  # after the main pack, fill this many tubes of negative space; -1: every tube found; 0: off
     growth_spread: float = 0.05  # a slice grows only while its g is within this fraction above its element's smallest g
     seed: int = 0
     loop: bool = True

@@ -147,6 +147,7 @@ def growth_kernel(
     slice_first_vertex: wp.array(dtype=wp.int32),
     slice_vertex_count: wp.array(dtype=wp.int32),
     slice_element: wp.array(dtype=wp.int32),
+    slice_grows: wp.array(dtype=wp.int32),
     # State in:
     element_min_scale: wp.array(dtype=wp.float32),
     vertex_gap: wp.array(dtype=wp.float32),
@@ -183,7 +184,7 @@ def growth_kernel(
             overlapping = 1
             gap = 0.0
     slice_gap[s] = gap
-    if overlapping == 0 and gap > growth_threshold:
+    if overlapping == 0 and gap > growth_threshold and slice_grows[s] != 0:
         cap = growth_cap(s, slice_element, element_min_scale, growth_spread, max_scale)
         slice_scale[s] = wp.max(slice_scale[s], wp.min(slice_scale[s] + growth_step, cap))
 
@@ -216,6 +217,7 @@ def progress_kernel(
     # Model:
     max_scale: float,
     stop_distance: float,
+    slice_grows: wp.array(dtype=wp.int32),
     # State in:
     slice_scale: wp.array(dtype=wp.float32),
     slice_gap: wp.array(dtype=wp.float32),
@@ -227,13 +229,17 @@ def progress_kernel(
     """The few numbers the host reads: min, mean g; largest gap among slices still growing;
     how many slices are still free to grow; and whether any velocity or position is not finite.
     A slice held at its growth cap with room around it counts as free: its element's tightest
-    slice may still be pushed clear and let the whole element grow on."""
+    slice may still be pushed clear and let the whole element grow on. Slices that keep their
+    size (slice_grows 0) are left out: the figures are those of the slices that grow."""
     total = float(0.0)
     smallest = float(1.0e30)
     widest = float(0.0)
     open_slices = int(0)
-    n = slice_scale.shape[0]
-    for s in range(n):
+    n = int(0)
+    for s in range(slice_scale.shape[0]):
+        if slice_grows[s] == 0:
+            continue
+        n += 1
         g = slice_scale[s]
         total += g
         smallest = wp.min(smallest, g)
@@ -250,7 +256,7 @@ def progress_kernel(
         if not (wp.isfinite(p[0]) and wp.isfinite(p[1]) and wp.isfinite(p[2])):
             bad = 1
     figures[0] = smallest
-    figures[1] = total / float(n)
+    figures[1] = total / float(wp.max(n, 1))
     figures[2] = widest
     figures[3] = float(open_slices)
     figures[4] = float(bad)
@@ -303,6 +309,7 @@ def grow(model: Model, state: State, work: Workspace, slice_gap: wp.array, dt: f
             model.slice_first_vertex,
             model.slice_vertex_count,
             model.slice_element,
+            model.slice_grows,
             work.element_min_scale,
             work.vertex_gap,
             work.vertex_overlap,
@@ -327,7 +334,8 @@ def progress_figures(model: Model, state: State, slice_gap: wp.array, figures: w
     wp.launch(
         progress_kernel,
         dim=1,
-        inputs=[o.max_scale, o.stop_distance, state.slice_scale, slice_gap, state.velocities, state.positions],
+        inputs=[o.max_scale, o.stop_distance, model.slice_grows, state.slice_scale, slice_gap, state.velocities,
+                state.positions],
         outputs=[figures],
         device=model.device,
     )

@@ -106,6 +106,7 @@ class Model:
     slice_first_vertex: wp.array = device_array(wp.int32)  # (S)
     slice_vertex_count: wp.array = device_array(wp.int32)  # (S)
     slice_kind: wp.array = device_array(wp.int32)  # (S): a SliceKind
+    slice_grows: wp.array = device_array(wp.int32)  # (S): 0 where the slice's element keeps its size (PlacedElement.grows)
     slice_rest_t: wp.array = device_array(wp.float32)  # (S): the slice's own time, box units
     slice_reference_centroid: wp.array = device_array(wp.vec2)  # (S)
     slice_torsion: wp.array = device_array(wp.int32)  # (S): torsional forces on for this slice's element

@@ -60,6 +60,8 @@ class PackedElement:
     # The scripted animation alone, as the solver started it (every slice at growth 1), scene units:
     # what size steadiness is measured against. None when the source did not keep it (a stage read back).
     rest_slice_vertices: np.ndarray | None = None  # (n_s, nv, 2) float64
+    secondary: bool = False  # placed by the secondary pass, in a tube of negative space the main pack left
+    slice_scales: np.ndarray | None = None  # (n_s,) float64: each slice's growth g, relative to the initial scale
 
 
 @dataclass

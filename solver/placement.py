@@ -57,6 +57,8 @@ class PlacedElement:
     anchor: int = -1  # slice-local anchor vertex (guided only)
     targets: np.ndarray | None = None  # (n_s, 2) box xy of the anchor's target on every slice
     loop_partner: int = -1  # index of the instance whose t=0 slice this one's t=1 slice meets
+    grows: bool = True  # False: its slices keep their g (the main pack's elements in the secondary pass)
+    secondary: bool = False  # placed by the secondary pass (solver.secondary)
 
 
 def container_polygon(container: Container, frame: BoxFrame) -> Polygon:

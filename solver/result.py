@@ -18,6 +18,7 @@ def _camel(name: str) -> str:
 
 def packing_from_state(scene: Scene, model: Model, layout: Layout, state: State, **run) -> Packing:
     positions = state.positions.numpy().astype(np.float64)
+    scales = state.slice_scale.numpy().astype(np.float64)
     elements = []
     for e, p in enumerate(layout.placed):
         st = p.spacetime
@@ -39,6 +40,8 @@ def packing_from_state(scene: Scene, model: Model, layout: Layout, state: State,
                 fill=mesh.fill,
                 envelope_faces=st.envelope_faces,
                 rest_slice_vertices=layout.frame.to_scene(p.positions),
+                secondary=p.secondary,
+                slice_scales=scales[int(layout.slice_base[e]): int(layout.slice_base[e]) + n_s],
             )
         )
     o = scene.options

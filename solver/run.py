@@ -31,9 +31,13 @@ from solver.model import Layout, Model, State
 from solver.model_build import build_model, is_static, layout_scene
 from solver.packing import Packing
 from solver.result import packing_from_state
+from solver.secondary import place_secondaries
 from solver.step import Solver
 
 MAX_RETRIES = 3
+# The secondary pass draws its elements and orientations from the scene's seed and this, apart from
+# the main placement's draws.
+SECONDARY_SEED = 18
 # Stop reasons of a run that reached a stop criterion (resuming it returns it as it was).
 FINISHED = ("stop-distance", "max-scale", "growth-stalled")
 
@@ -199,6 +203,41 @@ def _run_stage(stage: Stage, model: Model, state: State, solver: Solver, run: _R
         write_checkpoint(state, run.iteration, run.elapsed_before, run.stop_reason)
 
 
+def _carry_main_pack(main: State, secondary: State, vertices: int, slices: int) -> None:
+    """The secondary pass's State: the main pack's instances as they ended (they come first in its
+    layout), at rest; the secondary elements as placed, at the initial scale."""
+    positions, scale = secondary.positions.numpy(), secondary.slice_scale.numpy()
+    positions[:vertices] = main.positions.numpy()
+    scale[:slices] = main.slice_scale.numpy()
+    device = secondary.positions.device
+    wp.copy(secondary.positions, wp.array(positions, dtype=wp.vec3, device=device))
+    wp.copy(secondary.slice_scale, wp.array(scale, dtype=wp.float32, device=device))
+    secondary.velocities.zero_()
+
+
+def _secondary_pass(scene: Scene, layout: Layout, model: Model, state: State, projection, launcher: Launcher,
+                    run: _Run, *, digest: str, progress, check_every: int) -> tuple[Model, State, Layout]:
+    """Secondary elements in the tubes of negative space the main pack left (solver.secondary),
+    grown to the stop criteria while the main pack's elements keep their sizes.
+
+    It writes no checkpoint of its own: the main pack's final one stays on disk, and a run resumed
+    from it places the same secondaries again (the tube search and the draws depend only on that
+    state and the seed). Returns the model, state and layout the packing is read from."""
+    rng = np.random.default_rng([scene.options.seed, SECONDARY_SEED])
+    placed = place_secondaries(scene, layout, state.positions.numpy(), rng)
+    if len(placed.placed) == len(layout.placed):
+        return model, state, layout  # no tube wide enough: the main pack is the packing
+    model, secondary, _ = build_model(scene, device=model.device, layout=placed)
+    _carry_main_pack(state, secondary, layout.vertex_count, layout.slice_count)
+    settle = min(scene.options.refine_iterations, scene.options.max_iterations - 1)
+    stage = Stage("secondary", placed, settle_iterations=settle, max_iterations=run.iteration + scene.options.max_iterations)
+    run.stall_reference, run.stage_start = -1.0, run.iteration
+    _run_stage(stage, model, secondary, Solver(model, projection=projection, launcher=launcher), run, digest=digest,
+               seed=scene.options.seed, checkpoint=None, checkpoint_every=0, progress=progress,
+               check_every=check_every, final=False)
+    return model, secondary, placed
+
+
 def pack(
     scene: Scene,
     device: str | None = None,
@@ -294,6 +333,9 @@ def pack(
                 state, layout = lifted, stages[-1].layout
                 break
             previous = (stage, state)
+        if options.secondary_elements != 0 and run.stop_reason != "interrupted" and not is_static(options):
+            model, state, layout = _secondary_pass(scene, layout, model, state, chosen.projection, launcher,
+                                                   run, digest=digest, progress=progress, check_every=check_every)
     packing = packing_from_state(scene, model, layout, state, iterations=run.iteration,
                                  stop_reason=run.stop_reason, wall_time_s=run.elapsed_before)
     if options.mirror != "none":

@@ -349,11 +349,27 @@ def test_growth_pauses_on_overlap_and_near_neighbours():
     # Slice 0 free (gap 10), slice 1 overlapping, slice 2 too close (gap 2 < 3).
     # Each slice its own element, so the steady-size cap does not bind.
     wp.launch(C.growth_kernel, 3,
-              inputs=[0, ints([0, 2, 4]), ints([2, 2, 2]), ints([0, 1, 2]), floats([1, 1, 1]),
+              inputs=[0, ints([0, 2, 4]), ints([2, 2, 2]), ints([0, 1, 2]), ints([1, 1, 1]), floats([1, 1, 1]),
                       floats([10, 20, 10, 20, 2, 20]), ints([0, 0, 1, 0, 0, 0]), ints([0] * 6), 0.01, 3.0, 0.05, 15.0],
               outputs=[scale, gap_out])
     np.testing.assert_allclose(scale.numpy(), [1.01, 1.0, 1.0], rtol=1e-6)
     np.testing.assert_allclose(gap_out.numpy(), [10, 10, 2])
+
+
+def test_a_slice_that_keeps_its_size_does_not_grow_and_leaves_the_progress_figures():
+    # Two free slices, each its own element; slice 1 keeps its size (slice_grows 0, the main pack's
+    # elements in the secondary pass). Only slice 0 grows, and the figures are slice 0's alone.
+    scale = floats([1.0, 2.0])
+    gap_out = wp.zeros(2, dtype=wp.float32)
+    wp.launch(C.growth_kernel, 2,
+              inputs=[0, ints([0, 2]), ints([2, 2]), ints([0, 1]), ints([1, 0]), floats([1, 2]), floats(np.full(4, 50)),
+                      ints([0] * 4), ints([0] * 4), 0.01, 3.0, 0.05, 15.0],
+              outputs=[scale, gap_out])
+    np.testing.assert_allclose(scale.numpy(), [1.01, 2.0], rtol=1e-6)
+    figures = wp.zeros(5, dtype=wp.float32)
+    wp.launch(C.progress_kernel, 1, inputs=[15.0, 3.0, ints([1, 0]), scale, floats([40.0, 80.0]), vec3s([[0, 0, 0]]),
+                                            vec3s([[0, 0, 0]])], outputs=[figures])
+    np.testing.assert_allclose(figures.numpy(), [1.01, 1.01, 40.0, 1.0, 0.0], rtol=1e-6)
 
 
 def test_growth_pauses_for_a_slice_outside_the_container():
@@ -361,7 +377,7 @@ def test_growth_pauses_for_a_slice_outside_the_container():
     gap_out = wp.zeros(2, dtype=wp.float32)
     # Both slices far from any neighbour; one vertex of slice 1 lies outside the container.
     wp.launch(C.growth_kernel, 2,
-              inputs=[0, ints([0, 2]), ints([2, 2]), ints([0, 1]), floats([1, 1]), floats(np.full(4, 50)),
+              inputs=[0, ints([0, 2]), ints([2, 2]), ints([0, 1]), ints([1, 1]), floats([1, 1]), floats(np.full(4, 50)),
                       ints([0, 0, 0, 0]), ints([0, 0, 0, 1]), 0.01, 3.0, 0.05, 15.0],
               outputs=[scale, gap_out])
     np.testing.assert_allclose(scale.numpy(), [1.01, 1.0], rtol=1e-6)
@@ -451,7 +467,7 @@ def test_growth_cap_holds_a_slice_near_its_elements_smallest_scale():
     assert minimum.numpy()[0] == pytest.approx(1.0)
     gap_out = wp.zeros(3, dtype=wp.float32)
     wp.launch(C.growth_kernel, 3,
-              inputs=[0, ints([0, 2, 4]), ints([2, 2, 2]), ints([0, 0, 0]), minimum, floats(np.full(6, 50)),
+              inputs=[0, ints([0, 2, 4]), ints([2, 2, 2]), ints([0, 0, 0]), ints([1, 1, 1]), minimum, floats(np.full(6, 50)),
                       ints([0] * 6), ints([0] * 6), 0.02, 3.0, 0.05, 15.0],
               outputs=[scale, gap_out])
     np.testing.assert_allclose(scale.numpy(), [1.02, 1.05, 1.06], rtol=1e-6)

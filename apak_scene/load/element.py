@@ -68,6 +68,7 @@ def read_element(ctx: LoadContext, prim: Usd.Prim) -> Element:
     orientation = choice(ctx, prim, "apak:element:orientation", ELEMENT_ORIENTATIONS)
     angle = number(ctx, prim, "apak:element:preferredAngle", float)
     torsion = flag(ctx, prim, "apak:element:torsion")
+    secondary = flag(ctx, prim, "apak:element:secondary")
     paths = []
     for p in Usd.PrimRange(prim, Usd.TraverseInstanceProxies()):
         if p != prim and p.HasAPI(CONTAINER_API):
@@ -86,6 +87,7 @@ def read_element(ctx: LoadContext, prim: Usd.Prim) -> Element:
         orientation=str(orientation),
         preferred_angle=angle,
         torsion=bool(torsion),
+        secondary=bool(secondary),
     )
 
 

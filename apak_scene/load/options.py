@@ -75,6 +75,8 @@ def check_options(o: Options, file: str = "", prim: str = "") -> None:
                                    f"got {o.coarse_slices}")
     if o.stall_window < 0:
         raise bad("stall_window", f"must be >= 0 (0 is off), got {o.stall_window}")
+    if o.secondary_elements < -1:
+        raise bad("secondary_elements", f"must be -1 (every tube found), 0 (off) or a count, got {o.secondary_elements}")
     if not 0 <= o.time_probes <= MAX_TIME_PROBES:
         raise bad("time_probes", f"must be from 0 (slice vertices only) to {MAX_TIME_PROBES}, got {o.time_probes}")
     if o.refine_iterations < 1:

@@ -14,6 +14,7 @@ from solver.placement import (
     BOX,
     BoxFrame,
     PlacedElement,
+    PlacementError,
     assign_loops,
     check_initial_configuration,
     container_polygon,
@@ -63,6 +64,11 @@ def layout_scene(scene: Scene, seed: int | None = None) -> Layout:
     count = unguided_count(scene, region.area / frame.scale**2)
     check_budget(scene, count + len(scene.guides))
     library, guided_st = build_spacetime_elements(scene)
+    # Secondary elements wait for the secondary pass (solver.secondary).
+    library = [st for st in library if not st.element.secondary]
+    if count and not library:
+        raise PlacementError("every library element is apak:element:secondary: the main pack has none to seed; "
+                             "unmark one, or set apak:option:elementCount to 0")
     guided = [place_guided(g, st, frame, size) for g, st in zip(scene.guides, guided_st)]
     unguided = place_unguided(scene, frame, library, region, size, guided, count, rng)
     placed = guided + unguided

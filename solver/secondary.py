@@ -1,0 +1,120 @@
+"""The secondary pass (issue 18): small elements in the tubes of negative space the main pack
+leaves.
+
+After the main pack, every slice's free space is searched for tubes that last the whole loop
+and are wide enough for a secondary element at the initial scale (solver.negative_space). One
+element goes into each tube found, widest first: its slices follow the tube's centre, so its
+reference is a polygonal extrusion, as a guided element's is. The main pack's elements keep
+their sizes (PlacedElement.grows False) but still move, and the secondaries grow by the same
+forces and rules as every element.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+from apak_scene.scene import Element, Scene
+from solver.model import Layout
+from solver.model_build.layout import build_spacetime_elements, instances, is_static, layout_from_placed
+from solver.negative_space import Tube, find_tubes
+from solver.placement import BOX, PlacedElement, assign_loops, container_polygon, field_directions
+from solver.spacetime import SpacetimeElement
+
+# A tube's centre may move this share of the secondary's own radius from one slice to the next:
+# its element follows it by spring forces, and a faster tube would have it lag into its walls.
+STEP_SHARE = 0.5
+# A secondary element starts at the initial scale where its tube has room, and down to this share
+# of it in a narrower one: smaller still, it would have to grow for most of the pass to show.
+SMALLEST_START = 0.35
+# Free space searched on a grid of this spacing, box units (a tenth of a collision cell's side
+# would cost four times as much for a radius that is only about one cell more exact).
+SEARCH_CELL = 2.0
+
+
+def secondary_library(scene: Scene) -> list[Element]:
+    """The elements the secondary pass draws from: those marked secondary, or else the whole library."""
+    marked = [e for e in scene.library if e.secondary]
+    return marked or list(scene.library)
+
+
+def occupied_outlines(layout: Layout, positions: np.ndarray) -> list[list[np.ndarray]]:
+    """Per slice, the outer outline (box xy) of every instance at that slice."""
+    per_slice: list[list[np.ndarray]] = []
+    for p, vertex_base, _ in instances(layout):
+        st = p.spacetime
+        vertices = positions[vertex_base: vertex_base + st.vertex_count, :2].reshape(st.slices, st.vertices_per_slice, 2)
+        for s in range(st.slices):
+            if len(per_slice) <= s:
+                per_slice.append([])
+            per_slice[s].append(vertices[s, : st.boundary_count])
+    return per_slice
+
+
+def reach(st: SpacetimeElement) -> float:
+    """The farthest any outline point of the element gets from its rest centroid, at size 1."""
+    outline = st.rest_slices[:, : st.boundary_count] - st.mesh.rest_centroid
+    return float(np.linalg.norm(outline, axis=2).max())
+
+
+def _angle(scene: Scene, element: Element, centre: np.ndarray, frame, rng: np.random.Generator) -> float:
+    """The element's orientation by its own rule, as the main pack's placement gives it."""
+    if element.orientation == "preferred":
+        return element.preferred_angle
+    if element.orientation == "field" and scene.container.orientation_field != "none":
+        v = field_directions(scene.container, frame.to_scene(centre))[0]
+        return float(np.degrees(np.arctan2(v[1], v[0]))) + element.preferred_angle
+    return float(rng.uniform(0.0, 360.0))
+
+
+def _follow_tube(st: SpacetimeElement, size: float, angle: float, tube: Tube) -> np.ndarray:
+    """Every slice's rest shape at `size`, turned by `angle`, with its rest centroid on the tube's centre."""
+    a = np.radians(angle)
+    turn = np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])
+    local = (st.rest_slices - st.mesh.rest_centroid) * size
+    return np.einsum("snd,ed->sne", local, turn) + tube.centres[:, None, :]
+
+
+def find_secondary_tubes(scene: Scene, layout: Layout, positions: np.ndarray, library: list[SpacetimeElement],
+                         count: int | None) -> list[Tube]:
+    """The tubes of negative space wide enough for the smallest secondary element at its smallest
+    start (SMALLEST_START of the initial scale), widest first."""
+    smallest = min(reach(st) for st in library) * SMALLEST_START * scene.options.initial_scale * BOX
+    # Room for the element and the growth threshold around it: it may grow from the first step.
+    needed = smallest + scene.options.growth_threshold
+    region = container_polygon(scene.container, layout.frame)
+    return find_tubes(np.asarray(region.exterior.coords)[:-1], [np.asarray(h.coords)[:-1] for h in region.interiors],
+                      occupied_outlines(layout, positions), min_radius=needed, max_step=STEP_SHARE * needed,
+                      loop=scene.options.loop, cell=SEARCH_CELL, max_tubes=count)
+
+
+def place_secondaries(scene: Scene, layout: Layout, positions: np.ndarray, rng: np.random.Generator) -> Layout:
+    """The layout of the secondary pass: the main pack's instances, which keep their sizes, then one
+    secondary element in each tube found (apak:option:secondaryElements of them, or every tube for
+    -1). An element is drawn by weight among those that fit the tube at SMALLEST_START of the
+    initial scale or more; it starts at the initial scale, or smaller where the tube is narrower.
+    A tube none fits is skipped."""
+    count = scene.options.secondary_elements
+    library = build_spacetime_elements(replace(scene, library=secondary_library(scene)))[0]
+    tubes = find_secondary_tubes(scene, layout, positions, library, None if count < 0 else count)
+    initial = scene.options.initial_scale * BOX
+    reaches = np.array([reach(st) for st in library])
+    weights = np.array([st.element.weight for st in library], dtype=np.float64)
+    placed = [replace(p, grows=False) for p in layout.placed]
+    added = 0
+    for tube in tubes:
+        room = tube.radius - scene.options.growth_threshold
+        fits = reaches * SMALLEST_START * initial <= room
+        if not fits.any() or weights[fits].sum() <= 0.0:
+            continue
+        which = int(rng.choice(len(library), p=np.where(fits, weights, 0.0) / weights[fits].sum()))
+        st = library[which]
+        size = min(initial, room / reaches[which])
+        angle = _angle(scene, st.element, tube.centres[0], layout.frame, rng)
+        name = f"{st.element.name}_secondary_{added:03d}"
+        placed.append(PlacedElement(name=name, spacetime=st, positions=_follow_tube(st, size, angle, tube),
+                                    secondary=True))
+        added += 1
+    assign_loops(placed, scene.options.loop or is_static(scene.options))
+    return layout_from_placed(layout.frame, placed)
