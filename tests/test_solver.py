@@ -172,7 +172,7 @@ def test_static_packing_with_one_slice():
 
 def test_loop_reads_back_only_progress_figures(monkeypatch):
     """Nothing crosses from the device per iteration: only the five progress figures every check_every
-    steps, and the final positions once."""
+    steps, and the final positions and growth factors once."""
     copies = []
     original = wp.array.numpy
 
@@ -184,7 +184,8 @@ def test_loop_reads_back_only_progress_figures(monkeypatch):
     packing = pack(small_scene(count=3, slices=6, max_iterations=40), check_every=10)
     assert packing.iterations == 40
     vertices = sum(e.slice_vertices.shape[0] * e.slice_vertices.shape[1] for e in packing.elements)
-    assert copies == [(5,)] * 4 + [(vertices,)]
+    slices = sum(len(e.slice_scales) for e in packing.elements)
+    assert copies == [(5,)] * 4 + [(vertices,), (slices,)]
 
 
 def test_resuming_a_finished_run_returns_it_without_stepping(tmp_path):
