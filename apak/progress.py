@@ -211,9 +211,8 @@ class TimeLeft:
         if p.stage == "coarse":
             return 0, p.max_iterations - settle
         if p.stage == "secondary":
-            # The secondary pass (solver.secondary) has a budget of its own, counted from its start.
-            start = self.stage_start or 0
-            return start + settle, start + p.max_iterations
+            # The secondary pass (solver.secondary) reports its own last iteration as the limit.
+            return (self.stage_start or 0) + settle, p.max_iterations
         # The full stage after a coarse one cannot stop within its settle period.
         return (self.stage_start + settle if self.stage_start is not None else 0), p.max_iterations
 

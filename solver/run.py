@@ -175,7 +175,9 @@ def _run_stage(stage: Stage, model: Model, state: State, solver: Solver, run: _R
                     now = time.perf_counter()
                     rate = (iteration - window_iteration) / max(now - window_start, 1e-9)
                     window_start, window_iteration = now, iteration
-                    progress(Progress(iteration, model.options.max_iterations, float(min_g), float(mean_g),
+                    # The secondary pass has a budget of its own, past the main pack's (solver.secondary).
+                    limit = stage.max_iterations if stage.name == "secondary" else model.options.max_iterations
+                    progress(Progress(iteration, limit, float(min_g), float(mean_g),
                                       float(gap), int(open_slices), model.slice_count, rate, elapsed, run.dt,
                                       stage.name))
                 settled = iteration - run.stage_start >= stage.settle_iterations

@@ -80,3 +80,20 @@ def test_secondary_elements_must_be_a_count_or_minus_one():
     check_options(replace(scene_with_dots().options, secondary_elements=-1))
     with pytest.raises(SceneError, match="apak:option:secondaryElements"):
         check_options(replace(scene_with_dots().options, secondary_elements=-2))
+
+
+def test_progress_line_names_the_secondary_pass_and_counts_its_budget_from_its_start():
+    import io
+
+    from apak.progress import ProgressLine, StopCriteria, TimeLeft
+    from solver.run import Progress
+
+    out = io.StringIO()
+    line = ProgressLine(out, interval=0.0)
+    line(Progress(500, 600, 1.2, 1.4, 8.0, 30, 40, 50.0, 10.0, 0.05, "secondary"))
+    assert out.getvalue().startswith("secondary pass, iteration 500/600")
+    # A secondary pass that began at iteration 400 cannot stop before its settle period (refine 50).
+    left = TimeLeft(StopCriteria(refine_iterations=50))
+    left.update(Progress(400, 100, 1.0, 1.0, 8.0, 30, 40, 50.0, 10.0, 0.05, "full"))
+    left.update(Progress(410, 500, 1.0, 1.0, 8.0, 30, 40, 50.0, 10.0, 0.05, "secondary"))
+    assert left.stage_bounds(Progress(420, 500, 1.0, 1.0, 8.0, 30, 40, 50.0, 10.0, 0.05, "secondary")) == (450, 500)
