@@ -117,7 +117,10 @@ def penguins_giraffes_scene() -> Scene:
     b.add_element(artwork.penguin_giraffe(), orientation="preferred", preferred_angle=0.0, torsion=True)
     # A quarter of the default torsion: at 0.2 the turning penguins hold their angles so firmly that
     # neighbours cannot turn out of each other's way (0.56 % of the container overlapped, reduced test).
-    b.set_options(element_count=24, k_boundary=40.0, k_torsion=0.05)
+    # Grown a hundred times as fast as the authors' rate: with steady sizes every frame waits on the one
+    # where the penguins lie sideways, and slow growth creeps there until the stall stop (coverage 0.374
+    # at 0.01, 0.406 at 0.1, 0.432 at 1.0, every frame bound kept: benchmarks/README.md, "Growth rate").
+    b.set_options(element_count=24, k_boundary=40.0, k_torsion=0.05, growth_rate=1.0)
     return b.build(validate=False)
 
 
