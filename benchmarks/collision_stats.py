@@ -25,7 +25,7 @@ import numpy as np
 import warp as wp
 
 from solver.collision import closest_point_on_triangle
-from solver.spatial import SHELL, cell_coords, cell_index
+from solver.spatial import SHELL, cell_coords, grid_cell
 
 SHELL_CELLS = wp.constant(SHELL)
 BINS = (3.0, 10.0, 20.0, 40.0)  # distance bins of the exact tests, box units (3 = the stop distance)
@@ -69,13 +69,10 @@ def count_kernel(
     for dz in range(-SHELL_CELLS, SHELL_CELLS + 1):
         for dy in range(-SHELL_CELLS, SHELL_CELLS + 1):
             for dx in range(-SHELL_CELLS, SHELL_CELLS + 1):
-                c = wp.vec3i(home[0] + dx, home[1] + dy, home[2] + dz)
-                inside_grid = c[0] >= 0 and c[1] >= 0 and c[2] >= 0
-                inside_grid = inside_grid and c[0] < dims[0] and c[1] < dims[1] and c[2] < dims[2]
-                if not inside_grid:
+                cell = grid_cell(wp.vec3i(home[0] + dx, home[1] + dy, home[2] + dz), dims)
+                if cell < 0:
                     continue
                 cells += 1
-                cell = cell_index(c, dims)
                 if cell_last[cell] > cell_first[cell]:
                     nonempty += 1
                 near_block = wp.max(wp.max(wp.abs(dx), wp.abs(dy)), wp.abs(dz)) <= 1

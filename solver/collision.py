@@ -16,7 +16,7 @@ from __future__ import annotations
 import warp as wp
 
 from solver.model import NO_NEIGHBOUR
-from solver.spatial import SHELL, cell_coords, cell_index
+from solver.spatial import SHELL, cell_coords, cell_index, grid_cell
 
 # Neighbour lists (solver.neighbours), box units: a cell's list holds every (cell, element) pair of
 # its block that a triangle may reach before any vertex has moved more than NEIGHBOUR_SKIN / 2 since
@@ -257,12 +257,9 @@ def collision_kernel(
         for dz in range(-shell, shell + 1):
             for dy in range(-shell, shell + 1):
                 for dx in range(-shell, shell + 1):
-                    c = wp.vec3i(home[0] + dx, home[1] + dy, home[2] + dz)
-                    inside_grid = c[0] >= 0 and c[1] >= 0 and c[2] >= 0
-                    inside_grid = inside_grid and c[0] < dims[0] and c[1] < dims[1] and c[2] < dims[2]
-                    if not inside_grid:
+                    cell = grid_cell(wp.vec3i(home[0] + dx, home[1] + dy, home[2] + dz), dims)
+                    if cell < 0:
                         continue
-                    cell = cell_index(c, dims)
                     near = wp.max(wp.max(wp.abs(dx), wp.abs(dy)), wp.abs(dz)) <= 1
                     for s in range(cell_first[cell], cell_last[cell]):
                         if segment_element[s] == own:

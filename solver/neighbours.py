@@ -36,7 +36,7 @@ import warp as wp
 from solver.collision import collision_point
 from solver.launch import Launcher, SplitFrom
 from solver.model import Model
-from solver.spatial import SHELL, CollisionGrid, cell_coords, cell_index
+from solver.spatial import SHELL, CollisionGrid, cell_coords, cell_index, grid_cell
 
 # Entries in one list at most. On a grown Aquatic row the longest list has about 400 entries at
 # skin 10 (benchmarks/README.md); a cell past this is a pile-up and its points walk the grid.
@@ -211,15 +211,13 @@ def block_cell(home: wp.vec3i, b: int, dims: wp.vec3i):
     dx = b % width - SHELL
     dy = (b // width) % width - SHELL
     dz = b // (width * width) - SHELL
-    c = wp.vec3i(home[0] + dx, home[1] + dy, home[2] + dz)
-    inside_grid = c[0] >= 0 and c[1] >= 0 and c[2] >= 0
-    inside_grid = inside_grid and c[0] < dims[0] and c[1] < dims[1] and c[2] < dims[2]
-    if not inside_grid:
+    cell = grid_cell(wp.vec3i(home[0] + dx, home[1] + dy, home[2] + dz), dims)
+    if cell < 0:
         return -1, 0
     near = int(0)
     if wp.max(wp.max(wp.abs(dx), wp.abs(dy)), wp.abs(dz)) <= 1:
         near = 1
-    return cell_index(c, dims), near
+    return cell, near
 
 
 @wp.kernel

@@ -14,7 +14,7 @@ import numpy as np
 import shapely
 from shapely.geometry import Polygon
 
-from apak_scene.scene import Container, Guide, Scene
+from apak_scene.scene import Container, Element, Guide, Scene
 from solver.spacetime import SpacetimeElement
 
 BOX = 500.0
@@ -112,8 +112,9 @@ def field_directions(container: Container, points: np.ndarray) -> np.ndarray:
     raise ValueError(f"{container.prim_path}: no orientation field")
 
 
-def _shape_in_box(st: SpacetimeElement, size: float, angle: float, centre: np.ndarray) -> np.ndarray:
-    """Every slice's rest shape scaled to `size` box units, rotated, with the element's rest centroid at centre."""
+def shape_in_box(st: SpacetimeElement, size: float, angle: float, centre: np.ndarray) -> np.ndarray:
+    """Every slice's rest shape scaled to `size` box units, rotated, with the element's rest centroid at
+    `centre`: one (2,) point for all slices, or (n_s, 1, 2), one per slice."""
     local = (st.rest_slices - st.mesh.rest_centroid) * size
     return local @ _rotation(angle).T + centre
 
@@ -206,6 +207,18 @@ def _footprint(positions: np.ndarray, nb: int) -> Polygon:
     return shapely.union_all(swept_regions(positions, nb))
 
 
+def orientation_angle(scene: Scene, element: Element, frame: BoxFrame, centre: np.ndarray,
+                      rng: np.random.Generator) -> float:
+    """An unguided element's angle (degrees) at `centre` (box units) by its apak:element:orientation:
+    its preferred angle, along the container's field there, or drawn from `rng`."""
+    if element.orientation == "preferred":
+        return element.preferred_angle
+    if element.orientation == "field" and scene.container.orientation_field != "none":
+        v = field_directions(scene.container, frame.to_scene(centre))[0]
+        return float(np.degrees(np.arctan2(v[1], v[0]))) + element.preferred_angle
+    return float(rng.uniform(0.0, 360.0))
+
+
 def place_unguided(
     scene: Scene,
     frame: BoxFrame,
@@ -245,14 +258,8 @@ def place_unguided(
             which = int(rng.choice(len(library), p=weights))
             st = library[which]
             element = st.element
-            if element.orientation == "preferred":
-                angle = element.preferred_angle
-            elif element.orientation == "field" and scene.container.orientation_field != "none":
-                v = field_directions(scene.container, frame.to_scene(seed))[0]
-                angle = float(np.degrees(np.arctan2(v[1], v[0]))) + element.preferred_angle
-            else:
-                angle = float(rng.uniform(0.0, 360.0))
-            positions = _shape_in_box(st, size, angle, seed)
+            angle = orientation_angle(scene, element, frame, seed, rng)
+            positions = shape_in_box(st, size, angle, seed)
             footprint = _footprint(positions, st.boundary_count)
             if not region.contains(footprint) or any(footprint.intersects(f) for f in footprints):
                 continue

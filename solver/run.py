@@ -94,6 +94,9 @@ class Stage:
     settle_iterations: int = 0  # the stop criterion is not tested before this many iterations of the stage
     max_iterations: int = 0  # the run's iteration count at which this stage ends at the latest
     slice_indices: np.ndarray | None = None  # coarse: which of the full slices each of its slices is
+    # The limit the progress line shows: 0 for the run's maxIterations; the secondary pass, whose
+    # budget comes after the main pack's, shows its own max_iterations.
+    shown_limit: int = 0
 
 
 def plan_stages(scene: Scene, layout: Layout) -> list[Stage]:
@@ -175,9 +178,8 @@ def _run_stage(stage: Stage, model: Model, state: State, solver: Solver, run: _R
                     now = time.perf_counter()
                     rate = (iteration - window_iteration) / max(now - window_start, 1e-9)
                     window_start, window_iteration = now, iteration
-                    # The secondary pass has a budget of its own, past the main pack's (solver.secondary).
-                    limit = stage.max_iterations if stage.name == "secondary" else model.options.max_iterations
-                    progress(Progress(iteration, limit, float(min_g), float(mean_g),
+                    progress(Progress(iteration, stage.shown_limit or model.options.max_iterations,
+                                      float(min_g), float(mean_g),
                                       float(gap), int(open_slices), model.slice_count, rate, elapsed, run.dt,
                                       stage.name))
                 settled = iteration - run.stage_start >= stage.settle_iterations
@@ -208,12 +210,8 @@ def _run_stage(stage: Stage, model: Model, state: State, solver: Solver, run: _R
 def _carry_main_pack(main: State, secondary: State, vertices: int, slices: int) -> None:
     """The secondary pass's State: the main pack's instances as they ended (they come first in its
     layout), at rest; the secondary elements as placed, at the initial scale."""
-    positions, scale = secondary.positions.numpy(), secondary.slice_scale.numpy()
-    positions[:vertices] = main.positions.numpy()
-    scale[:slices] = main.slice_scale.numpy()
-    device = secondary.positions.device
-    wp.copy(secondary.positions, wp.array(positions, dtype=wp.vec3, device=device))
-    wp.copy(secondary.slice_scale, wp.array(scale, dtype=wp.float32, device=device))
+    wp.copy(secondary.positions, main.positions, count=vertices)
+    wp.copy(secondary.slice_scale, main.slice_scale, count=slices)
     secondary.velocities.zero_()
 
 
@@ -232,7 +230,8 @@ def _secondary_pass(scene: Scene, layout: Layout, model: Model, state: State, pr
     model, secondary, _ = build_model(scene, device=model.device, layout=placed)
     _carry_main_pack(state, secondary, layout.vertex_count, layout.slice_count)
     settle = min(scene.options.refine_iterations, scene.options.max_iterations - 1)
-    stage = Stage("secondary", placed, settle_iterations=settle, max_iterations=run.iteration + scene.options.max_iterations)
+    limit = run.iteration + scene.options.max_iterations
+    stage = Stage("secondary", placed, settle_iterations=settle, max_iterations=limit, shown_limit=limit)
     run.stall_reference, run.stage_start = -1.0, run.iteration
     _run_stage(stage, model, secondary, Solver(model, projection=projection, launcher=launcher), run, digest=digest,
                seed=scene.options.seed, checkpoint=None, checkpoint_every=0, progress=progress,

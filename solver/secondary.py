@@ -19,7 +19,7 @@ from apak_scene.scene import Element, Scene
 from solver.model import Layout
 from solver.model_build.layout import build_spacetime_elements, instances, is_static, layout_from_placed
 from solver.negative_space import Tube, find_tubes
-from solver.placement import BOX, PlacedElement, assign_loops, container_polygon, field_directions
+from solver.placement import BOX, PlacedElement, assign_loops, container_polygon, orientation_angle, shape_in_box
 from solver.spacetime import SpacetimeElement
 
 # A tube's centre may move this share of the secondary's own radius from one slice to the next:
@@ -58,29 +58,11 @@ def reach(st: SpacetimeElement) -> float:
     return float(np.linalg.norm(outline, axis=2).max())
 
 
-def _angle(scene: Scene, element: Element, centre: np.ndarray, frame, rng: np.random.Generator) -> float:
-    """The element's orientation by its own rule, as the main pack's placement gives it."""
-    if element.orientation == "preferred":
-        return element.preferred_angle
-    if element.orientation == "field" and scene.container.orientation_field != "none":
-        v = field_directions(scene.container, frame.to_scene(centre))[0]
-        return float(np.degrees(np.arctan2(v[1], v[0]))) + element.preferred_angle
-    return float(rng.uniform(0.0, 360.0))
-
-
-def _follow_tube(st: SpacetimeElement, size: float, angle: float, tube: Tube) -> np.ndarray:
-    """Every slice's rest shape at `size`, turned by `angle`, with its rest centroid on the tube's centre."""
-    a = np.radians(angle)
-    turn = np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])
-    local = (st.rest_slices - st.mesh.rest_centroid) * size
-    return np.einsum("snd,ed->sne", local, turn) + tube.centres[:, None, :]
-
-
-def find_secondary_tubes(scene: Scene, layout: Layout, positions: np.ndarray, library: list[SpacetimeElement],
+def find_secondary_tubes(scene: Scene, layout: Layout, positions: np.ndarray, smallest_reach: float,
                          count: int | None) -> list[Tube]:
-    """The tubes of negative space wide enough for the smallest secondary element at its smallest
-    start (SMALLEST_START of the initial scale), widest first."""
-    smallest = min(reach(st) for st in library) * SMALLEST_START * scene.options.initial_scale * BOX
+    """The tubes of negative space wide enough for the smallest secondary element (`smallest_reach`
+    at size 1) at its smallest start (SMALLEST_START of the initial scale), widest first."""
+    smallest = smallest_reach * SMALLEST_START * scene.options.initial_scale * BOX
     # Room for the element and the growth threshold around it: it may grow from the first step.
     needed = smallest + scene.options.growth_threshold
     region = container_polygon(scene.container, layout.frame)
@@ -97,9 +79,9 @@ def place_secondaries(scene: Scene, layout: Layout, positions: np.ndarray, rng: 
     A tube none fits is skipped."""
     count = scene.options.secondary_elements
     library = build_spacetime_elements(replace(scene, library=secondary_library(scene)))[0]
-    tubes = find_secondary_tubes(scene, layout, positions, library, None if count < 0 else count)
-    initial = scene.options.initial_scale * BOX
     reaches = np.array([reach(st) for st in library])
+    tubes = find_secondary_tubes(scene, layout, positions, float(reaches.min()), None if count < 0 else count)
+    initial = scene.options.initial_scale * BOX
     weights = np.array([st.element.weight for st in library], dtype=np.float64)
     placed = [replace(p, grows=False) for p in layout.placed]
     added = 0
@@ -111,10 +93,11 @@ def place_secondaries(scene: Scene, layout: Layout, positions: np.ndarray, rng: 
         which = int(rng.choice(len(library), p=np.where(fits, weights, 0.0) / weights[fits].sum()))
         st = library[which]
         size = min(initial, room / reaches[which])
-        angle = _angle(scene, st.element, tube.centres[0], layout.frame, rng)
+        angle = orientation_angle(scene, st.element, layout.frame, tube.centres[0], rng)
         name = f"{st.element.name}_secondary_{added:03d}"
-        placed.append(PlacedElement(name=name, spacetime=st, positions=_follow_tube(st, size, angle, tube),
-                                    secondary=True))
+        # Its rest centroid on the tube's centre at every slice.
+        positions = shape_in_box(st, size, angle, tube.centres[:, None, :])
+        placed.append(PlacedElement(name=name, spacetime=st, positions=positions, secondary=True))
         added += 1
     assign_loops(placed, scene.options.loop or is_static(scene.options))
     return layout_from_placed(layout.frame, placed)

@@ -38,6 +38,15 @@ def cell_index(c: wp.vec3i, dims: wp.vec3i) -> int:
     return (c[2] * dims[1] + c[1]) * dims[0] + c[0]
 
 
+@wp.func
+def grid_cell(c: wp.vec3i, dims: wp.vec3i) -> int:
+    """The index of cell coordinates c, or -1 where c lies off the grid (a block around a cell at
+    the grid's edge)."""
+    if c[0] < 0 or c[1] < 0 or c[2] < 0 or c[0] >= dims[0] or c[1] >= dims[1] or c[2] >= dims[2]:
+        return -1
+    return cell_index(c, dims)
+
+
 @wp.kernel
 def triangle_keys_kernel(
     offset: int,  # first index of this part of a split launch (solver.launch)

@@ -23,6 +23,12 @@ def scene_with_dots(**options):
     return replace(s, library=[s.library[0], dot])
 
 
+def placed_positions(layout):
+    """Every instance's vertices as placed, (V, 3) with t = 0: the state before any step."""
+    xy = np.concatenate([p.positions.reshape(-1, 2) for p in layout.placed])
+    return np.column_stack([xy, np.zeros(len(xy))])
+
+
 def test_the_main_pack_seeds_no_secondary_element():
     layout = layout_scene(scene_with_dots())
     assert [p.name.split("_")[0] for p in layout.placed] == ["disc"] * 3
@@ -35,14 +41,12 @@ def test_the_main_pack_seeds_no_secondary_element():
 def test_secondary_elements_go_into_free_tubes_clear_of_every_element():
     scene = scene_with_dots(secondary_elements=3)
     layout = layout_scene(scene)
-    positions = np.concatenate([np.column_stack([p.positions.reshape(-1, 2), np.zeros(p.positions[..., 0].size)])
-                                for p in layout.placed])
+    positions = placed_positions(layout)
     placed = place_secondaries(scene, layout, positions, np.random.default_rng(0))
     main, added = placed.placed[: len(layout.placed)], placed.placed[len(layout.placed):]
     assert len(added) == 3 and all(p.secondary and p.grows for p in added) and not any(p.grows for p in main)
     assert all(p.name.startswith("dot_secondary_") for p in added)
-    outlines = occupied_outlines(placed, np.concatenate(
-        [np.column_stack([p.positions.reshape(-1, 2), np.zeros(p.positions[..., 0].size)]) for p in placed.placed]))
+    outlines = occupied_outlines(placed, placed_positions(placed))
     # At every slice each secondary lies inside the container and clear of every other element.
     region = Polygon(layout.frame.to_box(scene.container.outer))
     for s, polygons in enumerate(outlines):
@@ -55,8 +59,7 @@ def test_secondary_elements_go_into_free_tubes_clear_of_every_element():
 def test_a_count_limits_the_secondary_elements():
     scene = scene_with_dots(secondary_elements=1)
     layout = layout_scene(scene)
-    positions = np.concatenate([np.column_stack([p.positions.reshape(-1, 2), np.zeros(p.positions[..., 0].size)])
-                                for p in layout.placed])
+    positions = placed_positions(layout)
     placed = place_secondaries(scene, layout, positions, np.random.default_rng(0))
     assert len(placed.placed) == len(layout.placed) + 1
 
