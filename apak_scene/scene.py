@@ -95,8 +95,55 @@ class Guide:
 
 
 @dataclass
+class ContainerKeys:
+    """An animated container: its outer loop and holes at key times, linear in between.
+
+    Every key has the same point count per loop. The keys' times are loop times in [0, 1],
+    increasing. A looping scene's container loops too: past the last key it runs on to the
+    first key at its time + 1 (so no key sits at t = 1). A scene that does not loop holds the
+    first key before it and the last key after it, as USD holds time samples.
+    """
+
+    times: np.ndarray  # (K,) float64, K >= 2
+    outer: np.ndarray  # (K, N, 2) scene units, counter-clockwise at every key
+    holes: list[np.ndarray] = field(default_factory=list)  # each (K, M, 2), clockwise at every key
+    periodic: bool = True
+
+    def weights(self, t: float) -> tuple[int, int, float]:
+        """The two keys that bound loop time t and the blend toward the second: (k0, k1, w)."""
+        times, count = self.times, len(self.times)
+        if self.periodic:
+            t = float(t) % 1.0
+            k1 = int(np.searchsorted(times, t, side="right"))
+            k0 = (k1 - 1) % count
+            k1 %= count
+            t0 = times[k0] - (1.0 if t < times[k0] else 0.0)
+            span = (times[k1] - t0) % 1.0 or 1.0
+            return k0, k1, float((t - t0) / span)
+        if t <= times[0]:
+            return 0, 0, 0.0
+        if t >= times[-1]:
+            return count - 1, count - 1, 0.0
+        k1 = int(np.searchsorted(times, t, side="right"))
+        return k1 - 1, k1, float((t - times[k1 - 1]) / (times[k1] - times[k1 - 1]))
+
+    def at(self, t: float) -> tuple[np.ndarray, list[np.ndarray]]:
+        """The outer loop and holes at loop time t."""
+        k0, k1, w = self.weights(t)
+
+        def blend(loops: np.ndarray) -> np.ndarray:
+            return np.ascontiguousarray((1.0 - w) * loops[k0] + w * loops[k1])
+
+        return blend(self.outer), [blend(h) for h in self.holes]
+
+
+@dataclass
 class Container:
-    """The static container (`ApakContainerAPI`): an outer loop and holes, scene units."""
+    """The container (`ApakContainerAPI`): an outer loop and holes, scene units.
+
+    `outer` and `holes` are its shape at t = 0. An animated container also has `keys`, its
+    shape over the loop; `at(t)` gives the shape at any time either way.
+    """
 
     prim_path: str
     outer: np.ndarray  # (N, 2), counter-clockwise
@@ -106,6 +153,17 @@ class Container:
     # With "grid": (rows, cols, 2) direction vectors sampled on a regular grid over the outer loop's
     # bounding box, row 0 at the bottom (min y), column 0 at the left (min x); bilinear in between.
     orientation_grid: np.ndarray | None = None
+    keys: ContainerKeys | None = None  # None: static
+
+    @property
+    def animated(self) -> bool:
+        return self.keys is not None
+
+    def at(self, t: float) -> tuple[np.ndarray, list[np.ndarray]]:
+        """The outer loop and holes at loop time t (the static shape when not animated)."""
+        if self.keys is None:
+            return self.outer, list(self.holes)
+        return self.keys.at(t)
 
 
 # Options.coarse_slices: pick the coarse stage from the slice count (Options.coarse_stage_slices).

@@ -10,6 +10,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from apak_scene.scene import ContainerKeys
+
 
 @dataclass
 class BoundPoints:
@@ -70,7 +72,7 @@ class Packing:
 
     scene_path: str
     container_outer: np.ndarray  # (N, 2) scene units
-    container_holes: list[np.ndarray]
+    container_holes: list[np.ndarray]  # container_outer and container_holes: the container at t = 0
     elements: list[PackedElement]
     loop: bool
     frames: int
@@ -90,3 +92,10 @@ class Packing:
     meters_per_unit: float = 0.01
     up_axis: str = "Z"
     time_codes_per_second: float = 24.0
+    container_keys: ContainerKeys | None = None  # an animated container's shape over the loop; None: static
+
+    def container_at(self, t: float) -> tuple[np.ndarray, list[np.ndarray]]:
+        """The container's outer loop and holes at loop time t."""
+        if self.container_keys is None:
+            return self.container_outer, list(self.container_holes)
+        return self.container_keys.at(t)
