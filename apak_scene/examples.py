@@ -7,8 +7,9 @@ paper's figures: aquatic animals in a disc with two penguins that trade places
 (Fig. 1), the same with time springs at 1 % (Fig. 16b), a snake and a bird
 circling a ring (Fig. 11), penguins that turn into giraffes (Fig. 12), stars
 turning both ways and pulsating in a heart (Fig. 13c), a lion's mane along a
-radial field, packed as one mirrored half (Fig. 14), and the "blender": a
-rotating beam among small circles (Fig. 17).
+radial field, packed as one mirrored half (Fig. 14), the "blender": a
+rotating beam among small circles (Fig. 17), and a mixed bag of animals, animated and
+packed statically beside it (Fig. 15).
 """
 
 from __future__ import annotations
@@ -45,6 +46,15 @@ def penguin_swap(radius: float = 150.0) -> list[Guide]:
     return [
         _guide(p, "penguin_a", _arc_targets(radius, 90.0, -180.0), loop_to="penguin_b", **upright),
         _guide(p, "penguin_b", _arc_targets(radius, -90.0, -180.0), loop_to="penguin_a", **upright),
+    ]
+
+
+def pacman_swap(radius: float = 150.0) -> list[Guide]:
+    """Two Pac-Man fish swimming clockwise half way round a circle, trading places (Fig. 15b)."""
+    fish = artwork.pacman_fish()
+    return [
+        _guide(fish, "pacman_a", _arc_targets(radius, 90.0, -180.0), loop_to="pacman_b"),
+        _guide(fish, "pacman_b", _arc_targets(radius, -90.0, -180.0), loop_to="pacman_a"),
     ]
 
 
@@ -150,6 +160,24 @@ def blender_scene() -> Scene:
     return b.build(validate=False)
 
 
+def animals_scene() -> Scene:
+    """Fig. 15b: 34 animated animals of every kind in a disc, two Pac-Man fish trading places."""
+    b = SceneBuilder.from_container(artwork.circle_container(250.0))
+    for e in (artwork.fish(), artwork.shark(), artwork.pacman_fish(), artwork.penguin(), artwork.bird(),
+              artwork.snake(), artwork.star(5, +1, name="star")):
+        b.add_element(e)
+    b.guides.extend(pacman_swap())
+    b.set_options(element_count=32, k_boundary=40.0)
+    return b.build(validate=False)
+
+
+def animals_static_scene() -> Scene:
+    """Fig. 15a: the same animals packed statically (one slice, one frame), as RepulsionPak packs."""
+    s = animals_scene()
+    s.options = replace(s.options, slices=1, frames=1)
+    return s
+
+
 def demo_scene() -> Scene:
     """About a dozen elements in a disc, 16 slices, 60 frames: a packing that finishes quickly."""
     b = SceneBuilder.from_container(artwork.circle_container(250.0))
@@ -166,10 +194,12 @@ REDUCED = dict(slices=8, frames=16, boundary_samples=10, growth_rate=0.2, max_it
 
 
 def reduced_scene(scene: Scene) -> Scene:
-    """The same scene at the REDUCED resolution, with half the unguided elements (at least one)."""
+    """The same scene at the REDUCED resolution, with half the unguided elements (at least one);
+    a static packing (one slice, one frame) stays static."""
     s = copy.deepcopy(scene)
     o = s.options
-    s.options = replace(o, **REDUCED, element_count=max(1, o.element_count // 2) if o.element_count else 0,
+    reduced = dict(REDUCED, slices=min(REDUCED["slices"], o.slices), frames=min(REDUCED["frames"], o.frames))
+    s.options = replace(o, **reduced, element_count=max(1, o.element_count // 2) if o.element_count else 0,
                         coarse_slices=0)
     return s
 
@@ -186,6 +216,8 @@ def example_scenes(reduced: bool = False) -> dict[str, Scene]:
         "lion_mane": lion_mane_scene(),
         "time_springs_low": time_springs_low_scene(),
         "blender": blender_scene(),
+        "animals": animals_scene(),
+        "animals_static": animals_static_scene(),
     }
     if reduced:
         scenes = {name: reduced_scene(s) for name, s in scenes.items()}

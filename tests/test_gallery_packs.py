@@ -13,7 +13,8 @@ from apak.pipeline import run
 # Fewer slices and elements than the examples, but the default boundary sampling: coarser slices
 # leave too little channel between the artwork and the slice outline to keep the bounds. 1,500
 # iterations keep the suite short; the bounds are those of every frame, not of a finished pack.
-REDUCED = {name: replace(scene, options=replace(scene.options, slices=16, boundary_samples=14, max_iterations=1500))
+REDUCED = {name: replace(scene, options=replace(scene.options, slices=16 if scene.options.slices > 1 else 1,
+                                                  boundary_samples=14, max_iterations=1500))
            for name, scene in example_scenes(reduced=True).items()}
 
 
