@@ -93,7 +93,11 @@ class Launcher:
         if int(threads) < 1:
             raise ValueError(f"threads must be at least 1, not {threads}")
         self.threads = int(threads)
-        self._pool = ThreadPoolExecutor(self.threads, thread_name_prefix="apak-launch") if self.threads > 1 else None
+        # The calling thread runs the first part of every split launch itself, so the pool holds
+        # one thread fewer than the parts: one hand-over a launch saved, on a path that is mostly
+        # hand-overs at 16 slices (benchmarks/README.md, "Threads").
+        self._pool = (ThreadPoolExecutor(self.threads - 1, thread_name_prefix="apak-launch")
+                      if self.threads > 1 else None)
         self._parameters: dict[tuple, _Parameters] = {}
         # key -> (launches per thread, the arguments): holding the arguments keeps every array of a
         # key alive while its recording is kept, so no new array can take one of the key's id()s.
@@ -151,8 +155,11 @@ class Launcher:
             for launch in work[0]:
                 launch.launch()
             return
-        futures = [self._pool.submit(_launch_parts, kernel, launches) for launches in work]
-        wait(futures)  # all parts done before an error is raised: none still writes into the outputs
+        futures = [self._pool.submit(_launch_parts, kernel, launches) for launches in work[1:]]
+        try:
+            _launch_parts(kernel, work[0])
+        finally:
+            wait(futures)  # all parts done before an error is raised: none still writes into the outputs
         for future in futures:
             future.result()
 
@@ -228,7 +235,7 @@ def _write_values(launch: wp.Launch, parameters: _Parameters, args: tuple) -> No
 
 
 def _launch_parts(kernel, launches: list[wp.Launch]) -> None:
-    """One pool thread's parts of a split launch, replayed in order. `kernel`, the one they all
+    """One thread's parts of a split launch, replayed in order. `kernel`, the one they all
     launch, is there for whoever watches the pool (the tests count split launches by it)."""
     for launch in launches:
         launch.launch()
