@@ -110,6 +110,8 @@ def test_house_options(name):
         assert o.element_count == 35
     elif name == "demo":
         assert o.element_count == 10
+    elif name.startswith("animals"):
+        assert o.element_count == 32  # with the two guided Pac-Man fish, Table 1's 34 elements
     else:
         assert 12 <= o.element_count <= 30, o.element_count
 
@@ -183,9 +185,11 @@ def test_blender():
 def test_reduced_variant(name):
     full, small = example_scenes()[name], example_scenes(reduced=True)[name]
     o = small.options
+    static = full.options.slices == 1
     for k, v in REDUCED.items():
-        assert getattr(o, k) == v, k
-    assert (o.slices, o.frames, o.boundary_samples, o.growth_rate, o.max_iterations) == (8, 16, 10, 0.2, 1500)
+        assert getattr(o, k) == (getattr(full.options, k) if static and k in ("slices", "frames") else v), k
+    assert (o.boundary_samples, o.growth_rate, o.max_iterations) == (10, 0.2, 1500)
+    assert (o.slices, o.frames) == ((1, 1) if static else (8, 16))  # a static packing stays static
     assert o.element_count == max(1, full.options.element_count // 2)
     assert o.coarse_slices == 0  # 8 slices are packed directly
     for f in fields(Options):
