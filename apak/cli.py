@@ -222,6 +222,10 @@ def cmd_check(args) -> int:
     for name in ("coverage", "overlap", "containment"):
         m = report[name]
         print(f"  {name:<12} mean {m['mean']:.4f}  min {m['min']:.4f}  max {m['max']:.4f}")
+    outside = report["outside"]
+    far = outside["worst"]
+    print(f"  outside      max {outside['max']:.4f} of an element's area"
+          + (f" ({far['name']}, frame {far['frame']})" if far else ""))
     crossing, size = report["crossing"], report["size_steadiness"]
     worst = crossing["worst"]
     print(f"  crossing     max {crossing['max']:.4f}"
@@ -402,8 +406,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--mujoco", action="store_true", help="also check contacts with MuJoCo on a few frames")
     p.add_argument("--export-mjcf", nargs=2, metavar=("FRAME", "FILE.xml"), help="write one frame as MJCF")
     p.add_argument("--fail-on", default=None, metavar="NAME=BOUND,...",
-                   help="exit 1 when a bound is broken; names: crossing, crossing_frames, overlap, containment "
-                        "(upper bounds on the max over frames), size, size_max (median and max size steadiness), "
+                   help="exit 1 when a bound is broken; names: crossing, crossing_frames, overlap, containment, "
+                        "outside (upper bounds on the max over frames), size, size_max (median and max size steadiness), "
                         "coverage (a lower bound on the mean), e.g. crossing=0.1,overlap=0.005,size=1.15")
     p.add_argument("--quiet", action="store_true", help="no progress line on stderr")
 

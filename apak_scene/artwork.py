@@ -5,15 +5,18 @@ keyframed outlines (tails, mouths, wings, a travelling wave) or transform
 keys (rotation, scale). Every animation is loop-friendly: its t = 1 state
 equals its t = 0 state. Element units are arbitrary (about 2 units across);
 the solver normalises each element to its unit square. Containers are in
-scene units, centred on the origin unless told otherwise.
+scene units, centred on the origin unless told otherwise; `pulsing` and
+`swimming_fish_container` are animated ones (scene.ContainerKeys, looping).
 """
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from .polygon import signed_area
-from .scene import Container, Element, PathKey, TransformKeys, VectorPath
+from .scene import Container, ContainerKeys, Element, PathKey, TransformKeys, VectorPath
 
 # Key times for cyclic outline animation; the last equals the first.
 CYCLE_T = (0.0, 0.25, 0.5, 0.75, 1.0)
@@ -469,3 +472,92 @@ def heart_container(size: float = 250.0, n: int = 120, center=(0.0, 0.0)) -> Con
     y = 13 * np.cos(a) - 5 * np.cos(2 * a) - 2 * np.cos(3 * a) - np.cos(4 * a)
     pts = np.column_stack([x, y + 2.5]) * (size / 16.5) + np.asarray(center, dtype=np.float64)
     return Container(prim_path="", outer=_ccw(pts))
+
+
+# --------------------------------------------------------------------------- animated containers
+
+
+def _centroid(loop: np.ndarray) -> np.ndarray:
+    """Area centroid of a closed loop (first point not repeated)."""
+    x, y = loop[:, 0], loop[:, 1]
+    xn, yn = np.roll(x, -1), np.roll(y, -1)
+    cross = x * yn - xn * y
+    return np.array([np.dot(x + xn, cross), np.dot(y + yn, cross)]) / (3.0 * cross.sum())
+
+
+def _animated(container: Container, times: np.ndarray, shape_at) -> Container:
+    """`container` animated, looping: its outer loop and holes at each of `times` are shape_at(t, loop)
+    (a map of one loop's points); its rest shape becomes the shape at t = 0, its other fields stay."""
+    outer = np.stack([shape_at(t, container.outer) for t in times])
+    holes = [np.stack([shape_at(t, h) for t in times]) for h in container.holes]
+    keys = ContainerKeys(times=np.asarray(times, dtype=np.float64), outer=outer, holes=holes, periodic=True)
+    rest_outer, rest_holes = keys.at(0.0)
+    return replace(container, outer=rest_outer, holes=rest_holes, keys=keys)
+
+
+def pulsing(container: Container, keys: int = 16, area_change: float = 0.15, beats: int = 2) -> Container:
+    """`container` (its shape at t = 0) beating like a heart, `beats` times per loop: scaled about its
+    outer loop's centroid so that its area swings between its rest area (at t = 0) and (1 + area_change)
+    times it.
+
+    At key k (t = k / keys) the area is the rest area times 1 + area_change * (1 - cos(2 pi beats t)) / 2,
+    so with keys a multiple of 2 * beats, keys sit on the rest shape and on the full swell. Between keys
+    the scale is linear, so the shape stays the same shape, only its size changes."""
+    if beats < 1 or keys < 2 * beats:
+        raise ValueError(f"need beats >= 1 and keys >= 2 * beats, got keys={keys}, beats={beats}")
+    if area_change <= -1.0:
+        raise ValueError(f"area_change must be > -1, got {area_change}")
+    centre = _centroid(container.outer)
+
+    def scaled(t: float, loop: np.ndarray) -> np.ndarray:
+        area = 1.0 + area_change * (1.0 - np.cos(2.0 * np.pi * beats * t)) / 2.0
+        return centre + (loop - centre) * np.sqrt(area)
+
+    return _animated(container, np.arange(keys) / keys, scaled)
+
+
+def _resample(ring: np.ndarray, n: int) -> np.ndarray:
+    """n points evenly spaced by arc length along a closed ring (shapely's, last point repeated),
+    starting from its point of largest x."""
+    from shapely.geometry import LineString
+
+    start = int(np.argmax(ring[:-1, 0]))
+    line = LineString(np.vstack([ring[start:-1], ring[:start + 1]]))
+    return np.array([line.interpolate(s, normalized=True).coords[0] for s in np.arange(n) / n])
+
+
+def _big_fish_outline(n: int) -> np.ndarray:
+    """A side view of a fish, nose at +x, forked tail at -x, about 2 units long, smooth: a body ellipse
+    joined by a tail fan, the corners rounded off (an opening and a closing of the union)."""
+    from shapely.geometry import Polygon
+
+    body = Polygon(_ellipse(0.25, 0.0, 0.75, 0.42, 96))
+    tail = Polygon([(-0.3, 0.14), (-1.0, 0.5), (-0.82, 0.0), (-1.0, -0.5), (-0.3, -0.14)])
+    shape = body.union(tail).buffer(-0.06, quad_segs=16).buffer(0.12, quad_segs=16).buffer(-0.06, quad_segs=16)
+    return _ccw(_resample(np.asarray(shape.exterior.coords), n))
+
+
+def swimming_fish_container(size: float = 250.0, n: int = 100, keys: int = 16, swings: int = 1,
+                            swing_deg: float = 20.0, bob: float = 0.03, center=(0.0, 0.0)) -> Container:
+    """A large fish, about 2 * size long, whose tail swings from side to side `swings` times per loop
+    while the whole fish bobs up and down once per loop, by bob * size.
+
+    The tail bends about a joint behind the body's middle, each point by swing_deg times a weight
+    that eases from 0 at the joint to 1 at the tail's tip (smoothstep), so the bend has no kink
+    and the outline does not fold. `keys` keys, looping, at least 4 * swings (each swing's two
+    extremes and the straight tail between them); n outline points."""
+    if swings < 1 or keys < 4 * swings:
+        raise ValueError(f"need swings >= 1 and keys >= 4 * swings, got keys={keys}, swings={swings}")
+    rest = _big_fish_outline(n) * size
+    joint, reach = -0.1 * size, 0.9 * size
+    c = np.asarray(center, dtype=np.float64)
+
+    def swum(t: float, loop: np.ndarray) -> np.ndarray:
+        angle = np.radians(swing_deg * np.sin(2.0 * np.pi * swings * t))
+        turn = angle * _smoothstep(joint - loop[:, 0], 0.0, reach)
+        rel = loop - (joint, 0.0)
+        bent = np.column_stack([np.cos(turn) * rel[:, 0] - np.sin(turn) * rel[:, 1],
+                                np.sin(turn) * rel[:, 0] + np.cos(turn) * rel[:, 1]]) + (joint, 0.0)
+        return bent + c + (0.0, bob * size * np.sin(2.0 * np.pi * t))
+
+    return _animated(Container(prim_path="", outer=rest), np.arange(keys) / keys, swum)

@@ -11,7 +11,8 @@ into place; on any error no file is left behind.
 Layout written (see load.py for what is read):
 
     /Scene                  Xform, default prim, ApakSceneAPI (non-default options only)
-    /Scene/Container        BasisCurves, ApakContainerAPI (outer loop, then holes; orientation field)
+    /Scene/Container        BasisCurves, ApakContainerAPI (outer loop, then holes; orientation field;
+                            an animated container's keys as time samples on its points)
     /Scene/Library/<name>   Xform, ApakElementAPI; children BasisCurves, one per VectorPath
     /Scene/Guides/<name>    Xform, ApakElementAPI + ApakGuideAPI (apak:guide:targets, or with
                             guides_as="xform" time samples on its xformOp:translate)
@@ -300,7 +301,7 @@ def author_stage(scene: Scene, stage: Usd.Stage, *, time_codes: float = DEFAULT_
             root.GetAttribute(attr).Set(v)
 
     c = scene.container
-    _author_curves(stage, f"{SCENE_ROOT}/Container", [(0.0, [c.outer, *c.holes])], (0.85, 0.85, 0.85), time_codes)
+    _author_curves(stage, f"{SCENE_ROOT}/Container", _container_samples(c), (0.85, 0.85, 0.85), time_codes)
     cprim = stage.GetPrimAtPath(f"{SCENE_ROOT}/Container")
     cprim.ApplyAPI(CONTAINER_API)
     if c.mask_asset:
@@ -364,6 +365,25 @@ def _guide_element(e: Element, targets: np.ndarray, path: str, guides_as: str) -
         return e
     keys = np.column_stack([targets[:, 2], targets[:, 0], targets[:, 1]])
     return replace(e, transform=replace(e.transform, translate=keys))
+
+
+def _container_samples(c: Container) -> list[tuple[float, list[np.ndarray]]]:
+    """(t, [outer, *holes]) to author on the container's points: its shape at t = 0 when static.
+
+    An animated one gets every key, and a sample at t = 0 and at t = 1 where no key sits, so that
+    USD's interpolation between samples (and its hold beyond them) gives the keys' shape at every t:
+    a looping container's sample at t = 1 is its start again, which USD viewers then loop."""
+    if c.keys is None:
+        return [(0.0, [c.outer, *c.holes])]
+    keys = c.keys
+    samples = [(float(t), [keys.outer[k], *(h[k] for h in keys.holes)]) for k, t in enumerate(keys.times)]
+    if keys.times[0] > 0.0:
+        outer, holes = keys.at(0.0)
+        samples.insert(0, (0.0, [outer, *holes]))
+    if keys.times[-1] < 1.0:
+        outer, holes = keys.at(1.0)
+        samples.append((1.0, [outer, *holes]))
+    return samples
 
 
 def _author_orientation_field(prim: Usd.Prim, c: Container) -> None:
@@ -536,8 +556,10 @@ class SceneBuilder:
 
     @classmethod
     def from_container(cls, container: Container) -> "SceneBuilder":
+        """A builder over `container`: its holes, mask, orientation field and animation keys."""
         b = cls(container.outer, container.holes, mask_asset=container.mask_asset)
         b.set_orientation_field(container.orientation_field, container.orientation_grid)
+        b.container.keys = copy.deepcopy(container.keys)
         return b
 
     def set_orientation_field(self, field: str, grid=None) -> "SceneBuilder":

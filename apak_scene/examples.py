@@ -9,7 +9,8 @@ circling a ring (Fig. 11), penguins that turn into giraffes (Fig. 12), stars
 turning both ways and pulsating in a heart (Fig. 13c), a lion's mane along a
 radial field, packed as one mirrored half (Fig. 14), the "blender": a
 rotating beam among small circles (Fig. 17), and a mixed bag of animals, animated and
-packed statically beside it (Fig. 15).
+packed statically beside it (Fig. 15). Two have animated containers: the heart of stars
+beating, and a big swimming fish full of small ones.
 """
 
 from __future__ import annotations
@@ -178,6 +179,23 @@ def animals_static_scene() -> Scene:
     return s
 
 
+def beating_heart_scene() -> Scene:
+    """Issue 19: the heart of stars in a container that beats twice per loop, its area swelling by 15 %."""
+    s = heart_stars_scene()
+    s.container = artwork.pulsing(s.container, keys=16, area_change=0.15, beats=2)
+    return s
+
+
+def fish_school_scene() -> Scene:
+    """Issue 19: a big fish whose tail swings and whose body bobs, filled with small fish and
+    Pac-Man fish swimming along with it."""
+    b = SceneBuilder.from_container(artwork.swimming_fish_container(250.0, keys=16, swings=1))
+    b.add_element(artwork.fish(), weight=2.0)
+    b.add_element(artwork.pacman_fish())
+    b.set_options(element_count=24, k_boundary=40.0)
+    return b.build(validate=False)
+
+
 def demo_scene() -> Scene:
     """About a dozen elements in a disc, 16 slices, 60 frames: a packing that finishes quickly."""
     b = SceneBuilder.from_container(artwork.circle_container(250.0))
@@ -218,6 +236,8 @@ def example_scenes(reduced: bool = False) -> dict[str, Scene]:
         "blender": blender_scene(),
         "animals": animals_scene(),
         "animals_static": animals_static_scene(),
+        "beating_heart": beating_heart_scene(),
+        "fish_school": fish_school_scene(),
     }
     if reduced:
         scenes = {name: reduced_scene(s) for name, s in scenes.items()}

@@ -2,7 +2,8 @@
 
 The picture is the PNG frames' (`raster.rasterize_frame`): the same view (`raster.make_view`,
 the container's bounding box plus its margin, the longer side `size` pixels, y flipped to
-Lottie's y-down), the container filled behind, each element's paths filled even-odd on top in
+Lottie's y-down), the container filled behind (an animated container's loops keyframed at
+every frame like the elements' below), each element's paths filled even-odd on top in
 paint order. Lottie draws its first layer on top and, inside a layer, its first shape on top,
 so layers and groups are listed in reverse paint order: the container's layer comes last.
 
@@ -25,6 +26,7 @@ import numpy as np
 
 from solver.frames import ContainerShape, Frame
 from apak_scene.atomic import write_text_atomic
+from exporters.container import is_animated, shape_at
 from exporters.raster import DEFAULT_CONTAINER_COLOR, View, make_view
 from exporters.svg_animated import check_same_structure
 from exporters.svg_export import open_loop, srgb_color
@@ -80,6 +82,19 @@ def _animated_loop(view: View, frames: Sequence[Frame], element: int, path: int,
     return {"ty": "sh", "nm": f"loop {loop}", "ks": {"a": 1, "k": keys}}
 
 
+def _container_loops(view: View, container: ContainerShape, frames: Sequence[Frame]) -> list[dict]:
+    """The container's loops as shapes: static, or for an animated container a hold keyframe at
+    every frame of the loop's shape at that frame's time."""
+    if not is_animated(container):
+        return [{"ty": "sh", "nm": f"loop {k}", "ks": _static(_polygon(view, loop))}
+                for k, loop in enumerate([container.outer, *container.holes])]
+    shapes = [shape_at(container, frame.time) for frame in frames]
+    return [{"ty": "sh", "nm": f"loop {k}",
+             "ks": {"a": 1, "k": [{"t": f, "s": [_polygon(view, [s.outer, *s.holes][k])], "h": 1}
+                                  for f, s in enumerate(shapes)]}}
+            for k in range(1 + len(container.holes))]
+
+
 def lottie_animation(
     frames: Sequence[Frame],
     container: ContainerShape,
@@ -99,8 +114,7 @@ def lottie_animation(
         groups = [_group(f"path {j}", [_animated_loop(view, frames, i, j, k) for k in range(len(path.loops))],
                        path.color) for j, path in enumerate(element.paths)]
         layers.append(_layer(0, element.name, groups[::-1], count))
-    container_shapes = [{"ty": "sh", "nm": f"loop {k}", "ks": _static(_polygon(view, loop))}
-                        for k, loop in enumerate([container.outer, *container.holes])]
+    container_shapes = _container_loops(view, container, frames)
     layers = layers[::-1] + [_layer(0, "container", [_group("container", container_shapes, container_color)], count)]
     for index, layer in enumerate(layers, start=1):
         layer["ind"] = index

@@ -29,6 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from solver.frames import ContainerShape, Frame
+from exporters.container import shape_at
 
 DEFAULT_CONTAINER_COLOR = (0.80, 0.80, 0.80)  # linear light grey
 DEFAULT_OUTLINE_COLOR = (0.0, 0.0, 0.0)
@@ -286,7 +287,8 @@ def rasterize_frame(
 
     `size_px` is an int (the longer side; the other follows the container's aspect) or
     (width, height). The container's bounding box plus a 2% margin fills the image, aspect
-    preserved; scene y up becomes rows downwards. Paint order: the container filled with
+    preserved (an animated container's box over every time, so the view holds still while it
+    moves); scene y up becomes rows downwards. Paint order: the container at the frame's time filled with
     `container_color` (its holes left transparent), then each element's paths in order,
     then, with `outlines`, each element's silhouette loops stroked `outline_width` pixels
     wide, then each of `meshes` (`draw_slice_mesh`) on top. Colours are linear RGB. Alpha
@@ -303,7 +305,8 @@ def rasterize_frame(
         if got is not None:
             _over(image, got[0], got[1], color)
 
-    paint([container.outer, *container.holes], container_color)
+    shape = shape_at(container, frame.time)
+    paint([shape.outer, *shape.holes], container_color)
     for element in frame.elements:
         for path in element.paths:
             paint(path.loops, path.color)

@@ -6,6 +6,8 @@ become trimesh meshes with time scaled into a length (z = t * time_scale), for G
 files a DCC app can open, and a still picture of the tubes inside the transparent
 extruded container drawn with matplotlib's 3D axes (Agg, no display needed).
 
+An animated container's walls follow its shape through time (`WALL_TIMES` steps).
+
 Colours follow Fig. 5: guided elements in reds, unguided ones in blues, each element a
 slightly different shade so that neighbours stay apart.
 """
@@ -21,8 +23,11 @@ import trimesh
 
 from solver.frames import ContainerShape
 from apak_scene.atomic import write_bytes_atomic
+from exporters.container import is_animated, shape_at
 from exporters.images import SRGB_COLORSPACE, ensure_parent, write_image
 from solver.packing import PackedElement
+
+WALL_TIMES = 16  # time steps of an animated container's swept walls
 
 
 def element_color(index: int, guided: bool) -> np.ndarray:
@@ -145,6 +150,27 @@ def _tube_polygons(element: PackedElement, time_scale: float, max_slices: int, m
     return list(quads) + [pts[0], pts[-1]]
 
 
+def _container_walls(container: ContainerShape, height: float, max_points: int = 160) -> list[np.ndarray]:
+    """The container's walls in (x, y, t * height): each loop extruded straight up, or for an
+    animated container swept through its shapes at WALL_TIMES + 1 even times, quads between
+    consecutive times, so the walls lean and bulge as the container moves."""
+    if not is_animated(container):
+        return [wall for loop in [container.outer, *container.holes]
+                for wall in _extruded_walls(loop, height, max_points)]
+    times = np.linspace(0.0, 1.0, WALL_TIMES + 1)
+    shapes = [shape_at(container, t) for t in times]
+    walls = []
+    for k in range(1 + len(container.holes)):
+        rings = np.stack([[s.outer, *s.holes][k] for s in shapes])  # (times, N, 2)
+        rings = rings[:, _spread(rings.shape[1], max_points)]
+        z = np.broadcast_to((times * height)[:, None, None], rings.shape[:2] + (1,))
+        pts = np.concatenate([rings, z], axis=2)
+        a, d = pts[:-1], pts[1:]
+        b, c = np.roll(a, -1, axis=1), np.roll(d, -1, axis=1)
+        walls.extend(np.stack([a, b, c, d], axis=2).reshape(-1, 4, 3))
+    return walls
+
+
 def _extruded_walls(loop: np.ndarray, height: float, max_points: int = 160) -> list[np.ndarray]:
     loop = np.asarray(loop, dtype=np.float64)
     loop = loop[_spread(len(loop), max_points)]
@@ -216,10 +242,9 @@ def render_spacetime_picture(
         polys.extend(tube)
         colors.append(_shade(tube, np.tile(rgba, (len(tube), 1))))
     wall_rgba = np.array([0.55, 0.62, 0.75, 0.10])
-    for loop in [container.outer, *container.holes]:
-        walls = _extruded_walls(loop, scale)
-        polys.extend(walls)
-        colors.append(np.tile(wall_rgba, (len(walls), 1)))
+    walls = _container_walls(container, scale)
+    polys.extend(walls)
+    colors.append(np.tile(wall_rgba, (len(walls), 1)))
 
     dpi = 100.0
     fig = Figure(figsize=(width / dpi, height / dpi), dpi=dpi, facecolor=tuple(background))
@@ -236,9 +261,10 @@ def render_spacetime_picture(
         # The limits are the container's and are set below: autoscaling to the tubes only costs time,
         # and matplotlib's 3D autoscale can overflow to NaN limits on some collections.
         ax.add_collection3d(collection, autolim=False)
-    for loop in [container.outer, *container.holes]:
-        closed = np.vstack([loop, loop[:1]])
-        for z in (0.0, scale):
+    for z in (0.0, scale):
+        shape = shape_at(container, z / scale)
+        for loop in [shape.outer, *shape.holes]:
+            closed = np.vstack([loop, loop[:1]])
             ax.plot(closed[:, 0], closed[:, 1], np.full(len(closed), z), color=(0.35, 0.4, 0.5), linewidth=0.8)
     lo, hi = (np.asarray(b, dtype=np.float64) for b in container.bounds)
     ax.set_xlim(lo[0], hi[0])

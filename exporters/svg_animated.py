@@ -2,7 +2,8 @@
 
 The document is the static SVG writer's (`svg_export`) frame 0, same viewBox, container path,
 element groups and path conventions, with one `<animate attributeName="d" calcMode="discrete">`
-inside every element path whose `values` are that path's data at each frame. A discrete
+inside every element path whose `values` are that path's data at each frame, and inside the
+container path too when the container is animated. A discrete
 animation gives each of its n values an equal 1/n of `dur`, so with `dur` = frames / fps every
 frame shows for one frame period, as in the GIF; `repeatCount="indefinite"` then starts over at
 frame 0 right after the last frame, which is how a looping packing is meant to play (its frame
@@ -19,7 +20,9 @@ from typing import Sequence
 from solver.frames import ContainerShape, Frame
 from apak_scene.atomic import write_text_atomic
 from exporters.raster import DEFAULT_CONTAINER_COLOR
-from exporters.svg_export import element_group_start, hex_color, path_data, svg_document_start, svg_number
+from exporters.container import is_animated
+from exporters.svg_export import (container_path_data, element_group_start, hex_color, path_data, svg_document_start,
+                                  svg_number)
 
 
 def check_same_structure(frames: Sequence[Frame]) -> None:
@@ -49,8 +52,12 @@ def animated_svg(
     if not fps > 0:
         raise ValueError(f"the frame rate must be positive, got {fps}")
     duration = svg_number(len(frames) / float(fps))
+    moving = ""
+    if is_animated(container):
+        values = [container_path_data(container, frame.time) for frame in frames]
+        moving = _discrete_animation(values, duration)
     lines = svg_document_start(container, f"{len(frames)} frames at {svg_number(fps)} fps",
-                               container_color, size_px)
+                               container_color, size_px, time=frames[0].time, container_animation=moving)
     first = frames[0]
     for i, element in enumerate(first.elements):
         lines.append(element_group_start(i, element.name))
@@ -59,11 +66,16 @@ def animated_svg(
             if not any(values):
                 continue  # a path that encloses nothing in any frame draws nothing
             lines.append(f'<path d="{values[0]}" fill="{hex_color(path.color)}" fill-rule="evenodd">'
-                         f'<animate attributeName="d" values="{";".join(values)}" dur="{duration}s" '
-                         f'repeatCount="indefinite" calcMode="discrete"/></path>')
+                         f'{_discrete_animation(values, duration)}</path>')
         lines.append("</g>")
     lines.append("</svg>")
     return "\n".join(lines) + "\n"
+
+
+def _discrete_animation(values: Sequence[str], duration: str) -> str:
+    """The `<animate>` of a path's `d` stepping through `values`, one a frame, looping."""
+    return (f'<animate attributeName="d" values="{";".join(values)}" dur="{duration}s" '
+            f'repeatCount="indefinite" calcMode="discrete"/>')
 
 
 def write_animated_svg(frames: Sequence[Frame], container: ContainerShape, path, fps: float,

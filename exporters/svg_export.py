@@ -2,9 +2,9 @@
 
 Each element becomes a `<g>` of its paths, in paint order, every path one
 `<path d="M ... Z ..." fill="#rrggbb" fill-rule="evenodd"/>` whose subpaths are its loops;
-the container is the first path, drawn as the background with its holes. Scene y is up and
-SVG's is down, so y is negated and the viewBox is the container's bounds in that flipped
-frame. Colours are linear RGB in the frames and sRGB in the file.
+the container (at the frame's time, when it is animated) is the first path, drawn as the
+background with its holes. Scene y is up and SVG's is down, so y is negated and the viewBox is
+the container's bounds (over every time) in that flipped frame. Colours are linear RGB in the frames and sRGB in the file.
 """
 
 from __future__ import annotations
@@ -17,6 +17,7 @@ import numpy as np
 
 from solver.frames import ContainerShape, Frame
 from apak_scene.atomic import write_bytes_atomic
+from exporters.container import shape_at
 from exporters.images import ensure_folder, frame_name
 from exporters.raster import DEFAULT_CONTAINER_COLOR, linear_to_srgb
 
@@ -68,11 +69,15 @@ def svg_document_start(
     container_color=DEFAULT_CONTAINER_COLOR,
     size_px: int | None = None,
     margin: float = 0.0,
+    time: float = 0.0,
+    container_animation: str = "",
 ) -> list[str]:
     """The opening lines of an SVG document of the container: the root element, its title and
-    the container path, which is painted first as the background. The viewBox is the container's
-    bounding box (plus `margin`, a fraction of its larger extent); `size_px` sets the width and
-    height attributes of the longer side, aspect preserved (no size attributes by default)."""
+    the container path at loop time `time`, which is painted first as the background. The viewBox
+    is the container's bounding box (plus `margin`, a fraction of its larger extent; an animated
+    container's box over every time); `size_px` sets the width and height attributes of the
+    longer side, aspect preserved (no size attributes by default). `container_animation`, an
+    SVG animation element, goes inside the container path."""
     lo, hi = (np.asarray(b, dtype=np.float64) for b in container.bounds)
     ext = hi - lo
     pad = margin * float(ext.max())
@@ -87,9 +92,16 @@ def svg_document_start(
         f'<svg xmlns="http://www.w3.org/2000/svg" version="1.1" '
         f'viewBox="{svg_number(vx)} {svg_number(vy)} {svg_number(vw)} {svg_number(vh)}"{size_attr}>',
         f"<title>{escape(title)}</title>",
-        f'<path id="container" d="{path_data([container.outer, *container.holes])}" '
-        f'fill="{hex_color(container_color)}" fill-rule="evenodd"/>',
+        f'<path id="container" d="{container_path_data(container, time)}" '
+        f'fill="{hex_color(container_color)}" fill-rule="evenodd"'
+        + (f">{container_animation}</path>" if container_animation else "/>"),
     ]
+
+
+def container_path_data(container: ContainerShape, time: float) -> str:
+    """SVG path data of the container at loop time `time`, its outer loop and holes."""
+    shape = shape_at(container, time)
+    return path_data([shape.outer, *shape.holes])
 
 
 def element_group_start(index: int, name: str) -> str:
@@ -107,7 +119,7 @@ def frame_to_svg(
 ) -> str:
     """One frame as an SVG document (see `svg_document_start` for the view and size)."""
     lines = svg_document_start(container, f"frame {frame.index} (t = {svg_number(frame.time)})",
-                               container_color, size_px, margin)
+                               container_color, size_px, margin, time=frame.time)
     for i, element in enumerate(frame.elements):
         lines.append(element_group_start(i, element.name))
         for path in element.paths:

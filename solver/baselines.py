@@ -8,7 +8,9 @@ spacetime method buys (paper Fig. 13, `paper-facts.md`):
   of its reference: elements may only translate and rotate, the limitation of spectral packing.
 - "cavd": Animosaics-style: sites relaxed at t = 0 by Lloyd's algorithm on the container's
   Voronoi diagram (centroidal area Voronoi), each element sized to fit its cell, then carried
-  along unchanged: the scripted animation plays in place and nothing is re-packed.
+  along unchanged: the scripted animation plays in place and nothing is re-packed. In an
+  animated container the sites are relaxed again at every slice in that slice's container, and
+  each element, its size fixed, follows its site.
 """
 
 from __future__ import annotations
@@ -27,9 +29,10 @@ from solver.forces import slice_xy_centroid
 from solver.model import Model, State
 from solver.model_build import layout_scene
 from solver.packing import PackedElement, Packing
-from solver.placement import BOX, container_polygon
+from solver.placement import BOX, slice_container_polygons
 
 LLOYD_ITERATIONS = 40
+LLOYD_ITERATIONS_PER_SLICE = 5  # further relaxation at each later slice of an animated container
 
 
 def static_scene(scene: Scene) -> Scene:
@@ -111,26 +114,50 @@ def _fit_scale(shape: np.ndarray, site: np.ndarray, cell: Polygon, start: float)
     return lo
 
 
+def _relaxed_sites(sites: np.ndarray, region: Polygon, iterations: int) -> np.ndarray:
+    """Lloyd's algorithm: each site moved to its Voronoi cell's centroid, `iterations` times."""
+    for _ in range(iterations):
+        sites = np.array([np.asarray(c.centroid.coords[0]) for c in _voronoi_cells(sites, region)])
+    return sites
+
+
+def _slice_sites(sites: np.ndarray, regions: list[Polygon]) -> tuple[np.ndarray, list[list[Polygon]]]:
+    """The relaxed sites and their cells at every slice: (n_s, n, 2) and n_s lists of n cells.
+    Relaxed at the first slice; an animated container's later slices start from the slice
+    before and relax a little more, so each site follows the container and its cell."""
+    per_slice, cells = [], []
+    for k, region in enumerate(regions):
+        if k and region is regions[k - 1]:
+            per_slice.append(per_slice[-1])
+            cells.append(cells[-1])
+            continue
+        sites = _relaxed_sites(sites, region, LLOYD_ITERATIONS if not k else LLOYD_ITERATIONS_PER_SLICE)
+        per_slice.append(sites)
+        cells.append(_voronoi_cells(sites, region))
+    return np.stack(per_slice), cells
+
+
 def cavd_packing(scene: Scene) -> Packing:
-    """Place, relax and size the elements at t = 0, then let them animate in place."""
+    """Place, relax and size the elements at t = 0, then let them animate in place; in an animated
+    container the sites are relaxed again in each slice's container and the elements follow them."""
     layout = layout_scene(scene)
     frame = layout.frame
-    region = container_polygon(scene.container, frame)
-    sites = np.array([p.positions[0].mean(axis=0) for p in layout.placed])
-    for _ in range(LLOYD_ITERATIONS):
-        sites = np.array([np.asarray(c.centroid.coords[0]) for c in _voronoi_cells(sites, region)])
-    cells = _voronoi_cells(sites, region)
+    times = layout.placed[0].spacetime.slice_times if layout.placed else np.zeros(1)
+    sites, cells = _slice_sites(np.array([p.positions[0].mean(axis=0) for p in layout.placed]),
+                                slice_container_polygons(scene.container, frame, times))
     elements = []
-    for p, site, cell in zip(layout.placed, sites, cells):
+    for n, p in enumerate(layout.placed):
         st = p.spacetime
         nb = st.boundary_count
         centres = p.positions.mean(axis=1, keepdims=True)
         local = p.positions - centres  # every slice about its own centre
         offsets = centres - centres[0]  # a guided element's trajectory; zero for one animating in place
-        scale = _fit_scale(local[0, :nb], site, cell, 1.0)
+        # The site at every slice, (n_s, 1, 2); a guided element keeps its first, to follow its targets.
+        site = sites[:, n][:, None, :] if p.guide is None else np.broadcast_to(sites[0, n], (len(sites), 1, 2))
+        scale = _fit_scale(local[0, :nb], site[0], cells[0][n], 1.0)
         if p.guide is None:
-            # Shrink further so that no slice of the animation leaves the cell.
-            scale = min([scale] + [_fit_scale(local[i, :nb], site + offsets[i, 0], cell, scale)
+            # Shrink further so that no slice of the animation leaves its cell.
+            scale = min([scale] + [_fit_scale(local[i, :nb], site[i] + offsets[i, 0], cells[i][n], scale)
                                    for i in range(st.slices)])
         xy = site + offsets + local * scale
         mesh = st.mesh
@@ -148,7 +175,7 @@ def cavd_packing(scene: Scene) -> Packing:
         options={"method": "cavd", "box": BOX}, sizes=layout.sizes["total"],
         start_time_code=scene.start_time_code, end_time_code=scene.end_time_code,
         meters_per_unit=scene.meters_per_unit, up_axis=scene.up_axis,
-        time_codes_per_second=scene.time_codes_per_second,
+        time_codes_per_second=scene.time_codes_per_second, container_keys=scene.container.keys,
     )
 
 

@@ -48,6 +48,11 @@ def scene_digest(scene: Scene, seed: int) -> str:
     h.update(json.dumps(options, sort_keys=True, default=str).encode())
     h.update(str(seed).encode())
     h.update(np.ascontiguousarray(scene.container.outer).tobytes())
+    keys = scene.container.keys
+    if keys is not None:  # a static container's digest stays what it was
+        h.update(f"keys periodic={keys.periodic}".encode())
+        for values in (keys.times, keys.outer, *keys.holes):
+            h.update(np.ascontiguousarray(values).tobytes())
     for e in [*scene.library, *(g.element for g in scene.guides)]:
         h.update(e.name.encode())
         for p in e.paths:

@@ -4,7 +4,8 @@ Every kernel runs one thread per vertex (or probe, or slice) and gathers what ac
 into `forces`; no kernel scatters into another vertex, so results do not depend on thread order.
 That is also why every launch here goes through the Workspace's launcher, which may split it
 over CPU threads (solver.launch): each kernel takes `offset` first for that.
-Units are the simulation box's (see `solver.placement`). Collision between elements is in
+Units are the simulation box's (see `solver.placement`). The boundary force (Eq. 4) is in
+`solver.boundary`, collision between elements in
 `solver.collision`.
 
 Kernel parameters come in groups, as in MuJoCo Warp: `# Model:` the static arrays and options,
@@ -16,45 +17,17 @@ from __future__ import annotations
 
 import warp as wp
 
+# The boundary force lives in solver.boundary; its kernels and eval stay importable from here.
+from solver.boundary import (boundary_kernel, eval_boundary_forces, eval_probe_boundary_forces,  # noqa: F401
+                             probe_boundary_kernel)
 from solver.collision import NEIGHBOUR_MIN_POINTS, NEIGHBOUR_SKIN, collision_kernel, gather_probes_kernel
 from solver.launch import Launcher, SplitFrom
-from solver.model import (CLEARANCE_CELL, CLEARANCE_ORIGIN, NO_NEIGHBOUR, NOT_IN_FIELD, Model, SliceKind, SpringClass,
-                          State)
+from solver.model import NO_NEIGHBOUR, NOT_IN_FIELD, Model, SliceKind, SpringClass, State
 from solver.neighbours import MAX_NEIGHBOURS, NeighbourLists
 from solver.placement import BOX
 from solver.spatial import CollisionGrid
 
 TORSION_BAND = 0.1  # radians
-
-
-@wp.kernel
-def probe_boundary_kernel(
-    offset: int,  # first index of this part of a split launch (solver.launch)
-    # State in:
-    positions: wp.array(dtype=wp.vec3),
-    # Model:
-    probe_a: wp.array(dtype=wp.int32),
-    probe_b: wp.array(dtype=wp.int32),
-    probe_w: wp.array(dtype=wp.float32),
-    container_a: wp.array(dtype=wp.vec2),
-    container_b: wp.array(dtype=wp.vec2),
-    clearance: wp.array2d(dtype=wp.float32),
-    clearance_origin: wp.vec2,
-    clearance_cell: float,
-    k_boundary: float,
-    # Out:
-    probe_force: wp.array(dtype=wp.vec3),
-    probe_outside: wp.array(dtype=wp.int32),
-):
-    """Eq. 4 for the time-edge probes: in a container that is not convex, a tube can leave it
-    between two slices whose vertices are all inside."""
-    j = wp.tid() + offset
-    w = probe_w[j]
-    x = (1.0 - w) * positions[probe_a[j]] + w * positions[probe_b[j]]
-    pull, outside = container_pull(wp.vec2(x[0], x[1]), container_a, container_b, clearance, clearance_origin,
-                                   clearance_cell, k_boundary)
-    probe_outside[j] = outside
-    probe_force[j] = probe_force[j] + wp.vec3(pull[0], pull[1], 0.0)
 
 
 @wp.kernel
@@ -179,82 +152,6 @@ def target_kernel(
     if i < 0:
         return
     forces[v] = forces[v] + k_target * (target_points[i] - positions[v])
-
-
-@wp.func
-def closest_on_segment(p: wp.vec2, a: wp.vec2, b: wp.vec2) -> wp.vec2:
-    ab = b - a
-    denom = wp.dot(ab, ab)
-    t = float(0.0)
-    if denom > 0.0:
-        t = wp.clamp(wp.dot(p - a, ab) / denom, 0.0, 1.0)
-    return a + t * ab
-
-
-@wp.func
-def container_pull(
-    p: wp.vec2,
-    container_a: wp.array(dtype=wp.vec2),
-    container_b: wp.array(dtype=wp.vec2),
-    clearance: wp.array2d(dtype=wp.float32),
-    clearance_origin: wp.vec2,
-    clearance_cell: float,
-    k_boundary: float,
-):
-    """Eq. 4 at p: k times the way to the closest boundary point when p is outside the container
-    (or inside a hole), and 1 for outside; zero and 0 inside.
-
-    `clearance` holds, per cell of a coarse 2D grid, how far the whole cell is inside the
-    container (<= 0 where it is not): most points are settled by that one look-up."""
-    gx = int(wp.floor((p[0] - clearance_origin[0]) / clearance_cell))
-    gy = int(wp.floor((p[1] - clearance_origin[1]) / clearance_cell))
-    if gx >= 0 and gy >= 0 and gx < clearance.shape[0] and gy < clearance.shape[1]:
-        if clearance[gx, gy] > 0.0:
-            return wp.vec2(0.0), int(0)
-    crossings = int(0)
-    best = float(1.0e30)
-    closest = p
-    for i in range(container_a.shape[0]):
-        a = container_a[i]
-        b = container_b[i]
-        if (a[1] > p[1]) != (b[1] > p[1]):
-            x_cross = a[0] + (p[1] - a[1]) * (b[0] - a[0]) / (b[1] - a[1])
-            if p[0] < x_cross:
-                crossings += 1
-        q = closest_on_segment(p, a, b)
-        d = wp.length_sq(p - q)
-        if d < best:
-            best = d
-            closest = q
-    if crossings % 2 == 1:
-        return wp.vec2(0.0), int(0)
-    return k_boundary * (closest - p), int(1)
-
-
-@wp.kernel
-def boundary_kernel(
-    offset: int,  # first index of this part of a split launch (solver.launch)
-    # State in:
-    positions: wp.array(dtype=wp.vec3),
-    # Model:
-    container_a: wp.array(dtype=wp.vec2),
-    container_b: wp.array(dtype=wp.vec2),
-    clearance: wp.array2d(dtype=wp.float32),
-    clearance_origin: wp.vec2,
-    clearance_cell: float,
-    k_boundary: float,
-    # Out:
-    forces: wp.array(dtype=wp.vec3),
-    vertex_outside: wp.array(dtype=wp.int32),
-):
-    """Eq. 4: a vertex outside the container (or inside a hole) moves toward the closest boundary point,
-    and is flagged: its slice pauses growth, as it would on an overlap (solver.constraints.growth_kernel)."""
-    v = wp.tid() + offset
-    x = positions[v]
-    pull, outside = container_pull(wp.vec2(x[0], x[1]), container_a, container_b, clearance, clearance_origin,
-                                   clearance_cell, k_boundary)
-    vertex_outside[v] = outside
-    forces[v] = forces[v] + wp.vec3(pull[0], pull[1], 0.0)
 
 
 @wp.func
@@ -471,6 +368,9 @@ class Workspace:
         self.vertex_gap = wp.full(V, NO_NEIGHBOUR, dtype=wp.float32, device=device)
         self.vertex_overlap = wp.zeros(V, dtype=wp.int32, device=device)
         self.vertex_outside = wp.zeros(V, dtype=wp.int32, device=device)
+        # An animated container's corners push on element edges (solver.boundary.contain); interior
+        # vertices never get a push: they keep zero.
+        self.corner_push = wp.zeros(V, dtype=wp.vec2, device=device)
         self.slice_centroid = wp.zeros(S, dtype=wp.vec2, device=device)
         self.slice_turn = wp.zeros(S, dtype=wp.float32, device=device)
         P = model.probe_a.shape[0]
@@ -538,16 +438,7 @@ def eval_collision_forces(model: Model, state: State, work: Workspace) -> None:
     )
     if probes == 0:
         return
-    work.launcher.launch(
-        probe_boundary_kernel,
-        probes,
-        inputs=[state.positions, model.probe_a, model.probe_b, model.probe_w, model.container_a, model.container_b,
-                model.container_clearance, wp.vec2(CLEARANCE_ORIGIN, CLEARANCE_ORIGIN), CLEARANCE_CELL,
-                o.k_boundary],
-        outputs=[work.probe_force, work.probe_outside],
-        device=model.device,
-        min_split_dim=SplitFrom.MEDIUM,
-    )
+    eval_probe_boundary_forces(model, state, work)
     work.launcher.launch(
         gather_probes_kernel,
         model.vertex_count,
@@ -611,18 +502,6 @@ def eval_target_forces(model: Model, state: State, work: Workspace) -> None:
         inputs=[state.positions, model.vertex_target, model.target_points, model.options.k_target],
         outputs=[work.forces],
         device=model.device,
-    )
-
-
-def eval_boundary_forces(model: Model, state: State, work: Workspace) -> None:
-    work.launcher.launch(
-        boundary_kernel,
-        model.vertex_count,
-        inputs=[state.positions, model.container_a, model.container_b, model.container_clearance,
-                wp.vec2(CLEARANCE_ORIGIN, CLEARANCE_ORIGIN), CLEARANCE_CELL, model.options.k_boundary],
-        outputs=[work.forces, work.vertex_outside],
-        device=model.device,
-        min_split_dim=SplitFrom.MEDIUM,
     )
 
 

@@ -20,8 +20,16 @@ from solver.placement import field_directions
 FIELD_SAMPLES = 48
 
 
-class MirrorError(Exception):
-    pass
+class MirrorError(ValueError):
+    """The scene cannot be packed as two mirrored halves."""
+
+
+def refuse_animated(container: Container) -> None:
+    """Mirroring cuts the container in half, and the halves of an animated container's keys need not
+    have matching points from key to key: not supported."""
+    if container.animated:
+        raise MirrorError(f"{container.prim_path}: apak:option:mirror needs a static container; this one is "
+                          "animated (set apak:option:mirror to none)")
 
 
 def mirror_line(container: Container, axis: str) -> float:
@@ -58,6 +66,7 @@ def half_container(container: Container, axis: str) -> Container:
 def half_scene(scene: Scene) -> Scene:
     """The scene to simulate: the half container; guides must lie on that half."""
     axis = scene.options.mirror
+    refuse_animated(scene.container)
     cut = mirror_line(scene.container, axis)
     column = 0 if axis == "x" else 1
     for g in scene.guides:
@@ -85,6 +94,7 @@ def reflected(element: PackedElement, axis: str, cut: float) -> PackedElement:
 
 
 def mirror_packing(packing: Packing, full: Container, axis: str) -> Packing:
+    refuse_animated(full)
     cut = mirror_line(full, axis)
     mirrored = [reflected(e, axis, cut) for e in packing.elements]
     sizes = dict(packing.sizes)

@@ -97,10 +97,13 @@ class Model:
     slice_spacing: float  # the largest t gap between consecutive slices of an element, box units
     mirror_axis: int  # -1, or 0 / 1: no vertex may pass mirror_cut along x / y
     mirror_cut: float  # the mirror line, box units
+    container_periodic: int  # 1: the container's keys loop (past the last key, the first at its time + time_extent)
     reference: wp.array = device_array(wp.vec3)  # (V): the shrunken reference element, box units (x, y, t)
     vertex_slice: wp.array = device_array(wp.int32)  # (V)
     vertex_element: wp.array = device_array(wp.int32)  # (V)
     boundary_vertices: wp.array = device_array(wp.int32)  # (B): the vertices on slice outer boundaries
+    boundary_prev: wp.array = device_array(wp.int32)  # (B): the vertex before boundary_vertices[i] on its ring (counter-clockwise)
+    boundary_next: wp.array = device_array(wp.int32)  # (B): the vertex after it
     vertex_target: wp.array = device_array(wp.int32)  # (V): index into target_points, or -1
     target_points: wp.array = device_array(wp.vec3)  # (G)
     slice_first_vertex: wp.array = device_array(wp.int32)  # (S)
@@ -126,9 +129,17 @@ class Model:
     vertex_triangles: wp.array = device_array(wp.int32)  # (3T)
     envelope: wp.array = device_array(wp.vec3i)  # (F) global vertex indices
     envelope_element: wp.array = device_array(wp.int32)  # (F)
-    container_a: wp.array = device_array(wp.vec2)  # (C) segment starts, box units
-    container_b: wp.array = device_array(wp.vec2)  # (C) segment ends
-    container_clearance: wp.array = device_array(wp.float32)  # 2D: how far each clearance cell lies inside
+    # The container's edges at each of its K keys (K = 1: static), key-major: edge i at key k is
+    # container_a[k * C + i] to container_b[k * C + i]; between keys both ends blend linearly.
+    container_a: wp.array = device_array(wp.vec2)  # (K * C) segment starts, box units
+    container_b: wp.array = device_array(wp.vec2)  # (K * C) segment ends
+    container_key_t: wp.array = device_array(wp.float32)  # (K): each key's time, box units (t * time_extent)
+    # The container's reflex corners (where its outline turns away from the inside) at each key,
+    # key-major as the edges: an element edge can pass over such a corner with both ends inside.
+    container_corners: wp.array = device_array(wp.vec2)  # (K * R), box units
+    # 2D (K * n, n): per key interval (from key k to the next), how far each clearance cell lies inside
+    # over the whole interval; rows k * n to (k + 1) * n - 1 are interval k's grid.
+    container_clearance: wp.array = device_array(wp.float32)
     loop_a: wp.array = device_array(wp.int32)  # (L): vertex on a t = 1 slice
     loop_b: wp.array = device_array(wp.int32)  # (L): its partner on a t = 0 slice
     loop_slice_a: wp.array = device_array(wp.int32)  # (P): a t = 1 slice under the loop constraint

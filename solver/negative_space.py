@@ -282,6 +282,19 @@ def _widest_tube(radii, min_radius, offsets, cell, max_step, loop):
     return _trace(values, offsets, int(_widest_end_first(values, radii)[0]))
 
 
+def _slice_containers(container_outer, container_holes, count: int) -> tuple[list, list]:
+    """The container's outer ring and holes: one of each for a static container ((k, 2) arrays), or
+    per slice for one that changes with time ((count, k, 2) arrays)."""
+    outer = np.asarray(container_outer, dtype=np.float64)
+    if outer.ndim != 3:
+        return [_ring(outer, "container_outer")], [[_ring(h, "container hole") for h in container_holes]]
+    if len(outer) != count or any(np.shape(h)[:1] != (count,) for h in container_holes):
+        raise ValueError(f"a container per slice needs {count} outlines (one per slice of occupied), "
+                         f"got {len(outer)}")
+    return ([_ring(o, f"container_outer of slice {t}") for t, o in enumerate(outer)],
+            [[_ring(h[t], f"container hole of slice {t}") for h in container_holes] for t in range(count)])
+
+
 def find_tubes(container_outer: np.ndarray, container_holes: list[np.ndarray],
                occupied: list[list[np.ndarray]], min_radius: float, max_step: float, loop: bool,
                cell: float = 2.0, max_tubes: int | None = None) -> list[Tube]:
@@ -293,20 +306,27 @@ def find_tubes(container_outer: np.ndarray, container_holes: list[np.ndarray],
     as every other step, as the animation continues from the last slice into slice 0). After
     each tube, a disc of its radius around each centre counts as occupied (exactly: the field is
     lowered to the distance to that disc), so later tubes do not overlap it. Radii and centres
-    are within about one cell of the exact values (see the module docstring)."""
+    are within about one cell of the exact values (see the module docstring).
+
+    A container that changes with time (issue 19) gives its outline at every slice: container_outer
+    (n_slices, k, 2) and each hole (n_slices, m, 2); the grid then covers it at every slice, and each
+    slice's free space is inside that slice's container."""
     cell, min_radius = _positive(cell, "cell"), _positive(min_radius, "min_radius")
     max_step = _positive(max_step, "max_step")
     if max_tubes is not None and (int(max_tubes) != max_tubes or max_tubes < 1):
         raise ValueError(f"max_tubes must be None or a positive integer, got {max_tubes!r}")
     if not isinstance(occupied, (list, tuple)) or not len(occupied):
         raise ValueError("occupied must be a non-empty list of slices (one list of polygons each)")
-    outer = _ring(container_outer, "container_outer")
-    holes = [_ring(h, "container hole") for h in container_holes]
     slices = [[_ring(p, f"occupied polygon of slice {t}") for p in polys]
               for t, polys in enumerate(occupied)]
-    grid = _make_grid(outer.min(0), outer.max(0), cell)
-    container = _container_blocked(grid, outer, holes)
-    radii = np.stack([_distance(_occupy(container, grid, polys), cell) for polys in slices])
+    outers, holes = _slice_containers(container_outer, container_holes, len(slices))
+    everywhere = np.concatenate(outers)
+    grid = _make_grid(everywhere.min(0), everywhere.max(0), cell)
+    if len(outers) == 1:
+        blocked = [_container_blocked(grid, outers[0], holes[0])] * len(slices)
+    else:
+        blocked = [_container_blocked(grid, o, h) for o, h in zip(outers, holes)]
+    radii = np.stack([_distance(_occupy(b, grid, polys), cell) for b, polys in zip(blocked, slices)])
     radii = radii.astype(np.float32)  # halves the DP's memory traffic; ample for box units
     xs, ys = grid.centres()
     gx, gy = (a.astype(np.float32) for a in np.meshgrid(xs, ys))

@@ -33,7 +33,9 @@ class BoxFrame:
 
     @classmethod
     def for_container(cls, container: Container) -> "BoxFrame":
-        lo, hi = container.outer.min(axis=0), container.outer.max(axis=0)
+        """The box around the container, over every key of an animated one: the box spans it at every time."""
+        points = container.outer if container.keys is None else container.keys.outer.reshape(-1, 2)
+        lo, hi = points.min(axis=0), points.max(axis=0)
         side = float(np.max(hi - lo))
         centre = (lo + hi) / 2.0
         scale = BOX / side
@@ -61,18 +63,66 @@ class PlacedElement:
     secondary: bool = False  # placed by the secondary pass (solver.secondary)
 
 
-def container_polygon(container: Container, frame: BoxFrame) -> Polygon:
-    return Polygon(frame.to_box(container.outer), [frame.to_box(h) for h in container.holes])
+def container_polygon(container: Container, frame: BoxFrame, t: float | None = None) -> Polygon:
+    """The container in the box at loop time t; without t, as authored (an animated one's t = 0 shape)."""
+    outer, holes = (container.outer, container.holes) if t is None else container.at(t)
+    return Polygon(frame.to_box(outer), [frame.to_box(h) for h in holes])
 
 
-def container_segments(container: Container, frame: BoxFrame) -> np.ndarray:
-    """Every edge of the outer loop and the holes, (k, 2, 2) in box units."""
-    loops = [container.outer, *container.holes]
+def _loop_segments(loops: list[np.ndarray], frame: BoxFrame) -> np.ndarray:
     segments = []
     for loop in loops:
         pts = frame.to_box(loop)
         segments.append(np.stack([pts, np.roll(pts, -1, axis=0)], axis=1))
     return np.concatenate(segments)
+
+
+def container_segments(container: Container, frame: BoxFrame) -> np.ndarray:
+    """Every edge of the outer loop and the holes, (k, 2, 2) in box units."""
+    return _loop_segments([container.outer, *container.holes], frame)
+
+
+def container_key_segments(container: Container, frame: BoxFrame) -> np.ndarray:
+    """An animated container's edges at each of its keys, (K, k, 2, 2) in box units: edge i of
+    every key joins the same two points of the loop, so the edges blend key to key."""
+    keys = container.keys
+    return np.stack([_loop_segments([keys.outer[k], *(h[k] for h in keys.holes)], frame)
+                     for k in range(len(keys.times))])
+
+
+def container_sample_times(container: Container, slice_times: np.ndarray) -> np.ndarray:
+    """The loop times at which placement tests an animated container: every key, the midpoint of
+    every key interval (the wrap-around one of a looping container too) and every slice time.
+
+    Between two keys a point of the outline moves on a straight line, but a region inside the
+    container at both keys need not be inside in between (an edge may sweep across it); the
+    midpoints catch a shape that bulges in or swings across between keys, and the slice times
+    make the initial slices inside by construction (check_initial_configuration tests them)."""
+    keys = container.keys
+    times = keys.times
+    following = np.append(times[1:], times[0] + 1.0) if keys.periodic else times[1:]
+    midpoints = ((times[: len(following)] + following) / 2.0) % 1.0
+    return np.unique(np.concatenate([times, midpoints, np.asarray(slice_times, dtype=np.float64)]))
+
+
+def container_region(container: Container, frame: BoxFrame, slice_times: np.ndarray):
+    """Where an unguided element (a straight extrusion) may go: the container itself, or for an
+    animated one the part inside it at every sampled time (`container_sample_times`). A Polygon,
+    a MultiPolygon where the common part falls apart, or an empty Polygon where there is none."""
+    if not container.animated:
+        return container_polygon(container, frame)
+    regions = [container_polygon(container, frame, t) for t in container_sample_times(container, slice_times)]
+    parts = [g for g in shapely.get_parts(shapely.intersection_all(regions)) if isinstance(g, Polygon) and g.area > 0]
+    if len(parts) == 1:
+        return parts[0]
+    return shapely.MultiPolygon(parts) if parts else Polygon()
+
+
+def slice_container_polygons(container: Container, frame: BoxFrame, slice_times: np.ndarray) -> list[Polygon]:
+    """The container in the box at each slice time (the same polygon for all of a static one)."""
+    if not container.animated:
+        return [container_polygon(container, frame)] * len(slice_times)
+    return [container_polygon(container, frame, t) for t in slice_times]
 
 
 def _rotation(degrees: float) -> np.ndarray:
@@ -230,11 +280,15 @@ def place_unguided(
     rng: np.random.Generator,
 ) -> list[PlacedElement]:
     """Blue-noise seeds, each given a library element by weight and an orientation; a seed is kept
-    only if its element's whole extrusion stays inside the container and clear of every element
-    placed so far (guided ones slice by slice). When seeds run out, the spacing shrinks and a new
-    round of Poisson-disk seeds fills the gaps."""
+    only if its element's whole extrusion stays inside `region` (container_region: for an animated
+    container, the part inside it at every time) and clear of every element placed so far (guided
+    ones slice by slice). When seeds run out, the spacing shrinks and a new round of Poisson-disk
+    seeds fills the gaps."""
     if count == 0 or not library:
         return []
+    if region.is_empty:
+        raise PlacementError(f"{scene.container.prim_path}: no part of the animated container stays inside it "
+                             "at every time, so no unguided element can: set apak:option:elementCount to 0")
     weights = np.array([e.element.weight for e in library], dtype=np.float64)
     weights = weights / weights.sum()
     smallest = min(
@@ -295,16 +349,18 @@ def slice_polygons(p: PlacedElement) -> list[Polygon]:
     return [Polygon(p.positions[i, :nb]) for i in range(p.spacetime.slices)]
 
 
-def check_initial_configuration(placed: list[PlacedElement], region: Polygon) -> None:
-    """No two elements overlap and none leaves the container, at any slice."""
+def check_initial_configuration(placed: list[PlacedElement], region: Polygon | list[Polygon]) -> None:
+    """No two elements overlap and none leaves the container, at any slice. `region`: the container,
+    or one per slice (an animated container at each slice's time)."""
     if not placed:
         return
     n_s = placed[0].spacetime.slices
+    regions = [region] * n_s if isinstance(region, Polygon) else list(region)
     per_element = [slice_polygons(p) for p in placed]
     for s in range(n_s):
         polys = [per_element[e][s] for e in range(len(placed))]
         for e, poly in enumerate(polys):
-            if not region.contains(poly):
+            if not regions[s].contains(poly):
                 raise PlacementError(f"{placed[e].name} leaves the container at slice {s} of the initial configuration")
         tree = shapely.STRtree(polys)
         pairs = tree.query(polys, predicate="intersects")

@@ -8,6 +8,7 @@ import numpy as np
 
 from apak_scene.scene import Scene
 from solver.model import Layout, Model, State
+from solver.model_build.layout import simulated_container
 from solver.packing import PackedElement, Packing
 
 
@@ -51,7 +52,7 @@ def packing_from_state(scene: Scene, model: Model, layout: Layout, state: State,
         scene_path=scene.path,
         container_outer=scene.container.outer,
         container_holes=list(scene.container.holes),
-        container_keys=scene.container.keys,
+        container_keys=simulated_container(scene).keys,  # a static pack of an animated container sees t = 0
         elements=elements,
         loop=o.loop,
         frames=o.frames,

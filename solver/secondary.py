@@ -6,7 +6,8 @@ and are wide enough for a secondary element at the initial scale (solver.negativ
 element goes into each tube found, widest first: its slices follow the tube's centre, so its
 reference is a polygonal extrusion, as a guided element's is. The main pack's elements keep
 their sizes (PlacedElement.grows False) but still move, and the secondaries grow by the same
-forces and rules as every element.
+forces and rules as every element. In an animated container each slice's free space is
+inside the container at that slice's time.
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ from solver.model import Layout
 from solver.model_build.layout import build_spacetime_elements, instances, is_static, layout_from_placed
 from solver.negative_space import Tube, find_tubes
 from solver.placement import BOX, PlacedElement, assign_loops, container_polygon, orientation_angle, shape_in_box
-from solver.spacetime import SpacetimeElement
+from solver.spacetime import SpacetimeElement, slice_times
 
 # A tube's centre may move this share of the secondary's own radius from one slice to the next:
 # its element follows it by spring forces, and a faster tube would have it lag into its walls.
@@ -65,10 +66,23 @@ def find_secondary_tubes(scene: Scene, layout: Layout, positions: np.ndarray, sm
     smallest = smallest_reach * SMALLEST_START * scene.options.initial_scale * BOX
     # Room for the element and the growth threshold around it: it may grow from the first step.
     needed = smallest + scene.options.growth_threshold
-    region = container_polygon(scene.container, layout.frame)
-    return find_tubes(np.asarray(region.exterior.coords)[:-1], [np.asarray(h.coords)[:-1] for h in region.interiors],
-                      occupied_outlines(layout, positions), min_radius=needed, max_step=STEP_SHARE * needed,
-                      loop=scene.options.loop, cell=SEARCH_CELL, max_tubes=count)
+    outer, holes = container_outlines(scene, layout)
+    return find_tubes(outer, holes, occupied_outlines(layout, positions), min_radius=needed,
+                      max_step=STEP_SHARE * needed, loop=scene.options.loop, cell=SEARCH_CELL, max_tubes=count)
+
+
+def container_outlines(scene: Scene, layout: Layout) -> tuple[np.ndarray, list[np.ndarray]]:
+    """The container's outer ring and holes in box units, as solver.negative_space.find_tubes takes
+    them: once for a static container; for an animated one, at every slice's time ((n_s, k, 2)), so
+    that each slice's free space is inside its own container."""
+    container = scene.container
+    if not container.animated:
+        region = container_polygon(container, layout.frame)
+        return np.asarray(region.exterior.coords)[:-1], [np.asarray(h.coords)[:-1] for h in region.interiors]
+    at = [container.at(t) for t in slice_times(scene.options.slices)]
+    outer = np.stack([layout.frame.to_box(o) for o, _ in at])
+    holes = [np.stack([layout.frame.to_box(h[i]) for _, h in at]) for i in range(len(container.keys.holes))]
+    return outer, holes
 
 
 def place_secondaries(scene: Scene, layout: Layout, positions: np.ndarray, rng: np.random.Generator) -> Layout:

@@ -8,6 +8,7 @@ from collections.abc import Callable
 import numpy as np
 import warp as wp
 
+from solver.boundary import contain
 from solver.constraints import apply_slice_constraints, grow, integrate, progress_figures
 from solver.forces import Workspace, eval_forces
 from solver.launch import Launcher
@@ -33,6 +34,7 @@ class Solver:
         eval_forces(self.model, state, self.work)
         integrate(self.model, state, self.work, dt)
         apply_slice_constraints(self.model, state, self.work.launcher)
+        contain(self.model, state, self.work, dt)
         if self.projection is not None:
             self.projection(self.model, state)
         grow(self.model, state, self.work, state.slice_gap, dt)

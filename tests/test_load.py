@@ -355,7 +355,7 @@ def test_samples_outside_the_range_are_clamped(tmp_path):
 
 
 EXAMPLE_NAMES = ["aquatic", "snake_bird", "heart_stars", "demo", "penguins_giraffes", "lion_mane",
-                 "time_springs_low", "blender"]
+                 "time_springs_low", "blender", "animals", "animals_static", "beating_heart", "fish_school"]
 
 
 @pytest.mark.parametrize("name", EXAMPLE_NAMES)
@@ -386,8 +386,8 @@ def test_make_examples_writes_what_is_checked_in(tmp_path):
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
     written = mod.main(str(tmp_path))
-    assert sorted(os.path.basename(p) for p in written) == sorted(
-        ["animals.usda"] + [f"{n}.usda" for n in EXAMPLE_NAMES])
+    assert sorted(os.path.relpath(p, tmp_path) for p in written) == sorted(
+        [os.path.join("library", "animals.usda")] + [f"{n}.usda" for n in EXAMPLE_NAMES])
     for name in ("aquatic", "demo"):
         assert_scene_equal(load(os.path.join(EXAMPLES, f"{name}.usda")), load(tmp_path / f"{name}.usda"))
 

@@ -249,9 +249,14 @@ def test_container_nan(bad):
     bad.fails(CONTAINER, "points", "NaN")
 
 
-def test_animated_container(bad):
+def test_animated_container_with_a_degenerate_sample(bad):
     bad.container.GetPointsAttr().Set(Vt.Vec3fArray([(0, 0, 0)] * 8), 5.0)
-    bad.fails(CONTAINER, "points", "animated")
+    bad.fails(CONTAINER, "points", "zero area at time code 5")
+
+
+def test_animated_container_curve_counts(bad):
+    bad.container.GetCurveVertexCountsAttr().Set(Vt.IntArray([8]), 5.0)
+    bad.fails(CONTAINER, "curveVertexCounts", "animated")
 
 
 # --------------------------------------------------------------------------- elements

@@ -102,11 +102,11 @@ def check_targets(ctx: LoadContext, prim: Usd.Prim, container: Container, target
         raise ctx.error(f"t must be strictly increasing; target {k + 1} has t = {t[k + 1]:g} after "
                         f"t = {t[k]:g}", prim, name)
     targets[0, 2], targets[-1, 2] = 0.0, 1.0
-    region = Polygon(container.outer, container.holes)
-    tol = 1e-6 * max(float(np.ptp(container.outer, axis=0).max()), 1e-300)
-    grown = region.buffer(tol)
     for k, (x, y, tt) in enumerate(targets):
-        if not grown.covers(Point(x, y)):
+        # An animated container is tested where it is at the target's own time.
+        outer, holes = container.at(tt)
+        tol = 1e-6 * max(float(np.ptp(outer, axis=0).max()), 1e-300)
+        if not Polygon(outer, holes).buffer(tol).covers(Point(x, y)):
             raise ctx.error(f"target {k} ({x:g}, {y:g}) at t = {tt:g} is outside the container "
                             f"{container.prim_path}", prim, name)
     return targets

@@ -46,7 +46,7 @@ def read_scene(ctx: LoadContext) -> Scene:
     for prim in prims:
         check_apak_properties(ctx, prim)
     settings_prim, options = read_settings(ctx, prims)
-    container = read_container(ctx, [p for p in prims if p.HasAPI(CONTAINER_API)])
+    container = read_container(ctx, [p for p in prims if p.HasAPI(CONTAINER_API)], options)
     check_mirror(ctx, container, options, settings_prim)
 
     elements = [p for p in prims if p.HasAPI(ELEMENT_API)]

@@ -5,15 +5,18 @@ measures its frames (optionally with MuJoCo's contact reference beside the polyg
 The report is plain JSON: dicts, lists, str, int, float, bool and None (never NaN).
 
 Geometry. An element's shape at a frame is the even-odd fill of its silhouette loops (outer
-outline and holes) as a shapely polygon; the container is its outer loop minus its holes.
-A = container area, L = the container's larger bounding-box side (the "container size"),
+outline and holes) as a shapely polygon; the container is its outer loop minus its holes, at
+the frame's time: an animated container (`exporters.container.AnimatedContainerShape`) is
+measured per frame, and A is then that frame's container area wherever a figure is a share
+of it. A = container area, L = the container's larger bounding-box side over every frame (the "container size"),
 fps = the playback rate. A "summary" is {per_frame: [...], mean, min, max} over frames (or
 {mean, min, max} over elements).
 
 Top-level names of the report, with units:
 
 frames, elements            counts
-container_area              A, scene units^2
+container_area              A at frame 0, scene units^2
+container_areas             summary of A per frame (constant for a static container)
 container_size              L, scene units
 fps, loop, times            playback rate; whether the animation loops; frame times t in [0, 1]
 coverage                    summary of area(union of shapes ∩ container) / A (fraction)
@@ -26,6 +29,10 @@ overlap                     summary of sum over pairs of area(S_i ∩ S_j) / A (
                             (ia < ib: element indices)
 containment                 summary of sum over elements of area(S_i − container) / A (fraction), plus
                             worst_element {frame, time, name, area, fraction} or None
+outside                     summary of max over elements of area(S_i − container) / area(S_i), the
+                            largest share of an element's own area outside its frame's container
+                            (fraction; 0 for an element without area), plus
+                            worst {frame, time, name, area, share} (over all frames) or None
 crossing                    summary of the largest area(S_i ∩ S_j) / min(area(S_i), area(S_j)) over the
                             overlapping pairs of `overlap` (fraction of the smaller element, at most 1;
                             0 for a frame without any): one element lying wholly on another gives 1, however

@@ -12,6 +12,8 @@ BOUNDS = MappingProxyType({
     "crossing_frames": ("number of frames whose crossing is over its threshold", "max"),
     "overlap": ("max over frames of the overlap (share of the container)", "max"),
     "containment": ("max over frames of the containment figure", "max"),
+    "outside": ("max over frames and elements of the share of an element's area outside its frame's container",
+                "max"),
     "size": ("median size steadiness over elements", "max"),
     "size_max": ("max size steadiness over elements", "max"),
     "coverage": ("mean coverage (a lower bound)", "min"),
@@ -78,6 +80,11 @@ def _measure(report: dict, name: str) -> tuple[float | None, str]:
     if name == "containment":
         section = report["containment"]
         worst = section["worst_element"]
+        where = "" if worst is None else f"{_frame_text(report, worst['frame'])}, element {worst['name']}"
+        return section["max"], where
+    if name == "outside":
+        section = report["outside"]
+        worst = section["worst"]
         where = "" if worst is None else f"{_frame_text(report, worst['frame'])}, element {worst['name']}"
         return section["max"], where
     if name in ("size", "size_max"):

@@ -6,9 +6,11 @@ import os
 from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
+import shapely
 
 from apak_scene.errors import SceneError
 from solver.frames import ContainerShape, Frame, element_keys
+from exporters.container import is_animated, shape_at
 
 from .crosscheck import mujoco_check
 from .loops import loop_error, loop_partners, slice_loop_error
@@ -94,16 +96,18 @@ def check_frames(
     provenance = info.get("provenance") or {}
     fps = float(info.get("fps") or provenance.get("framesPerSecond") or 30.0)
     loop = bool(info.get("loop", provenance.get("loop", False)))
-    box = container_polygon(container)
-    area = float(box.area)
-    if not area > 0.0:
-        raise ValueError("the container has no area")
-    lo_x, lo_y, hi_x, hi_y = box.bounds
+    boxes = _frame_containers(container, frames)
+    area = float(boxes[0].area)
+    lo_x, lo_y, hi_x, hi_y = shapely.total_bounds(boxes)
     scale = float(max(hi_x - lo_x, hi_y - lo_y))
     names = element_keys([e.name for e in frames[0].elements])
-    grid = _evenness_grid(box, float(evenness_spacing) * scale)
+    spacing = float(evenness_spacing) * scale
+    if is_animated(container):
+        grids = [_evenness_grid(box, spacing) for box in boxes]
+    else:
+        grids = [_evenness_grid(boxes[0], spacing)] * len(frames)
     measured = frames if progress is None else _Reporting(frames, progress, "measuring frames")
-    figures = _measure_areas(measured, names, box, grid)
+    figures = _measure_areas(measured, names, boxes, grids)
 
     if loop or closing_frame is not None:
         partners, partners_from = loop_partners(frames, names, info, closing_frame)
@@ -119,6 +123,7 @@ def check_frames(
         "frames": len(frames),
         "elements": len(names),
         "container_area": area,
+        "container_areas": _summary(figures.container_areas),
         "container_size": scale,
         "fps": fps,
         "loop": loop,
@@ -132,6 +137,7 @@ def check_frames(
             "pairs_per_frame": figures.pairs_per_frame,
         },
         "containment": {**_summary(figures.containment), "worst_element": figures.worst_out},
+        "outside": {**_summary(figures.outside), "worst": figures.worst_outside},
         "crossing": _crossing_section(figures.crossing, figures.worst_crossing),
         "size_steadiness": size_steadiness(frames, names, info, figures.shape_areas),
         "evenness": {
@@ -151,6 +157,20 @@ def check_frames(
         },
     }
     return report
+
+
+def _frame_containers(container: ContainerShape, frames: Sequence[Frame]) -> list:
+    """The container polygon each frame is measured against: the container at the frame's time
+    (one polygon for every frame when it is static). ValueError when one has no area."""
+    if is_animated(container):
+        boxes = [container_polygon(shape_at(container, frame.time)) for frame in frames]
+    else:
+        boxes = [container_polygon(container)] * len(frames)
+    for frame, box in zip(frames, boxes):
+        if not box.area > 0.0:
+            at = f" at frame {frame.index} (t = {frame.time:.4g})" if is_animated(container) else ""
+            raise ValueError(f"the container has no area{at}")
+    return boxes
 
 
 def _stage_loop_error(file: str, frames: Sequence[Frame], report: dict) -> dict | None:

@@ -1,5 +1,6 @@
-"""Per-frame geometry and the area figures of each frame: coverage, overlap, containment,
-crossing and the evenness of the negative space."""
+"""Per-frame geometry and the area figures of each frame: coverage, overlap, containment (the
+outside share too), crossing and the evenness of the negative space, each against the frame's
+own container."""
 
 from __future__ import annotations
 
@@ -105,6 +106,9 @@ class _AreaFigures:
     coverage: list
     overlap: list
     containment: list
+    outside: list  # the largest share of an element's own area outside the frame's container
+    worst_outside: dict | None  # over all frames and elements
+    container_areas: list  # the frame's container area
     crossing: list
     even_mean: list
     even_cv: list
@@ -117,20 +121,22 @@ class _AreaFigures:
     centroids: np.ndarray  # (frames, elements, 2)
 
 
-def _measure_areas(frames: Sequence[Frame], names: Sequence[str], box: shapely.Geometry,
-                   grid: np.ndarray) -> _AreaFigures:
-    """Coverage, overlap, containment, crossing and evenness of every frame in the container
-    `box`, with each shape's area and area centroid; `grid` from `_evenness_grid`."""
-    shapely.prepare(box)  # every frame's coverage and containment overlay it
-    area = float(box.area)
+def _measure_areas(frames: Sequence[Frame], names: Sequence[str], boxes: Sequence[shapely.Geometry],
+                   grids: Sequence[np.ndarray]) -> _AreaFigures:
+    """Coverage, overlap, containment, outside share, crossing and evenness of every frame in
+    its container (`boxes`, one a frame: a static container is one polygon repeated), with each
+    shape's area and area centroid; `grids` from `_evenness_grid`, one a frame likewise."""
     coverage, overlap, containment = [], [], []
+    outside_share, worst_share = [], None
     even_mean, even_cv, even_points = [], [], []
     pairs_per_frame = []
     worst_pair = worst_out = None
     crossing, worst_crossing = [], None
     shape_areas = np.zeros((len(frames), len(names)))
     centroids = np.zeros((len(frames), len(names), 2))
-    for f, frame in enumerate(frames):
+    for f, (frame, box, grid) in enumerate(zip(frames, boxes, grids)):
+        shapely.prepare(box)  # the frame's coverage and containment overlay it
+        area = float(box.area)
         # Shapes that only touch can leave rounding-sized slivers: those are no overlap.
         geo = _FrameGeometry(frame, min_area=OVERLAP_AREA_FLOOR * area)
         coverage.append(float(shapely.area(shapely.intersection(geo.union, box))) / area)
@@ -147,13 +153,18 @@ def _measure_areas(frames: Sequence[Frame], names: Sequence[str], box: shapely.G
         if pair is not None and (worst_crossing is None or value > worst_crossing["fraction"]):
             worst_crossing = {"frame": f, "time": float(frame.time), "a": names[pair[0]], "b": names[pair[1]],
                               "fraction": value}
-        outside = 0.0
+        outside, frame_share = 0.0, 0.0
         for k, shape in enumerate(geo.shapes):
             out_area = float(shapely.area(shapely.difference(shape, box))) if not shape.is_empty else 0.0
             outside += out_area
             if out_area > 0.0 and (worst_out is None or out_area > worst_out["area"]):
                 worst_out = {"frame": f, "time": float(frame.time), "name": names[k], "area": out_area,
                              "fraction": out_area / area}
+            share = out_area / shape_areas[f, k] if shape_areas[f, k] > 0.0 else 0.0
+            frame_share = max(frame_share, share)
+            if share > 0.0 and (worst_share is None or share > worst_share["share"]):
+                worst_share = {"frame": f, "time": float(frame.time), "name": names[k], "area": out_area,
+                               "share": share}
             if shape.is_empty:
                 pts = _shape_points(frame.elements[k])
                 centroids[f, k] = pts.mean(axis=0) if len(pts) else 0.0
@@ -161,11 +172,13 @@ def _measure_areas(frames: Sequence[Frame], names: Sequence[str], box: shapely.G
                 c = shape.centroid
                 centroids[f, k] = (c.x, c.y)
         containment.append(outside / area)
+        outside_share.append(frame_share)
         m, cv, count = _evenness(geo, grid)
         even_mean.append(m)
         even_cv.append(cv)
         even_points.append(count)
-    return _AreaFigures(coverage=coverage, overlap=overlap, containment=containment, crossing=crossing,
+    return _AreaFigures(coverage=coverage, overlap=overlap, containment=containment, outside=outside_share,
+                        worst_outside=worst_share, container_areas=[float(b.area) for b in boxes], crossing=crossing,
                         even_mean=even_mean, even_cv=even_cv, even_points=even_points,
                         pairs_per_frame=pairs_per_frame, worst_pair=worst_pair, worst_out=worst_out,
                         worst_crossing=worst_crossing, shape_areas=shape_areas, centroids=centroids)

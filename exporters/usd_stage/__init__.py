@@ -6,8 +6,10 @@ The contract (prim paths and types, time codes, customData keys, units and axis,
 materials) is docs/packed_stage.md. In short:
 
     /Packing                                 Xform, default prim, kind assembly; provenance in customData
-    /Packing/Container                       BasisCurves: outer outline, then holes; static
-    /Packing/ContainerMesh                   Mesh: the container's region, holes left out, just below z = 0
+    /Packing/Container                       BasisCurves: outer outline, then holes; static, or points at the keys
+                                             of an animated container (customData periodic)
+    /Packing/ContainerMesh                   Mesh: the container's region, holes left out, just below z = 0; its
+                                             points move with an animated container's
     /Packing/Camera                          Camera, orthographic, looking down -z at the container
     /Packing/Materials/Color_rrggbb          UsdPreviewSurface material per colour
     /Packing/Elements/<name>                 Xform, kind component; customData elementName, sourcePrim, guided

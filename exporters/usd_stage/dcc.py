@@ -99,19 +99,30 @@ class Materials:
 
 
 def author_container_mesh(stage: Usd.Stage, outer: np.ndarray, holes: list[np.ndarray], side: float,
-                          materials: Materials) -> UsdGeom.Mesh:
+                          materials: Materials, samples=None) -> UsdGeom.Mesh:
     """The container's region (holes left out) as a triangle mesh a renderer can fill, a little
-    below z = 0 (CONTAINER_MESH_DEPTH of its larger side) so the elements at z = 0 draw over it."""
+    below z = 0 (CONTAINER_MESH_DEPTH of its larger side) so the elements at z = 0 draw over it.
+
+    `samples`, for an animated container: [(time code, [outer, *holes]), ...], its loops at each
+    time sample, point for point like `outer` and `holes`. The mesh keeps the triangulation of
+    `outer` and `holes` and moves its points with the loops, one topology for the whole animation
+    as DCC importers want it; it stays static where the triangulation added points of its own."""
     points, triangles = triangulate_region(outer, holes)
     z = -CONTAINER_MESH_DEPTH * side
-    xyz = np.column_stack([points, np.full(len(points), z)]).astype(np.float32)
     mesh = UsdGeom.Mesh.Define(stage, CONTAINER_MESH)
     mesh.CreateSubdivisionSchemeAttr(UsdGeom.Tokens.none)
     mesh.CreateDoubleSidedAttr(True)
     mesh.CreateFaceVertexCountsAttr(Vt.IntArray([3] * len(triangles)))
     mesh.CreateFaceVertexIndicesAttr(Vt.IntArray.FromNumpy(triangles.reshape(-1).astype(np.int32)))
-    mesh.CreatePointsAttr(Vt.Vec3fArray.FromNumpy(xyz))
-    mesh.CreateExtentAttr(extent(xyz, 0.0))
+    points_attr, extent_attr = mesh.CreatePointsAttr(), mesh.CreateExtentAttr()
+    # Triangle keeps the input vertices first and in order, so point k is loop vertex k.
+    moving = samples is not None and len(points) == len(outer) + sum(len(h) for h in holes)
+    for code, loops in samples if moving else [(None, [points])]:
+        flat = np.concatenate([np.asarray(lp, dtype=np.float64).reshape(-1, 2) for lp in loops])
+        xyz = np.column_stack([flat, np.full(len(flat), z)]).astype(np.float32)
+        when = Usd.TimeCode.Default() if code is None else Usd.TimeCode(code)
+        points_attr.Set(Vt.Vec3fArray.FromNumpy(xyz), when)
+        extent_attr.Set(extent(xyz, 0.0), when)
     mesh.CreateDisplayColorPrimvar(UsdGeom.Tokens.constant).Set(Vt.Vec3fArray([CONTAINER_FILL_COLOR]))
     UsdShade.MaterialBindingAPI.Apply(mesh.GetPrim()).Bind(materials.of(CONTAINER_FILL_COLOR))
     return mesh

@@ -11,10 +11,14 @@ from apak_scene.errors import SceneError  # isort: skip
 from apak_scene.load import open_stage as open_file_stage  # isort: skip
 from pxr import Sdf, Tf, Usd, UsdGeom  # isort: skip
 
+from apak_scene.scene import ContainerKeys
 from solver.frames import ContainerShape, ElementFrame, Frame, PathFrame, frame_times
 from solver.packing import BoundFill, BoundPoints, PackedElement
-from exporters.usd_stage.layout import CONTAINER, ELEMENTS, ROOT, SPACETIME, FALLBACK_COLOR
+from exporters.container import AnimatedContainerShape, animated_container
+from exporters.usd_stage.layout import CONTAINER, ELEMENTS, ROOT, SPACETIME, FALLBACK_COLOR, codes_per_loop
 from exporters.usd_stage.values import authored_custom_data, plain, site_name, tf_message, xy
+
+KEY_TIME_TOLERANCE = 1.0e-9  # a container sample this close to t = 1 is a periodic animation's closing one
 
 
 def read_spacetime(path) -> tuple[ContainerShape, list[PackedElement]]:
@@ -66,7 +70,8 @@ def read_packed_stage(path) -> tuple[ContainerShape, list[Frame], dict]:
     """Frames from a packed stage alone: the Paths (with colours), the Outline as silhouette, the Fill.
 
     Returns (container, frames, info) with info = {frames, fps, loop, provenance, ...}, provenance
-    being /Packing's customData as plain Python values. A file that is not a packed stage raises
+    being /Packing's customData as plain Python values; the container is an
+    `exporters.container.AnimatedContainerShape` where its points are time-sampled. A file that is not a packed stage raises
     SceneError naming the file, prim and attribute.
     """
     file = os.path.abspath(os.fspath(path))
@@ -133,6 +138,8 @@ def _read_container(stage: Usd.Stage, file: str) -> ContainerShape:
     counts = _static_counts(curves.GetCurveVertexCountsAttr(), file)
     attr = curves.GetPointsAttr()
     samples = attr.GetTimeSamples()
+    if len(samples) > 1:
+        return _read_animated_container(stage, prim, attr, samples, counts, file)
     value = attr.Get(Usd.TimeCode(samples[0]) if samples else Usd.TimeCode.Default())
     if value is None:
         raise SceneError("has no value", file=file, prim=CONTAINER, attribute="points")
@@ -140,6 +147,34 @@ def _read_container(stage: Usd.Stage, file: str) -> ContainerShape:
     if not loops:
         raise SceneError("the container has no outline", file=file, prim=CONTAINER, attribute="curveVertexCounts")
     return ContainerShape(outer=loops[0], holes=loops[1:])
+
+
+def _read_animated_container(stage: Usd.Stage, prim: Usd.Prim, attr: Usd.Attribute, samples: list[float],
+                             counts: list[int], file: str) -> AnimatedContainerShape:
+    """A container whose points are time-sampled, as `write_packed_stage` writes an animated one:
+    a sample at every key, time code = start + t * `codes_per_loop`; a periodic animation
+    (customData periodic, by default the stage's loop) ends with its closing sample at t = 1,
+    which is its first key again and is left out of the keys."""
+    start, end = stage.GetStartTimeCode(), stage.GetEndTimeCode()
+    loop = bool(plain(authored_custom_data(stage.GetPrimAtPath(ROOT))).get("loop", False))
+    periodic = bool(authored_custom_data(prim).get("periodic", loop))
+    per_loop = codes_per_loop(int(round(end - start)) + 1, loop)
+    times = (np.asarray(samples, dtype=np.float64) - start) / per_loop
+    if not counts:
+        raise SceneError("the container has no outline", file=file, prim=CONTAINER, attribute="curveVertexCounts")
+    loops = [_split(xy(attr.Get(Usd.TimeCode(code))), counts, file, CONTAINER, "points") for code in samples]
+    if periodic and times[-1] >= 1.0 - KEY_TIME_TOLERANCE:
+        times, loops = times[:-1], loops[:-1]
+    if periodic and (times[0] < 0.0 or times[-1] >= 1.0):
+        raise SceneError(f"a periodic container's samples must lie in one loop, time codes {start:g} .. "
+                         f"{start + per_loop:g}", file=file, prim=CONTAINER, attribute="points")
+    keys = ContainerKeys(
+        times=times,
+        outer=np.stack([lp[0] for lp in loops]),
+        holes=[np.stack([lp[h] for lp in loops]) for h in range(1, len(counts))],
+        periodic=periodic,
+    )
+    return animated_container(keys)
 
 
 def _read_element(prim: Usd.Prim, file: str, codes: list[float]) -> list[ElementFrame]:

@@ -14,8 +14,9 @@ from pxr import Sdf, Tf, Usd, UsdGeom, Vt  # isort: skip
 
 from solver.frames import ElementFrame, Frame, frames_from_packing, element_keys
 from solver.packing import Packing
+from exporters.container import packing_container
 from exporters.usd_stage.dcc import Materials, author_camera, author_container_mesh, author_kinds
-from exporters.usd_stage.layout import CAMERA, CONTAINER, CURVE_WIDTH_FRACTION, ELEMENTS, ROOT, SPACETIME, UP_AXIS, USD_EXTENSIONS, CONTAINER_COLOR, OUTLINE_COLOR
+from exporters.usd_stage.layout import CAMERA, CONTAINER, CURVE_WIDTH_FRACTION, ELEMENTS, ROOT, SPACETIME, UP_AXIS, USD_EXTENSIONS, CONTAINER_COLOR, OUTLINE_COLOR, codes_per_loop
 from exporters.usd_stage.values import extent, mean_fill_color, signed_mesh_area, tf_message, tool_version, usd_dict, xyz, unique_identifiers
 
 
@@ -121,7 +122,8 @@ def _build_stage(packing: Packing, frames: list[Frame], fps: float, mpu: float, 
     root = UsdGeom.Xform.Define(stage, ROOT)
     stage.SetDefaultPrim(root.GetPrim())
 
-    lo, hi = packing.container_outer.min(axis=0), packing.container_outer.max(axis=0)
+    # The camera frames the container at every time, so that it holds still while the container moves.
+    lo, hi = packing_container(packing).bounds
     side = float(np.max(hi - lo)) if len(packing.container_outer) else 0.0
     time_scale = side if side > 0.0 and math.isfinite(side) else 1.0
     width = time_scale * CURVE_WIDTH_FRACTION
@@ -159,9 +161,15 @@ def _build_stage(packing: Packing, frames: list[Frame], fps: float, mpu: float, 
     }
     root.GetPrim().SetCustomData(usd_dict(provenance))
 
-    _define_curves(
-        stage, CONTAINER, [packing.container_outer, *packing.container_holes], width, CONTAINER_COLOR, times=None
-    )
+    container_samples = _container_samples(packing, count)
+    if container_samples is None:
+        _define_curves(
+            stage, CONTAINER, [packing.container_outer, *packing.container_holes], width, CONTAINER_COLOR, times=None
+        )
+    else:
+        codes, loops = zip(*container_samples)
+        curves = _define_curves(stage, CONTAINER, loops, width, CONTAINER_COLOR, times=codes)
+        curves.GetPrim().SetCustomData({"periodic": bool(packing.container_keys.periodic)})
 
     UsdGeom.Xform.Define(stage, ELEMENTS)
     spacetime = UsdGeom.Xform.Define(stage, SPACETIME)
@@ -170,7 +178,8 @@ def _build_stage(packing: Packing, frames: list[Frame], fps: float, mpu: float, 
     )
 
     materials = Materials(stage)
-    author_container_mesh(stage, packing.container_outer, list(packing.container_holes), time_scale, materials)
+    author_container_mesh(stage, packing.container_outer, list(packing.container_holes), time_scale, materials,
+                          samples=container_samples)
     author_camera(stage, lo, hi, time_scale)
 
     prim_names = unique_identifiers([e.name for e in packing.elements], fallback="element")
@@ -181,6 +190,29 @@ def _build_stage(packing: Packing, frames: list[Frame], fps: float, mpu: float, 
         _author_spacetime(stage, f"{SPACETIME}/{prim_name}", element, per_frame[0], time_scale)
     author_kinds(stage, element_paths)
     return stage
+
+
+def _container_samples(packing: Packing, count: int) -> list[tuple[float, list[np.ndarray]]] | None:
+    """An animated container's time samples as (time code, [outer, *holes]): one at every key's time,
+    and for a periodic animation the closing sample at t = 1 (the shape at t = 0 again), so that a
+    DCC app interpolating between samples plays the last key into the first; USD holds a value
+    before its first sample, so a periodic animation whose first key is past t = 0 opens with
+    the shape at t = 0 too. None when the container is static."""
+    keys = packing.container_keys
+    if keys is None:
+        return None
+    per_loop = codes_per_loop(count, packing.loop)
+
+    def loops(k: int) -> list[np.ndarray]:
+        return [keys.outer[k], *(hole[k] for hole in keys.holes)]
+
+    samples = [(float(t) * per_loop, loops(k)) for k, t in enumerate(keys.times)]
+    if keys.periodic:
+        outer, holes = keys.at(0.0)
+        if keys.times[0] > 0.0:
+            samples.insert(0, (0.0, [outer, *holes]))
+        samples.append((float(per_loop), [outer, *holes]))
+    return samples
 
 
 def _scripted_area_provenance(packing: Packing, frames: list[Frame]) -> dict | None:

@@ -1,26 +1,63 @@
-"""The container in box units: its boundary segments, the coarse clearance grid the boundary force
-looks up first, and the mirror line of a mirrored packing."""
+"""The container in box units: its boundary segments at each key, the coarse clearance grids the
+boundary force looks up first, and the mirror line of a mirrored packing."""
 
 from __future__ import annotations
 
 import numpy as np
 import shapely
+from shapely.geometry import Polygon
 
-from apak_scene.scene import Scene
+from apak_scene.scene import Container, Scene
 from solver.model import CLEARANCE_CELL, CLEARANCE_ORIGIN
-from solver.placement import BOX, BoxFrame, container_polygon, container_segments
+from solver.model_build.layout import simulated_container, time_extent
+from solver.placement import BOX, BoxFrame, container_key_segments, container_polygon, container_segments
 
-def container_clearance(region) -> np.ndarray:
-    """Per cell of the clearance grid: distance from the cell to the container boundary when the
-    whole cell is inside, else a value <= 0."""
+
+def _clearance_centres() -> np.ndarray:
     n = int(np.ceil((BOX - 2.0 * CLEARANCE_ORIGIN) / CLEARANCE_CELL))
     centres = CLEARANCE_ORIGIN + (np.arange(n) + 0.5) * CLEARANCE_CELL
     gx, gy = np.meshgrid(centres, centres, indexing="ij")
-    points = shapely.points(gx.ravel(), gy.ravel())
-    distance = shapely.distance(region.boundary, points)
+    return shapely.points(gx.ravel(), gy.ravel())
+
+
+def container_clearance(region, boundary=None) -> np.ndarray:
+    """Per cell of the clearance grid: distance from the cell to the container boundary when the
+    whole cell is inside, else a value <= 0. `boundary` (default: the region's own) is what the
+    distance is measured to: an animated container's swept edges (`swept_edges`)."""
+    points = _clearance_centres()
+    n = int(np.sqrt(len(points)))
+    distance = shapely.distance(region.boundary if boundary is None else boundary, points)
     inside = shapely.contains(region, points)
     half_diagonal = CLEARANCE_CELL / np.sqrt(2.0)
     return np.where(inside, distance - half_diagonal, -1.0).reshape(n, n)
+
+
+def swept_edges(start: np.ndarray, end: np.ndarray):
+    """Everywhere an edge passes while its ends move linearly from `start` to `end` ((C, 2, 2)
+    each): the union of the hulls conv(a0, b0, a1, b1), which hold the blended edge at every w."""
+    corners = np.concatenate([start, end], axis=1)  # (C, 4, 2)
+    return shapely.union_all(shapely.convex_hull(shapely.multipoints(corners)))
+
+
+def key_intervals(count: int, periodic: bool) -> list[tuple[int, int]]:
+    """Each key with the key its interval runs to: the next, the first after the last when the
+    keys loop, the last itself (held) when they do not."""
+    return [(k, (k + 1) % count if periodic else min(k + 1, count - 1)) for k in range(count)]
+
+
+def animated_clearance(container: Container, frame: BoxFrame, segments: np.ndarray) -> np.ndarray:
+    """The clearance grids of an animated container, one per key interval, stacked (K * n, n).
+
+    Conservative over the whole interval: a cell counts as inside only where it is inside at the
+    interval's first key and farther than its half diagonal from every edge's swept hull, so no
+    boundary crosses it in between. A held end (before the first or after the last key of a
+    container that does not loop) is its key's own interval, whose hulls are the edges themselves."""
+    keys = container.keys
+    grids = []
+    for k, following in key_intervals(len(keys.times), keys.periodic):
+        region = Polygon(frame.to_box(keys.outer[k]), [frame.to_box(h[k]) for h in keys.holes])
+        grids.append(container_clearance(region, swept_edges(segments[k], segments[following])))
+    return np.concatenate(grids)
 
 
 def mirror_cut(scene: Scene, frame: BoxFrame) -> float:
@@ -32,11 +69,56 @@ def mirror_cut(scene: Scene, frame: BoxFrame) -> float:
 
 
 def container_arrays(scene: Scene, frame: BoxFrame) -> dict[str, np.ndarray | int | float]:
-    segments = container_segments(scene.container, frame)
-    return {
-        "container_a": segments[:, 0],
-        "container_b": segments[:, 1],
-        "container_clearance": container_clearance(container_polygon(scene.container, frame)),
+    """The container's Model arrays: a static one as one key at t = 0; an animated one's edges at
+    every key, key times in box units (t * time_extent, the slices' own mapping) and one clearance
+    grid per key interval."""
+    container = simulated_container(scene)
+    mirror = {
         "mirror_axis": {"none": -1, "x": 0, "y": 1}[scene.options.mirror],
         "mirror_cut": mirror_cut(scene, frame),
     }
+    if not container.animated:
+        segments = container_segments(container, frame)
+        return {
+            "container_a": segments[:, 0],
+            "container_b": segments[:, 1],
+            "container_corners": reflex_corners([[container.outer, *container.holes]], frame).reshape(-1, 2),
+            "container_key_t": np.zeros(1),
+            "container_periodic": 1,
+            "container_clearance": container_clearance(container_polygon(container, frame)),
+            **mirror,
+        }
+    segments = container_key_segments(container, frame)  # (K, C, 2, 2)
+    return {
+        "container_a": segments[:, :, 0].reshape(-1, 2),
+        "container_b": segments[:, :, 1].reshape(-1, 2),
+        "container_corners": reflex_corners(key_loops(container), frame).reshape(-1, 2),
+        "container_key_t": container.keys.times * time_extent(scene.options),
+        "container_periodic": int(container.keys.periodic),
+        "container_clearance": animated_clearance(container, frame, segments),
+        **mirror,
+    }
+
+
+def key_loops(container) -> list[list[np.ndarray]]:
+    """An animated container's loops (outer, then holes) at each key."""
+    keys = container.keys
+    return [[keys.outer[k], *(h[k] for h in keys.holes)] for k in range(len(keys.times))]
+
+
+def reflex_corners(loops_per_key: list[list[np.ndarray]], frame: BoxFrame) -> np.ndarray:
+    """(K, R, 2) box units: the loop points where the outline turns away from the inside at any key
+    (a right turn, the outer loop running counter-clockwise and the holes clockwise), at every key;
+    (K, 0, 2) for a convex container without holes. A corner keeps one index at every key, so it
+    blends key to key as the edges do."""
+    turns = []
+    for loops in loops_per_key:
+        turns.append(np.concatenate([_right_turns(frame.to_box(loop)) for loop in loops]))
+    reflex = np.any(turns, axis=0)
+    points = [np.concatenate([frame.to_box(loop) for loop in loops])[reflex] for loops in loops_per_key]
+    return np.stack(points).reshape(len(loops_per_key), -1, 2)
+
+
+def _right_turns(loop: np.ndarray) -> np.ndarray:
+    into, out = loop - np.roll(loop, 1, axis=0), np.roll(loop, -1, axis=0) - loop
+    return into[:, 0] * out[:, 1] - into[:, 1] * out[:, 0] < 0.0

@@ -4,10 +4,11 @@ global vertex and slice numbering."""
 from __future__ import annotations
 
 from collections.abc import Iterator
+from dataclasses import replace
 
 import numpy as np
 
-from apak_scene.scene import Options, Scene
+from apak_scene.scene import Container, Options, Scene
 from solver.budget import check_budget
 from solver.model import Layout
 from solver.placement import (
@@ -17,12 +18,13 @@ from solver.placement import (
     PlacementError,
     assign_loops,
     check_initial_configuration,
-    container_polygon,
+    container_region,
     place_guided,
     place_unguided,
+    slice_container_polygons,
     unguided_count,
 )
-from solver.spacetime import SpacetimeElement, element_sizes, extrude, total_sizes
+from solver.spacetime import SpacetimeElement, element_sizes, extrude, slice_times, total_sizes
 
 # A static packing (slices = 1) simulates a thin slab of two identical slices this far apart in t,
 # closed by the loop constraint, so that the spacetime forces act as RepulsionPak's 2D ones.
@@ -35,6 +37,14 @@ def is_static(options: Options) -> bool:
 
 def time_extent(options: Options) -> float:
     return STATIC_THICKNESS if is_static(options) else BOX
+
+
+def simulated_container(scene: Scene) -> Container:
+    """The container the solver packs into: the scene's, but a static packing (slices = 1) sees an
+    animated one at t = 0 only."""
+    if scene.container.animated and is_static(scene.options):
+        return replace(scene.container, keys=None)
+    return scene.container
 
 
 def _extrude(element, o: Options) -> SpacetimeElement:
@@ -58,10 +68,15 @@ def layout_scene(scene: Scene, seed: int | None = None) -> Layout:
     """Placement: everything about the instances that is decided on the host, before simulating."""
     options = scene.options
     rng = np.random.default_rng(options.seed if seed is None else seed)
-    frame = BoxFrame.for_container(scene.container)
-    region = container_polygon(scene.container, frame)
+    container = simulated_container(scene)
+    frame = BoxFrame.for_container(container)
+    times = slice_times(max(options.slices, 2))
+    region = container_region(container, frame, times)
+    per_slice = slice_container_polygons(container, frame, times)
     size = options.initial_scale * BOX
-    count = unguided_count(scene, region.area / frame.scale**2)
+    # An animated container's element count (from apak:option:density) follows its mean area over the slices.
+    area = region.area if not container.animated else float(np.mean([r.area for r in per_slice]))
+    count = unguided_count(scene, area / frame.scale**2)
     check_budget(scene, count + len(scene.guides))
     library, guided_st = build_spacetime_elements(scene)
     # Secondary elements wait for the secondary pass (solver.secondary).
@@ -73,7 +88,7 @@ def layout_scene(scene: Scene, seed: int | None = None) -> Layout:
     unguided = place_unguided(scene, frame, library, region, size, guided, count, rng)
     placed = guided + unguided
     assign_loops(placed, options.loop or is_static(options))
-    check_initial_configuration(placed, region)
+    check_initial_configuration(placed, per_slice)
     return layout_from_placed(frame, placed)
 
 

@@ -1,0 +1,445 @@
+"""The boundary force of paper Eq. 4: a vertex or time-edge probe outside the container is pulled
+to the closest boundary point and flagged (its slice pauses growth, solver.constraints).
+
+A static container is one set of edges and one clearance grid. An animated container (issue 19)
+has its edges at K keys and is tested at each point's own time: the point's z (box units, the
+slices' t * time_extent) picks the two keys around it, as apak_scene.scene.ContainerKeys.weights
+does, and every edge's ends blend linearly between them. Static and animated containers have
+kernels of their own, so a static pack runs exactly as before. Launches go through the
+Workspace's launcher (solver.launch), as in solver.forces.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import warp as wp
+
+from solver.launch import SplitFrom
+from solver.model import CLEARANCE_CELL, CLEARANCE_ORIGIN, Model, State
+
+if TYPE_CHECKING:  # annotations only: solver.forces imports this module
+    from solver.forces import Workspace
+
+
+@wp.func
+def closest_on_segment(p: wp.vec2, a: wp.vec2, b: wp.vec2) -> wp.vec2:
+    ab = b - a
+    denom = wp.dot(ab, ab)
+    t = float(0.0)
+    if denom > 0.0:
+        t = wp.clamp(wp.dot(p - a, ab) / denom, 0.0, 1.0)
+    return a + t * ab
+
+
+@wp.func
+def keyed_point(points: wp.array(dtype=wp.vec2), k0: int, k1: int, w: float, count: int, i: int) -> wp.vec2:
+    """Point i of `count` per key, blended from key k0 toward key k1 by w (exactly key k0 at w = 0)."""
+    a = points[k0 * count + i]
+    if w == 0.0:
+        return a
+    return (1.0 - w) * a + w * points[k1 * count + i]
+
+
+@wp.func
+def segments_pull(
+    p: wp.vec2,
+    container_a: wp.array(dtype=wp.vec2),
+    container_b: wp.array(dtype=wp.vec2),
+    k0: int,
+    k1: int,
+    w: float,
+    count: int,
+    k_boundary: float,
+):
+    """Eq. 4 against the container's `count` edges blended between keys k0 and k1: k times the way to
+    the closest boundary point when p is outside (even crossings to its right), and 1; else zero and 0."""
+    crossings = int(0)
+    best = float(1.0e30)
+    closest = p
+    for i in range(count):
+        a = keyed_point(container_a, k0, k1, w, count, i)
+        b = keyed_point(container_b, k0, k1, w, count, i)
+        if (a[1] > p[1]) != (b[1] > p[1]):
+            x_cross = a[0] + (p[1] - a[1]) * (b[0] - a[0]) / (b[1] - a[1])
+            if p[0] < x_cross:
+                crossings += 1
+        q = closest_on_segment(p, a, b)
+        d = wp.length_sq(p - q)
+        if d < best:
+            best = d
+            closest = q
+    if crossings % 2 == 1:
+        return wp.vec2(0.0), int(0)
+    return k_boundary * (closest - p), int(1)
+
+
+@wp.func
+def container_pull(
+    p: wp.vec2,
+    container_a: wp.array(dtype=wp.vec2),
+    container_b: wp.array(dtype=wp.vec2),
+    clearance: wp.array2d(dtype=wp.float32),
+    clearance_origin: wp.vec2,
+    clearance_cell: float,
+    k_boundary: float,
+):
+    """Eq. 4 at p against a static container: k times the way to the closest boundary point when p is
+    outside the container (or inside a hole), and 1 for outside; zero and 0 inside.
+
+    `clearance` holds, per cell of a coarse 2D grid, how far the whole cell is inside the
+    container (<= 0 where it is not): most points are settled by that one look-up."""
+    gx = int(wp.floor((p[0] - clearance_origin[0]) / clearance_cell))
+    gy = int(wp.floor((p[1] - clearance_origin[1]) / clearance_cell))
+    if gx >= 0 and gy >= 0 and gx < clearance.shape[0] and gy < clearance.shape[1]:
+        if clearance[gx, gy] > 0.0:
+            return wp.vec2(0.0), int(0)
+    return segments_pull(p, container_a, container_b, 0, 0, 0.0, container_a.shape[0], k_boundary)
+
+
+@wp.func
+def container_keys_at(z: float, key_t: wp.array(dtype=wp.float32), period: float, periodic: int):
+    """The two keys of an animated container that bound time z (box units) and the blend toward the
+    second, as apak_scene.scene.ContainerKeys.weights: looping keys run on from the last to the first
+    at its time + period; keys that do not loop hold the first before it and the last after it."""
+    count = key_t.shape[0]
+    if periodic != 0:
+        t = z - period * wp.floor(z / period)
+        after = int(0)  # keys at or before t: the keys are sorted
+        for k in range(count):
+            if key_t[k] <= t:
+                after = k + 1
+        k0 = (after - 1 + count) % count
+        k1 = after % count
+        t0 = key_t[k0]
+        if t < t0:
+            t0 = t0 - period
+        t1 = key_t[k1]
+        if t1 <= t0:
+            t1 = t1 + period
+        return k0, k1, (t - t0) / (t1 - t0)
+    if z <= key_t[0]:
+        return 0, 0, 0.0
+    if z >= key_t[count - 1]:
+        return count - 1, count - 1, 0.0
+    after = int(1)
+    for k in range(count):
+        if key_t[k] <= z:
+            after = k + 1
+    return after - 1, after, (z - key_t[after - 1]) / (key_t[after] - key_t[after - 1])
+
+
+@wp.func
+def animated_container_pull(
+    x: wp.vec3,
+    container_a: wp.array(dtype=wp.vec2),
+    container_b: wp.array(dtype=wp.vec2),
+    key_t: wp.array(dtype=wp.float32),
+    period: float,
+    periodic: int,
+    clearance: wp.array2d(dtype=wp.float32),
+    clearance_origin: wp.vec2,
+    clearance_cell: float,
+    k_boundary: float,
+):
+    """Eq. 4 at spacetime point x against an animated container at x's own time: its edges blended
+    between the two keys around it. `clearance` stacks one grid per key interval (n rows each),
+    conservative over the interval (solver.model_build.container.animated_clearance)."""
+    k0, k1, w = container_keys_at(x[2], key_t, period, periodic)
+    p = wp.vec2(x[0], x[1])
+    n = clearance.shape[1]
+    gx = int(wp.floor((p[0] - clearance_origin[0]) / clearance_cell))
+    gy = int(wp.floor((p[1] - clearance_origin[1]) / clearance_cell))
+    if gx >= 0 and gy >= 0 and gx < n and gy < n:
+        if clearance[k0 * n + gx, gy] > 0.0:
+            return wp.vec2(0.0), int(0)
+    return segments_pull(p, container_a, container_b, k0, k1, w, container_a.shape[0] // key_t.shape[0], k_boundary)
+
+
+@wp.kernel
+def boundary_kernel(
+    offset: int,  # first index of this part of a split launch (solver.launch)
+    # State in:
+    positions: wp.array(dtype=wp.vec3),
+    # Model:
+    container_a: wp.array(dtype=wp.vec2),
+    container_b: wp.array(dtype=wp.vec2),
+    clearance: wp.array2d(dtype=wp.float32),
+    clearance_origin: wp.vec2,
+    clearance_cell: float,
+    k_boundary: float,
+    # Out:
+    forces: wp.array(dtype=wp.vec3),
+    vertex_outside: wp.array(dtype=wp.int32),
+):
+    """Eq. 4: a vertex outside the container (or inside a hole) moves toward the closest boundary point,
+    and is flagged: its slice pauses growth, as it would on an overlap (solver.constraints.growth_kernel)."""
+    v = wp.tid() + offset
+    x = positions[v]
+    pull, outside = container_pull(wp.vec2(x[0], x[1]), container_a, container_b, clearance, clearance_origin,
+                                   clearance_cell, k_boundary)
+    vertex_outside[v] = outside
+    forces[v] = forces[v] + wp.vec3(pull[0], pull[1], 0.0)
+
+
+@wp.kernel
+def probe_boundary_kernel(
+    offset: int,  # first index of this part of a split launch (solver.launch)
+    # State in:
+    positions: wp.array(dtype=wp.vec3),
+    # Model:
+    probe_a: wp.array(dtype=wp.int32),
+    probe_b: wp.array(dtype=wp.int32),
+    probe_w: wp.array(dtype=wp.float32),
+    container_a: wp.array(dtype=wp.vec2),
+    container_b: wp.array(dtype=wp.vec2),
+    clearance: wp.array2d(dtype=wp.float32),
+    clearance_origin: wp.vec2,
+    clearance_cell: float,
+    k_boundary: float,
+    # Out:
+    probe_force: wp.array(dtype=wp.vec3),
+    probe_outside: wp.array(dtype=wp.int32),
+):
+    """Eq. 4 for the time-edge probes: in a container that is not convex, a tube can leave it
+    between two slices whose vertices are all inside."""
+    j = wp.tid() + offset
+    w = probe_w[j]
+    x = (1.0 - w) * positions[probe_a[j]] + w * positions[probe_b[j]]
+    pull, outside = container_pull(wp.vec2(x[0], x[1]), container_a, container_b, clearance, clearance_origin,
+                                   clearance_cell, k_boundary)
+    probe_outside[j] = outside
+    probe_force[j] = probe_force[j] + wp.vec3(pull[0], pull[1], 0.0)
+
+
+@wp.kernel
+def animated_boundary_kernel(
+    offset: int,  # first index of this part of a split launch (solver.launch)
+    # State in:
+    positions: wp.array(dtype=wp.vec3),
+    # Model:
+    container_a: wp.array(dtype=wp.vec2),
+    container_b: wp.array(dtype=wp.vec2),
+    key_t: wp.array(dtype=wp.float32),
+    period: float,
+    periodic: int,
+    clearance: wp.array2d(dtype=wp.float32),
+    clearance_origin: wp.vec2,
+    clearance_cell: float,
+    k_boundary: float,
+    # Out:
+    forces: wp.array(dtype=wp.vec3),
+    vertex_outside: wp.array(dtype=wp.int32),
+):
+    """`boundary_kernel` against an animated container, at each vertex's own time."""
+    v = wp.tid() + offset
+    x = positions[v]
+    pull, outside = animated_container_pull(x, container_a, container_b, key_t, period, periodic, clearance,
+                                            clearance_origin, clearance_cell, k_boundary)
+    vertex_outside[v] = outside
+    forces[v] = forces[v] + wp.vec3(pull[0], pull[1], 0.0)
+
+
+@wp.kernel
+def animated_probe_boundary_kernel(
+    offset: int,  # first index of this part of a split launch (solver.launch)
+    # State in:
+    positions: wp.array(dtype=wp.vec3),
+    # Model:
+    probe_a: wp.array(dtype=wp.int32),
+    probe_b: wp.array(dtype=wp.int32),
+    probe_w: wp.array(dtype=wp.float32),
+    container_a: wp.array(dtype=wp.vec2),
+    container_b: wp.array(dtype=wp.vec2),
+    key_t: wp.array(dtype=wp.float32),
+    period: float,
+    periodic: int,
+    clearance: wp.array2d(dtype=wp.float32),
+    clearance_origin: wp.vec2,
+    clearance_cell: float,
+    k_boundary: float,
+    # Out:
+    probe_force: wp.array(dtype=wp.vec3),
+    probe_outside: wp.array(dtype=wp.int32),
+):
+    """`probe_boundary_kernel` against an animated container, at each probe's own time."""
+    j = wp.tid() + offset
+    w = probe_w[j]
+    x = (1.0 - w) * positions[probe_a[j]] + w * positions[probe_b[j]]
+    pull, outside = animated_container_pull(x, container_a, container_b, key_t, period, periodic, clearance,
+                                            clearance_origin, clearance_cell, k_boundary)
+    probe_outside[j] = outside
+    probe_force[j] = probe_force[j] + wp.vec3(pull[0], pull[1], 0.0)
+
+
+@wp.func
+def corner_share(c: wp.vec2, a: wp.vec2, b: wp.vec2, at_a: int) -> wp.vec2:
+    """How far end a (at_a = 1) or b of the element edge a -> b (the element on its left) must move
+    so that the edge passes through container corner c, where c lies on the element's side of the
+    edge, over it and less than its length deep (the edge cuts the corner off the container): the
+    least-norm ends' move that carries the edge's point at c onto c. Zero where c is not there."""
+    e = b - a
+    length_sq = wp.dot(e, e)
+    if length_sq < 1.0e-12:
+        return wp.vec2(0.0)
+    s = wp.dot(c - a, e) / length_sq
+    if s <= 0.0 or s >= 1.0:
+        return wp.vec2(0.0)
+    length = wp.sqrt(length_sq)
+    inward = wp.vec2(-e[1], e[0]) / length
+    depth = wp.dot(c - a, inward)
+    if depth <= 0.0 or depth >= length:
+        return wp.vec2(0.0)
+    weight = s
+    if at_a == 1:
+        weight = 1.0 - s
+    return inward * (depth * weight / ((1.0 - s) * (1.0 - s) + s * s))
+
+
+@wp.kernel
+def corner_push_kernel(
+    offset: int,  # first index of this part of a split launch (solver.launch)
+    # State in:
+    positions: wp.array(dtype=wp.vec3),
+    # Model:
+    boundary_vertices: wp.array(dtype=wp.int32),
+    boundary_prev: wp.array(dtype=wp.int32),
+    boundary_next: wp.array(dtype=wp.int32),
+    container_corners: wp.array(dtype=wp.vec2),
+    key_t: wp.array(dtype=wp.float32),
+    period: float,
+    periodic: int,
+    # Out:
+    corner_push: wp.array(dtype=wp.vec2),
+):
+    """Boundary vertex i's move off the container's reflex corners, from its two boundary edges:
+    the boundary force holds vertices inside, but an edge between two of them can still pass over a
+    corner that juts into the element (the heart's cusp). Read here, applied in animated_contain_kernel,
+    so no index reads a position another index writes."""
+    i = wp.tid() + offset
+    v = boundary_vertices[i]
+    x = positions[v]
+    p = wp.vec2(x[0], x[1])
+    before = wp.vec2(positions[boundary_prev[i]][0], positions[boundary_prev[i]][1])
+    after = wp.vec2(positions[boundary_next[i]][0], positions[boundary_next[i]][1])
+    k0, k1, w = container_keys_at(x[2], key_t, period, periodic)
+    count = container_corners.shape[0] // key_t.shape[0]
+    push = wp.vec2(0.0)
+    for r in range(count):
+        c = keyed_point(container_corners, k0, k1, w, count, r)
+        push += corner_share(c, p, after, 1) + corner_share(c, before, p, 0)
+    corner_push[v] = push
+
+
+@wp.func
+def capped(move: wp.vec2, most: float) -> wp.vec2:
+    length = wp.length(move)
+    if length > most:
+        return move * (most / length)
+    return move
+
+
+@wp.kernel
+def animated_contain_kernel(
+    offset: int,  # first index of this part of a split launch (solver.launch)
+    # Model:
+    container_a: wp.array(dtype=wp.vec2),
+    container_b: wp.array(dtype=wp.vec2),
+    key_t: wp.array(dtype=wp.float32),
+    period: float,
+    periodic: int,
+    clearance: wp.array2d(dtype=wp.float32),
+    clearance_origin: wp.vec2,
+    clearance_cell: float,
+    corner_push: wp.array(dtype=wp.vec2),
+    max_move: float,
+    # Out:
+    positions: wp.array(dtype=wp.vec3),
+    velocities: wp.array(dtype=wp.vec3),
+    vertex_outside: wp.array(dtype=wp.int32),
+):
+    """A vertex moves off the container's corners (corner_push_kernel), and where an animated
+    container has left it outside, back onto the boundary at the vertex's own time, losing the part
+    of its velocity that carries it outward. Either way it is flagged outside, so its slice pauses
+    growth as Eq. 4's pull would make it."""
+    v = wp.tid() + offset
+    push = capped(corner_push[v], max_move)
+    x = positions[v] + wp.vec3(push[0], push[1], 0.0)
+    if push[0] != 0.0 or push[1] != 0.0:
+        positions[v] = x
+        vertex_outside[v] = 1
+    way, outside = animated_container_pull(x, container_a, container_b, key_t, period, periodic, clearance,
+                                           clearance_origin, clearance_cell, 1.0)
+    if outside == 0:
+        return
+    way = capped(way, max_move)
+    positions[v] = wp.vec3(x[0] + way[0], x[1] + way[1], x[2])
+    vertex_outside[v] = 1
+    length = wp.length(way)
+    if length > 0.0:
+        inward = way / length
+        vel = velocities[v]
+        along = vel[0] * inward[0] + vel[1] * inward[1]
+        if along < 0.0:
+            velocities[v] = wp.vec3(vel[0] - along * inward[0], vel[1] - along * inward[1], vel[2])
+
+
+def is_animated(model: Model) -> bool:
+    """Whether the model's container has keys (more than one): the animated kernels test it at each point's time."""
+    return model.container_key_t.shape[0] > 1
+
+
+def animated_container_inputs(model: Model) -> list:
+    """The Model inputs of `animated_container_pull`, in its order (key times in box units, period time_extent)."""
+    return [model.container_a, model.container_b, model.container_key_t, model.time_extent,
+            model.container_periodic, model.container_clearance, wp.vec2(CLEARANCE_ORIGIN, CLEARANCE_ORIGIN),
+            CLEARANCE_CELL, model.options.k_boundary]
+
+
+def eval_boundary_forces(model: Model, state: State, work: Workspace) -> None:
+    """Eq. 4 for the slice vertices, into work.forces and work.vertex_outside."""
+    if is_animated(model):
+        kernel, inputs = animated_boundary_kernel, [state.positions, *animated_container_inputs(model)]
+    else:
+        kernel = boundary_kernel
+        inputs = [state.positions, model.container_a, model.container_b, model.container_clearance,
+                  wp.vec2(CLEARANCE_ORIGIN, CLEARANCE_ORIGIN), CLEARANCE_CELL, model.options.k_boundary]
+    work.launcher.launch(kernel, model.vertex_count, inputs=inputs, outputs=[work.forces, work.vertex_outside],
+                         device=model.device, min_split_dim=SplitFrom.MEDIUM)
+
+
+def eval_probe_boundary_forces(model: Model, state: State, work: Workspace) -> None:
+    """Eq. 4 for the time-edge probes, into work.probe_force and work.probe_outside."""
+    inputs = [state.positions, model.probe_a, model.probe_b, model.probe_w]
+    if is_animated(model):
+        kernel = animated_probe_boundary_kernel
+        inputs += animated_container_inputs(model)
+    else:
+        kernel = probe_boundary_kernel
+        inputs += [model.container_a, model.container_b, model.container_clearance,
+                   wp.vec2(CLEARANCE_ORIGIN, CLEARANCE_ORIGIN), CLEARANCE_CELL, model.options.k_boundary]
+    work.launcher.launch(kernel, model.probe_a.shape[0], inputs=inputs, outputs=[work.probe_force, work.probe_outside],
+                         device=model.device, min_split_dim=SplitFrom.MEDIUM)
+
+
+def contain(model: Model, state: State, work: Workspace, dt: float) -> None:
+    """An animated container's hard wall, after integration and the slice constraints: element edges
+    pushed off its reflex corners, then vertices left outside put back on it. Eq. 4 alone is a penalty, and a wall that moves into the elements leaves the ones it meets outside it until
+    their springs yield (stars' tips 11 % of their area outside the beating heart at kBoundary 40,
+    reduced; stiffer penalties overshoot at the time step). A static container keeps Eq. 4 alone,
+    as the paper has it. A vertex moves at most as far as its capped velocity takes it in a step
+    (velocity cap x dt), so the wall cancels any step outward, and a wall far into the elements
+    (a layout made for a larger container) squeezes them in over several steps instead of
+    crushing their meshes in one."""
+    if not is_animated(model):
+        return
+    corners = [model.container_corners, model.container_key_t, model.time_extent, model.container_periodic]
+    work.launcher.launch(corner_push_kernel, model.boundary_vertices.shape[0],
+                         inputs=[state.positions, model.boundary_vertices, model.boundary_prev, model.boundary_next,
+                                 *corners], outputs=[work.corner_push], device=model.device,
+                         min_split_dim=SplitFrom.MEDIUM)
+    # No k_boundary: the projection goes the whole way.
+    inputs = [*animated_container_inputs(model)[:-1], work.corner_push, model.options.velocity_cap * dt]
+    work.launcher.launch(animated_contain_kernel, model.vertex_count, inputs=inputs,
+                         outputs=[state.positions, state.velocities, work.vertex_outside], device=model.device,
+                         min_split_dim=SplitFrom.MEDIUM)
