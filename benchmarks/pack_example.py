@@ -5,7 +5,8 @@ gallery row has, for comparing settings on a full-resolution pack.
 
 Overrides are Options fields (snake_case) with Python literal values. Prints a progress line every
 200 iterations, then one JSON line (iterations, stop reason, seconds, coverage mean and min, the worst
-overlap and containment, crossing frames and the worst pair, size steadiness median / max / worst),
+overlap and containment, crossing frames and the worst pair, size steadiness median / max / worst,
+the largest share of an element outside its frame's container, evenness mean and CV, secondaries),
 also written to DIR/summary.json with the packed stage and a strip picture beside it.
 """
 
@@ -43,7 +44,9 @@ def summary(result, seconds: float) -> dict:
                 coverage=report["coverage"]["mean"], coverage_min=report["coverage"].get("min"),
                 overlap=report["overlap"]["max"], outside=report["containment"]["max"],
                 crossing=crossing["max"], crossing_frames=crossing["frames_over"], worst=crossing.get("worst"),
-                size=[size["median"], size["max"], size["worst"]])
+                size=[size["median"], size["max"], size["worst"]], outside_share=report["outside"]["max"],
+                evenness=[report["evenness"]["mean_relative"]["mean"], report["evenness"]["cv"]["mean"]],
+                secondaries=sum(e.secondary for e in packing.elements), elements=len(packing.elements))
 
 
 def main(argv=None) -> int:

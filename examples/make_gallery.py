@@ -45,7 +45,15 @@ def gallery_row(name: str, picture: str, packing, seconds: float, report: dict) 
         "size_max": report["size_steadiness"]["max"],
         "acceleration": report["temporal_coherence"]["acceleration"]["mean"],
         "loop_error": report["loop_error"]["value"],
+        "outside_max": report["outside"]["max"],
+        "evenness_mean": report["evenness"]["mean_relative"]["mean"], "evenness_cv": report["evenness"]["cv"]["mean"],
+        "secondaries": sum(e.secondary for e in packing.elements),
     }
+
+
+def _figure(value, spec: str) -> str:
+    # None: not measured (a static packing has no acceleration and no loop to close).
+    return "n/a" if value is None else format(value, spec)
 
 
 def markdown_row(r: dict) -> str:
@@ -53,7 +61,7 @@ def markdown_row(r: dict) -> str:
     return (f"| {r['name']} | ![{r['name']}]({r['picture']}) | {r['elements']} | {r['vertices']:,} "
             f"| {r['springs']:,} | {r['iterations']:,} ({r['stop_reason']}) | {minutes} "
             f"| {r['coverage']:.3f} | {r['overlap_max']:.4f} | {frame_columns(r)} "
-            f"| {r['acceleration']:.2f} | {r['loop_error']:.4f} |")
+            f"| {_figure(r['acceleration'], '.2f')} | {_figure(r['loop_error'], '.4f')} |")
 
 
 def frame_columns(r: dict) -> str:
