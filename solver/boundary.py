@@ -1,11 +1,11 @@
 """The boundary force of paper Eq. 4: a vertex or time-edge probe outside the container is pulled
 to the closest boundary point and flagged (its slice pauses growth, solver.constraints).
 
-A static container is one set of edges and one clearance grid. An animated container (issue 19)
-has its edges at K keys and is tested at each point's own time: the point's z (box units, the
-slices' t * time_extent) picks the two keys around it, as apak_scene.scene.ContainerKeys.weights
-does, and every edge's ends blend linearly between them. Static and animated containers have
-kernels of their own, so a static pack runs exactly as before. Launches go through the
+The container's edges are kept at K keys (K = 1: static) and tested at each point's own time:
+the point's z (box units, the slices' t * time_extent) picks the two keys around it, as
+apak_scene.scene.ContainerKeys.weights does, and every edge's ends blend linearly between them;
+one key is used as it is, so a static pack computes what it did with edges of its own. An
+animated container also has a hard wall (`contain`). Launches go through the
 Workspace's launcher (solver.launch), as in solver.forces.
 """
 
@@ -75,34 +75,13 @@ def segments_pull(
 
 
 @wp.func
-def container_pull(
-    p: wp.vec2,
-    container_a: wp.array(dtype=wp.vec2),
-    container_b: wp.array(dtype=wp.vec2),
-    clearance: wp.array2d(dtype=wp.float32),
-    clearance_origin: wp.vec2,
-    clearance_cell: float,
-    k_boundary: float,
-):
-    """Eq. 4 at p against a static container: k times the way to the closest boundary point when p is
-    outside the container (or inside a hole), and 1 for outside; zero and 0 inside.
-
-    `clearance` holds, per cell of a coarse 2D grid, how far the whole cell is inside the
-    container (<= 0 where it is not): most points are settled by that one look-up."""
-    gx = int(wp.floor((p[0] - clearance_origin[0]) / clearance_cell))
-    gy = int(wp.floor((p[1] - clearance_origin[1]) / clearance_cell))
-    if gx >= 0 and gy >= 0 and gx < clearance.shape[0] and gy < clearance.shape[1]:
-        if clearance[gx, gy] > 0.0:
-            return wp.vec2(0.0), int(0)
-    return segments_pull(p, container_a, container_b, 0, 0, 0.0, container_a.shape[0], k_boundary)
-
-
-@wp.func
 def container_keys_at(z: float, key_t: wp.array(dtype=wp.float32), period: float, periodic: int):
     """The two keys of an animated container that bound time z (box units) and the blend toward the
     second, as apak_scene.scene.ContainerKeys.weights: looping keys run on from the last to the first
     at its time + period; keys that do not loop hold the first before it and the last after it."""
     count = key_t.shape[0]
+    if count == 1:  # a static container: its one key, exactly
+        return 0, 0, 0.0
     if periodic != 0:
         t = z - period * wp.floor(z / period)
         after = int(0)  # keys at or before t: the keys are sorted
@@ -130,7 +109,7 @@ def container_keys_at(z: float, key_t: wp.array(dtype=wp.float32), period: float
 
 
 @wp.func
-def animated_container_pull(
+def container_pull(
     x: wp.vec3,
     container_a: wp.array(dtype=wp.vec2),
     container_b: wp.array(dtype=wp.vec2),
@@ -142,9 +121,12 @@ def animated_container_pull(
     clearance_cell: float,
     k_boundary: float,
 ):
-    """Eq. 4 at spacetime point x against an animated container at x's own time: its edges blended
-    between the two keys around it. `clearance` stacks one grid per key interval (n rows each),
-    conservative over the interval (solver.model_build.container.animated_clearance)."""
+    """Eq. 4 at spacetime point x, against the container at x's own time: k times the way to the
+    closest boundary point when x is outside the container (or inside a hole), and 1 for outside;
+    zero and 0 inside. The edges blend between the two keys around x (a static container's one key
+    is used as it is). `clearance` stacks one grid per key interval (n rows each): how far each
+    whole cell is inside over the interval (<= 0 where it is not), so most points are settled by
+    one look-up (solver.model_build.container)."""
     k0, k1, w = container_keys_at(x[2], key_t, period, periodic)
     p = wp.vec2(x[0], x[1])
     n = clearance.shape[1]
@@ -164,6 +146,9 @@ def boundary_kernel(
     # Model:
     container_a: wp.array(dtype=wp.vec2),
     container_b: wp.array(dtype=wp.vec2),
+    key_t: wp.array(dtype=wp.float32),
+    period: float,
+    periodic: int,
     clearance: wp.array2d(dtype=wp.float32),
     clearance_origin: wp.vec2,
     clearance_cell: float,
@@ -172,12 +157,13 @@ def boundary_kernel(
     forces: wp.array(dtype=wp.vec3),
     vertex_outside: wp.array(dtype=wp.int32),
 ):
-    """Eq. 4: a vertex outside the container (or inside a hole) moves toward the closest boundary point,
-    and is flagged: its slice pauses growth, as it would on an overlap (solver.constraints.growth_kernel)."""
+    """Eq. 4: a vertex outside the container (or inside a hole) at its own time moves toward the
+    closest boundary point, and is flagged: its slice pauses growth, as it would on an overlap
+    (solver.constraints.growth_kernel)."""
     v = wp.tid() + offset
     x = positions[v]
-    pull, outside = container_pull(wp.vec2(x[0], x[1]), container_a, container_b, clearance, clearance_origin,
-                                   clearance_cell, k_boundary)
+    pull, outside = container_pull(x, container_a, container_b, key_t, period, periodic, clearance,
+                                            clearance_origin, clearance_cell, k_boundary)
     vertex_outside[v] = outside
     forces[v] = forces[v] + wp.vec3(pull[0], pull[1], 0.0)
 
@@ -193,64 +179,6 @@ def probe_boundary_kernel(
     probe_w: wp.array(dtype=wp.float32),
     container_a: wp.array(dtype=wp.vec2),
     container_b: wp.array(dtype=wp.vec2),
-    clearance: wp.array2d(dtype=wp.float32),
-    clearance_origin: wp.vec2,
-    clearance_cell: float,
-    k_boundary: float,
-    # Out:
-    probe_force: wp.array(dtype=wp.vec3),
-    probe_outside: wp.array(dtype=wp.int32),
-):
-    """Eq. 4 for the time-edge probes: in a container that is not convex, a tube can leave it
-    between two slices whose vertices are all inside."""
-    j = wp.tid() + offset
-    w = probe_w[j]
-    x = (1.0 - w) * positions[probe_a[j]] + w * positions[probe_b[j]]
-    pull, outside = container_pull(wp.vec2(x[0], x[1]), container_a, container_b, clearance, clearance_origin,
-                                   clearance_cell, k_boundary)
-    probe_outside[j] = outside
-    probe_force[j] = probe_force[j] + wp.vec3(pull[0], pull[1], 0.0)
-
-
-@wp.kernel
-def animated_boundary_kernel(
-    offset: int,  # first index of this part of a split launch (solver.launch)
-    # State in:
-    positions: wp.array(dtype=wp.vec3),
-    # Model:
-    container_a: wp.array(dtype=wp.vec2),
-    container_b: wp.array(dtype=wp.vec2),
-    key_t: wp.array(dtype=wp.float32),
-    period: float,
-    periodic: int,
-    clearance: wp.array2d(dtype=wp.float32),
-    clearance_origin: wp.vec2,
-    clearance_cell: float,
-    k_boundary: float,
-    # Out:
-    forces: wp.array(dtype=wp.vec3),
-    vertex_outside: wp.array(dtype=wp.int32),
-):
-    """`boundary_kernel` against an animated container, at each vertex's own time."""
-    v = wp.tid() + offset
-    x = positions[v]
-    pull, outside = animated_container_pull(x, container_a, container_b, key_t, period, periodic, clearance,
-                                            clearance_origin, clearance_cell, k_boundary)
-    vertex_outside[v] = outside
-    forces[v] = forces[v] + wp.vec3(pull[0], pull[1], 0.0)
-
-
-@wp.kernel
-def animated_probe_boundary_kernel(
-    offset: int,  # first index of this part of a split launch (solver.launch)
-    # State in:
-    positions: wp.array(dtype=wp.vec3),
-    # Model:
-    probe_a: wp.array(dtype=wp.int32),
-    probe_b: wp.array(dtype=wp.int32),
-    probe_w: wp.array(dtype=wp.float32),
-    container_a: wp.array(dtype=wp.vec2),
-    container_b: wp.array(dtype=wp.vec2),
     key_t: wp.array(dtype=wp.float32),
     period: float,
     periodic: int,
@@ -262,11 +190,12 @@ def animated_probe_boundary_kernel(
     probe_force: wp.array(dtype=wp.vec3),
     probe_outside: wp.array(dtype=wp.int32),
 ):
-    """`probe_boundary_kernel` against an animated container, at each probe's own time."""
+    """Eq. 4 for the time-edge probes, at each probe's own time: in a container that is not convex,
+    or one that moves, a tube can leave it between two slices whose vertices are all inside."""
     j = wp.tid() + offset
     w = probe_w[j]
     x = (1.0 - w) * positions[probe_a[j]] + w * positions[probe_b[j]]
-    pull, outside = animated_container_pull(x, container_a, container_b, key_t, period, periodic, clearance,
+    pull, outside = container_pull(x, container_a, container_b, key_t, period, periodic, clearance,
                                             clearance_origin, clearance_cell, k_boundary)
     probe_outside[j] = outside
     probe_force[j] = probe_force[j] + wp.vec3(pull[0], pull[1], 0.0)
@@ -314,7 +243,7 @@ def corner_push_kernel(
 ):
     """Boundary vertex i's move off the container's reflex corners, from its two boundary edges:
     the boundary force holds vertices inside, but an edge between two of them can still pass over a
-    corner that juts into the element (the heart's cusp). Read here, applied in animated_contain_kernel,
+    corner that juts into the element (the heart's cusp). Read here, applied in contain_kernel,
     so no index reads a position another index writes."""
     i = wp.tid() + offset
     v = boundary_vertices[i]
@@ -340,7 +269,7 @@ def capped(move: wp.vec2, most: float) -> wp.vec2:
 
 
 @wp.kernel
-def animated_contain_kernel(
+def contain_kernel(
     offset: int,  # first index of this part of a split launch (solver.launch)
     # Model:
     container_a: wp.array(dtype=wp.vec2),
@@ -368,7 +297,7 @@ def animated_contain_kernel(
     if push[0] != 0.0 or push[1] != 0.0:
         positions[v] = x
         vertex_outside[v] = 1
-    way, outside = animated_container_pull(x, container_a, container_b, key_t, period, periodic, clearance,
+    way, outside = container_pull(x, container_a, container_b, key_t, period, periodic, clearance,
                                            clearance_origin, clearance_cell, 1.0)
     if outside == 0:
         return
@@ -385,12 +314,12 @@ def animated_contain_kernel(
 
 
 def is_animated(model: Model) -> bool:
-    """Whether the model's container has keys (more than one): the animated kernels test it at each point's time."""
+    """Whether the model's container has more than one key."""
     return model.container_key_t.shape[0] > 1
 
 
-def animated_container_inputs(model: Model) -> list:
-    """The Model inputs of `animated_container_pull`, in its order (key times in box units, period time_extent)."""
+def container_inputs(model: Model) -> list:
+    """The Model inputs of `container_pull`, in its order (key times in box units, period time_extent)."""
     return [model.container_a, model.container_b, model.container_key_t, model.time_extent,
             model.container_periodic, model.container_clearance, wp.vec2(CLEARANCE_ORIGIN, CLEARANCE_ORIGIN),
             CLEARANCE_CELL, model.options.k_boundary]
@@ -398,28 +327,17 @@ def animated_container_inputs(model: Model) -> list:
 
 def eval_boundary_forces(model: Model, state: State, work: Workspace) -> None:
     """Eq. 4 for the slice vertices, into work.forces and work.vertex_outside."""
-    if is_animated(model):
-        kernel, inputs = animated_boundary_kernel, [state.positions, *animated_container_inputs(model)]
-    else:
-        kernel = boundary_kernel
-        inputs = [state.positions, model.container_a, model.container_b, model.container_clearance,
-                  wp.vec2(CLEARANCE_ORIGIN, CLEARANCE_ORIGIN), CLEARANCE_CELL, model.options.k_boundary]
-    work.launcher.launch(kernel, model.vertex_count, inputs=inputs, outputs=[work.forces, work.vertex_outside],
-                         device=model.device, min_split_dim=SplitFrom.MEDIUM)
+    work.launcher.launch(boundary_kernel, model.vertex_count, inputs=[state.positions, *container_inputs(model)],
+                         outputs=[work.forces, work.vertex_outside], device=model.device,
+                         min_split_dim=SplitFrom.MEDIUM)
 
 
 def eval_probe_boundary_forces(model: Model, state: State, work: Workspace) -> None:
     """Eq. 4 for the time-edge probes, into work.probe_force and work.probe_outside."""
-    inputs = [state.positions, model.probe_a, model.probe_b, model.probe_w]
-    if is_animated(model):
-        kernel = animated_probe_boundary_kernel
-        inputs += animated_container_inputs(model)
-    else:
-        kernel = probe_boundary_kernel
-        inputs += [model.container_a, model.container_b, model.container_clearance,
-                   wp.vec2(CLEARANCE_ORIGIN, CLEARANCE_ORIGIN), CLEARANCE_CELL, model.options.k_boundary]
-    work.launcher.launch(kernel, model.probe_a.shape[0], inputs=inputs, outputs=[work.probe_force, work.probe_outside],
-                         device=model.device, min_split_dim=SplitFrom.MEDIUM)
+    inputs = [state.positions, model.probe_a, model.probe_b, model.probe_w, *container_inputs(model)]
+    work.launcher.launch(probe_boundary_kernel, model.probe_a.shape[0], inputs=inputs,
+                         outputs=[work.probe_force, work.probe_outside], device=model.device,
+                         min_split_dim=SplitFrom.MEDIUM)
 
 
 def contain(model: Model, state: State, work: Workspace, dt: float) -> None:
@@ -439,7 +357,7 @@ def contain(model: Model, state: State, work: Workspace, dt: float) -> None:
                                  *corners], outputs=[work.corner_push], device=model.device,
                          min_split_dim=SplitFrom.MEDIUM)
     # No k_boundary: the projection goes the whole way.
-    inputs = [*animated_container_inputs(model)[:-1], work.corner_push, model.options.velocity_cap * dt]
-    work.launcher.launch(animated_contain_kernel, model.vertex_count, inputs=inputs,
+    inputs = [*container_inputs(model)[:-1], work.corner_push, model.options.velocity_cap * dt]
+    work.launcher.launch(contain_kernel, model.vertex_count, inputs=inputs,
                          outputs=[state.positions, state.velocities, work.vertex_outside], device=model.device,
                          min_split_dim=SplitFrom.MEDIUM)

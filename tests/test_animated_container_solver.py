@@ -79,14 +79,14 @@ def mean_area(packing, s: int) -> float:
 # -- the kernel ---------------------------------------------------------------------------------------
 
 def boundary_launch(container: Container, points, k: float = 10.0, use_clearance: bool = True):
-    """Forces and outside flags of `animated_boundary_kernel` at spacetime points (box units, period 500)."""
+    """Forces and outside flags of `boundary_kernel` at spacetime points (box units, period 500)."""
     segments = container_key_segments(container, IDENTITY)
     clearance = animated_clearance(container, IDENTITY, segments)
     if not use_clearance:
         clearance = -np.ones_like(clearance)
     forces = wp.zeros(len(points), dtype=wp.vec3)
     outside = wp.full(len(points), 7, dtype=wp.int32)
-    wp.launch(B.animated_boundary_kernel, len(points),
+    wp.launch(B.boundary_kernel, len(points),
               inputs=[0, wp.array(np.asarray(points, np.float32), dtype=wp.vec3),
                       wp.array(segments[:, :, 0].reshape(-1, 2).astype(np.float32), dtype=wp.vec2),
                       wp.array(segments[:, :, 1].reshape(-1, 2).astype(np.float32), dtype=wp.vec2),

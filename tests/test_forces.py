@@ -175,6 +175,13 @@ def square(lo, hi, clockwise=False):
     return pts[::-1] if clockwise else pts
 
 
+def static_container(a, b, clearance) -> list:
+    """The container inputs of the boundary kernels for a static container: one key at t = 0."""
+    return [wp.array(a, dtype=wp.vec2), wp.array(b, dtype=wp.vec2), floats([0.0]), 500.0, 1,
+            wp.array(clearance.astype(np.float32), dtype=wp.float32), wp.vec2(CLEARANCE_ORIGIN, CLEARANCE_ORIGIN),
+            CLEARANCE_CELL]
+
+
 def run_boundary(points, loops, k=10.0, use_clearance=True, outside_flags=False):
     a = np.concatenate(loops)
     b = np.concatenate([np.roll(loop, -1, axis=0) for loop in loops])
@@ -184,9 +191,7 @@ def run_boundary(points, loops, k=10.0, use_clearance=True, outside_flags=False)
     forces = wp.zeros(len(points), dtype=wp.vec3)
     outside = wp.full(len(points), 7, dtype=wp.int32)  # every entry is rewritten
     wp.launch(F.boundary_kernel, len(points),
-              inputs=[0, vec3s(points), wp.array(a, dtype=wp.vec2), wp.array(b, dtype=wp.vec2),
-                      wp.array(clearance.astype(np.float32), dtype=wp.float32),
-                      wp.vec2(CLEARANCE_ORIGIN, CLEARANCE_ORIGIN), CLEARANCE_CELL, k], outputs=[forces, outside])
+              inputs=[0, vec3s(points), *static_container(a, b, clearance), k], outputs=[forces, outside])
     return (forces.numpy(), outside.numpy()) if outside_flags else forces.numpy()
 
 
@@ -503,9 +508,7 @@ def test_a_probe_sees_a_tube_leave_the_container_between_two_slices():
     outside = wp.full(2, 7, dtype=wp.int32)
     wp.launch(F.probe_boundary_kernel, 2,
               inputs=[0, vec3s([[30, 50, 0], [70, 50, 20], [10, 10, 0]]), ints([0, 2]), ints([1, 2]),
-                      floats([0.5, 0.5]), wp.array(a, dtype=wp.vec2), wp.array(b, dtype=wp.vec2),
-                      wp.array(clearance.astype(np.float32), dtype=wp.float32),
-                      wp.vec2(CLEARANCE_ORIGIN, CLEARANCE_ORIGIN), CLEARANCE_CELL, 10.0],
+                      floats([0.5, 0.5]), *static_container(a, b, clearance), 10.0],
               outputs=[force, outside])
     np.testing.assert_array_equal(outside.numpy(), [1, 0])
     pull = force.numpy()[0] - np.array([1, 2, 0])
