@@ -40,23 +40,19 @@ def _guide(element: Element, name: str, targets: np.ndarray, loop_to: str | None
     return Guide(element=e, targets=targets, loop_to=loop_to)
 
 
+def trading_places(element: Element, prefix: str, radius: float = 150.0, **attrs) -> list[Guide]:
+    """Two copies of `element` going clockwise half way round a circle, trading places: a loop
+    permutation (`prefix`_a ends where `prefix`_b starts, and the other way round)."""
+    a, b = f"{prefix}_a", f"{prefix}_b"
+    return [
+        _guide(element, a, _arc_targets(radius, 90.0, -180.0), loop_to=b, **attrs),
+        _guide(element, b, _arc_targets(radius, -90.0, -180.0), loop_to=a, **attrs),
+    ]
+
+
 def penguin_swap(radius: float = 150.0) -> list[Guide]:
-    """Two penguins walking clockwise half way round a circle, trading places: a loop permutation."""
-    p = artwork.penguin()
-    upright = dict(orientation="preferred", preferred_angle=0.0)
-    return [
-        _guide(p, "penguin_a", _arc_targets(radius, 90.0, -180.0), loop_to="penguin_b", **upright),
-        _guide(p, "penguin_b", _arc_targets(radius, -90.0, -180.0), loop_to="penguin_a", **upright),
-    ]
-
-
-def pacman_swap(radius: float = 150.0) -> list[Guide]:
-    """Two Pac-Man fish swimming clockwise half way round a circle, trading places (Fig. 15b)."""
-    fish = artwork.pacman_fish()
-    return [
-        _guide(fish, "pacman_a", _arc_targets(radius, 90.0, -180.0), loop_to="pacman_b"),
-        _guide(fish, "pacman_b", _arc_targets(radius, -90.0, -180.0), loop_to="pacman_a"),
-    ]
+    """Two upright penguins trading places (Fig. 1)."""
+    return trading_places(artwork.penguin(), "penguin", radius, orientation="preferred", preferred_angle=0.0)
 
 
 def aquatic_library() -> list[Element]:
@@ -167,7 +163,7 @@ def animals_scene() -> Scene:
     for e in (artwork.fish(), artwork.shark(), artwork.pacman_fish(), artwork.penguin(), artwork.bird(),
               artwork.snake(), artwork.star(5, +1, name="star")):
         b.add_element(e)
-    b.guides.extend(pacman_swap())
+    b.guides.extend(trading_places(artwork.pacman_fish(), "pacman"))
     b.set_options(element_count=32, k_boundary=40.0)
     return b.build(validate=False)
 
