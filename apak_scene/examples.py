@@ -169,9 +169,11 @@ def animals_scene() -> Scene:
 
 
 def animals_static_scene() -> Scene:
-    """Fig. 15a: the same animals packed statically (one slice, one frame), as RepulsionPak packs."""
+    """Fig. 15a: the same animals packed statically (one slice, one frame), as RepulsionPak packs: no
+    guides (a still frame has no one to trade places with), the two Pac-Man fish among the 34 unguided."""
     s = animals_scene()
-    s.options = replace(s.options, slices=1, frames=1)
+    s.guides = []
+    s.options = replace(s.options, slices=1, frames=1, element_count=s.options.element_count + 2)
     return s
 
 

@@ -110,8 +110,10 @@ def test_house_options(name):
         assert o.element_count == 35
     elif name == "demo":
         assert o.element_count == 10
-    elif name.startswith("animals"):
+    elif name == "animals":
         assert o.element_count == 32  # with the two guided Pac-Man fish, Table 1's 34 elements
+    elif name == "animals_static":
+        assert o.element_count == 34
     else:
         assert 12 <= o.element_count <= 30, o.element_count
 
