@@ -121,20 +121,28 @@ def _relaxed_sites(sites: np.ndarray, region: Polygon, iterations: int) -> np.nd
     return sites
 
 
-def _slice_sites(sites: np.ndarray, regions: list[Polygon]) -> tuple[np.ndarray, list[list[Polygon]]]:
+def _slice_sites(sites: np.ndarray, regions: list[Polygon], loop: bool) -> tuple[np.ndarray, list[list[Polygon]]]:
     """The relaxed sites and their cells at every slice: (n_s, n, 2) and n_s lists of n cells.
     Relaxed at the first slice; an animated container's later slices start from the slice
-    before and relax a little more, so each site follows the container and its cell."""
-    per_slice, cells = [], []
+    before and relax a little more, so each site follows the container and its cell. In a loop
+    the sites' drift over it is spread back along t, so the last slice's sites are the first's."""
+    per_slice = []
     for k, region in enumerate(regions):
         if k and region is regions[k - 1]:
             per_slice.append(per_slice[-1])
-            cells.append(cells[-1])
             continue
         sites = _relaxed_sites(sites, region, LLOYD_ITERATIONS if not k else LLOYD_ITERATIONS_PER_SLICE)
         per_slice.append(sites)
-        cells.append(_voronoi_cells(sites, region))
-    return np.stack(per_slice), cells
+    per_slice = np.stack(per_slice)
+    if loop and len(regions) > 1 and regions[-1] is not regions[0]:
+        share = np.linspace(0.0, 1.0, len(regions))[:, None, None]
+        per_slice = per_slice + share * (per_slice[0] - per_slice[-1])
+    cells, last = [], None
+    for k, region in enumerate(regions):
+        if not (k and region is regions[k - 1] and np.array_equal(per_slice[k], per_slice[k - 1])):
+            last = _voronoi_cells(per_slice[k], region)
+        cells.append(last)
+    return per_slice, cells
 
 
 def cavd_packing(scene: Scene) -> Packing:
@@ -144,7 +152,7 @@ def cavd_packing(scene: Scene) -> Packing:
     frame = layout.frame
     times = layout.placed[0].spacetime.slice_times if layout.placed else np.zeros(1)
     sites, cells = _slice_sites(np.array([p.positions[0].mean(axis=0) for p in layout.placed]),
-                                slice_container_polygons(scene.container, frame, times))
+                                slice_container_polygons(scene.container, frame, times), scene.options.loop)
     elements = []
     for n, p in enumerate(layout.placed):
         st = p.spacetime

@@ -228,3 +228,9 @@ def test_cavd_follows_a_moving_container():
     shift = np.mean([e.slice_vertices[2].mean(axis=0) - e.slice_vertices[0].mean(axis=0)
                      for e in packing.elements], axis=0)
     assert shift[0] == pytest.approx(4.0, abs=1.0) and abs(shift[1]) < 1.0
+    # The loop closes: the sites' drift over the loop is spread back along t, so at t = 1 a disc (whose
+    # own animation ends where it starts; a turning star's vertex mean does not) is where it was at t = 0.
+    discs = [e for e in packing.elements if e.name.startswith("disc")]
+    assert discs
+    for e in discs:
+        np.testing.assert_allclose(e.slice_vertices[-1].mean(axis=0), e.slice_vertices[0].mean(axis=0), atol=1e-6)
