@@ -259,6 +259,36 @@ def test_apak_validate_says_it_in_one_line_with_exit_status_2(tmp_path):
     assert f"{s.path}: {CONTAINER}: points: curve 0 is self-intersecting at time code 40" in lines[0], lines[0]
 
 
+def test_apak_validate_describes_an_animated_container(tmp_path):
+    # A square of side 200 growing to side 300 at time code 50 and back: area 40,000 to 90,000.
+    s = Stage(tmp_path, [square()])
+    s.at(0, [square()]).at(50, [square(r=150.0)])
+    s.stage.GetRootLayer().Save()
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):
+        assert cli_main(["validate", s.path]) == 0
+    assert "area 40000, animated (2 keys, looping, area 40000 to 90000)" in out.getvalue(), out.getvalue()
+
+
+def test_a_guide_target_is_checked_against_the_container_at_its_own_time(tmp_path):
+    # The container slides 300 units right by t = 0.5: a target at x = 250 lies inside it then, not at t = 0.
+    from apak_scene.load.guide import check_targets
+    from apak_scene.scene import Container
+
+    moving = ContainerKeys(times=np.array([0.0, 0.5]), outer=np.stack([np.array(square()), np.array(square((300, 0)))]))
+    container = Container(prim_path=CONTAINER, outer=moving.at(0.0)[0], keys=moving)
+
+    class Context:
+        def error(self, message, prim=None, attribute=None):
+            return ValueError(message)
+
+    ok = np.array([[0.0, 0.0, 0.0], [250.0, 0.0, 0.5], [0.0, 0.0, 1.0]])
+    assert check_targets(Context(), None, container, ok.copy(), "apak:guide:targets")[1, 0] == 250.0
+    early = np.array([[250.0, 0.0, 0.0], [250.0, 0.0, 0.5], [0.0, 0.0, 1.0]])
+    with pytest.raises(ValueError, match=r"target 0 \(250, 0\) at t = 0 is outside"):
+        check_targets(Context(), None, container, early, "apak:guide:targets")
+
+
 # --------------------------------------------------------------------------- authoring
 
 

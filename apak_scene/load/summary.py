@@ -19,9 +19,15 @@ def summarize(scene: Scene) -> str:
 
     c = scene.container
     area = Polygon(c.outer, c.holes).area
+    if c.keys is not None:
+        areas = [Polygon(*c.keys.at(t)).area for t in c.keys.times]
+        motion = (f", animated ({len(c.keys.times)} keys{', looping' if c.keys.periodic else ''}, "
+                  f"area {min(areas):.6g} to {max(areas):.6g})")
+    else:
+        motion = ""
     lines = [f"scene {scene.path or '(in memory)'}"]
     lines.append(f"  container {c.prim_path}: {len(c.outer)} outline points, {counted(len(c.holes), 'hole')}, "
-                 f"area {area:.6g}"
+                 f"area {area:.6g}{motion}"
                  + (f", traced from {c.mask_asset}" if c.mask_asset else "")
                  + (f", orientation field {c.orientation_field}"
                     + (f" ({c.orientation_grid.shape[0]} x {c.orientation_grid.shape[1]} grid)"
