@@ -376,7 +376,7 @@ def _container_samples(c: Container) -> list[tuple[float, list[np.ndarray]]]:
     if c.keys is None:
         return [(0.0, [c.outer, *c.holes])]
     keys = c.keys
-    samples = [(float(t), [keys.outer[k], *(h[k] for h in keys.holes)]) for k, t in enumerate(keys.times)]
+    samples = [(float(t), keys.loops(k)) for k, t in enumerate(keys.times)]
     if keys.times[0] > 0.0:
         outer, holes = keys.at(0.0)
         samples.insert(0, (0.0, [outer, *holes]))

@@ -127,6 +127,10 @@ class ContainerKeys:
         k1 = int(np.searchsorted(times, t, side="right"))
         return k1 - 1, k1, float((t - times[k1 - 1]) / (times[k1] - times[k1 - 1]))
 
+    def loops(self, k: int) -> list[np.ndarray]:
+        """Key k's loops: the outer loop, then the holes."""
+        return [self.outer[k], *(hole[k] for hole in self.holes)]
+
     def at(self, t: float) -> tuple[np.ndarray, list[np.ndarray]]:
         """The outer loop and holes at loop time t."""
         k0, k1, w = self.weights(t)

@@ -35,11 +35,11 @@ def quality_times(packing, count: int | None = None) -> np.ndarray:
 
 def packing_quality(packing, count: int | None = None) -> dict:
     """Coverage, overlap and containment at slice times: mean, and the worst over time."""
-    container = Polygon(packing.container_outer, list(packing.container_holes)).buffer(0)
-    area = container.area
     times = quality_times(packing, count)
     coverage, overlap, containment = [], [], []
     for t in times:
+        container = Polygon(*packing.container_at(float(t))).buffer(0)  # an animated one's at t
+        area = container.area
         polys = [_silhouette(element_frame(e, float(t)).silhouette) for e in packing.elements]
         union = shapely.union_all(polys)
         covered = union.intersection(container).area

@@ -28,6 +28,7 @@ from apak_scene.scene import Scene
 from solver.forces import slice_xy_centroid
 from solver.model import Model, State
 from solver.model_build import layout_scene
+from solver.model_build.layout import simulated_container
 from solver.packing import PackedElement, Packing
 from solver.placement import BOX, slice_container_polygons
 
@@ -150,9 +151,10 @@ def cavd_packing(scene: Scene) -> Packing:
     container the sites are relaxed again in each slice's container and the elements follow them."""
     layout = layout_scene(scene)
     frame = layout.frame
+    container = simulated_container(scene)  # a still pack of an animated container sees t = 0
     times = layout.placed[0].spacetime.slice_times if layout.placed else np.zeros(1)
     sites, cells = _slice_sites(np.array([p.positions[0].mean(axis=0) for p in layout.placed]),
-                                slice_container_polygons(scene.container, frame, times), scene.options.loop)
+                                slice_container_polygons(container, frame, times), scene.options.loop)
     elements = []
     for n, p in enumerate(layout.placed):
         st = p.spacetime
@@ -183,7 +185,7 @@ def cavd_packing(scene: Scene) -> Packing:
         options={"method": "cavd", "box": BOX}, sizes=layout.sizes["total"],
         start_time_code=scene.start_time_code, end_time_code=scene.end_time_code,
         meters_per_unit=scene.meters_per_unit, up_axis=scene.up_axis,
-        time_codes_per_second=scene.time_codes_per_second, container_keys=scene.container.keys,
+        time_codes_per_second=scene.time_codes_per_second, container_keys=container.keys,
     )
 
 

@@ -225,6 +225,19 @@ def corner_share(c: wp.vec2, a: wp.vec2, b: wp.vec2, at_a: int) -> wp.vec2:
     return inward * (depth * weight / ((1.0 - s) * (1.0 - s) + s * s))
 
 
+@wp.func
+def inside_ring(c: wp.vec2, positions: wp.array(dtype=wp.vec3), first: int, count: int) -> int:
+    """1 where c lies inside the closed ring of `count` vertices from `first` (even crossings to its right: 0)."""
+    crossings = int(0)
+    for k in range(count):
+        a = positions[first + k]
+        b = positions[first + (k + 1) % count]
+        if (a[1] > c[1]) != (b[1] > c[1]):
+            if c[0] < a[0] + (c[1] - a[1]) * (b[0] - a[0]) / (b[1] - a[1]):
+                crossings += 1
+    return crossings % 2
+
+
 @wp.kernel
 def corner_push_kernel(
     offset: int,  # first index of this part of a split launch (solver.launch)
@@ -234,6 +247,9 @@ def corner_push_kernel(
     boundary_vertices: wp.array(dtype=wp.int32),
     boundary_prev: wp.array(dtype=wp.int32),
     boundary_next: wp.array(dtype=wp.int32),
+    vertex_slice: wp.array(dtype=wp.int32),
+    slice_first_vertex: wp.array(dtype=wp.int32),
+    slice_boundary_count: wp.array(dtype=wp.int32),
     container_corners: wp.array(dtype=wp.vec2),
     key_t: wp.array(dtype=wp.float32),
     period: float,
@@ -253,10 +269,16 @@ def corner_push_kernel(
     after = wp.vec2(positions[boundary_next[i]][0], positions[boundary_next[i]][1])
     k0, k1, w = container_keys_at(x[2], key_t, period, periodic)
     count = container_corners.shape[0] // key_t.shape[0]
+    s = vertex_slice[v]
     push = wp.vec2(0.0)
     for r in range(count):
         c = keyed_point(container_corners, k0, k1, w, count, r)
-        push += corner_share(c, p, after, 1) + corner_share(c, before, p, 0)
+        share = corner_share(c, p, after, 1) + corner_share(c, before, p, 0)
+        # Only a corner inside the slice's outline: in front of an edge of a thin element, a corner
+        # can lie beyond the element's far side.
+        if wp.length_sq(share) > 0.0:
+            if inside_ring(c, positions, slice_first_vertex[s], slice_boundary_count[s]) == 1:
+                push += share
     corner_push[v] = push
 
 
@@ -354,7 +376,7 @@ def contain(model: Model, state: State, work: Workspace, dt: float) -> None:
     corners = [model.container_corners, model.container_key_t, model.time_extent, model.container_periodic]
     work.launcher.launch(corner_push_kernel, model.boundary_vertices.shape[0],
                          inputs=[state.positions, model.boundary_vertices, model.boundary_prev, model.boundary_next,
-                                 *corners], outputs=[work.corner_push], device=model.device,
+                                 model.vertex_slice, model.slice_first_vertex, model.slice_boundary_count, *corners], outputs=[work.corner_push], device=model.device,
                          min_split_dim=SplitFrom.MEDIUM)
     # No k_boundary: the projection goes the whole way.
     inputs = [*container_inputs(model)[:-1], work.corner_push, model.options.velocity_cap * dt]

@@ -116,10 +116,10 @@ def frames_from_packing(packing: Packing, frames: int | None = None) -> list[Fra
     ]
 
 
-def container_shape(packing: Packing, t: float = 0.0) -> ContainerShape:
-    """The container at loop time t (an animated container changes; a static one does not)."""
-    outer, holes = packing.container_at(t)
-    return ContainerShape(outer=outer, holes=list(holes))
+def container_shape(packing: Packing) -> ContainerShape:
+    """The container at t = 0 (all of a static one; exporters.container.packing_container keeps an
+    animated one's keys)."""
+    return ContainerShape(outer=packing.container_outer, holes=list(packing.container_holes))
 
 
 def element_keys(names) -> list[str]:

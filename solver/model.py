@@ -108,6 +108,7 @@ class Model:
     target_points: wp.array = device_array(wp.vec3)  # (G)
     slice_first_vertex: wp.array = device_array(wp.int32)  # (S)
     slice_vertex_count: wp.array = device_array(wp.int32)  # (S)
+    slice_boundary_count: wp.array = device_array(wp.int32)  # (S): its first this many vertices are its outer boundary, counter-clockwise
     slice_kind: wp.array = device_array(wp.int32)  # (S): a SliceKind
     slice_grows: wp.array = device_array(wp.int32)  # (S): 0 where the slice's element keeps its size (PlacedElement.grows)
     slice_rest_t: wp.array = device_array(wp.float32)  # (S): the slice's own time, box units

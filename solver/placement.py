@@ -86,7 +86,7 @@ def container_key_segments(container: Container, frame: BoxFrame) -> np.ndarray:
     """An animated container's edges at each of its keys, (K, k, 2, 2) in box units: edge i of
     every key joins the same two points of the loop, so the edges blend key to key."""
     keys = container.keys
-    return np.stack([_loop_segments([keys.outer[k], *(h[k] for h in keys.holes)], frame)
+    return np.stack([_loop_segments(keys.loops(k), frame)
                      for k in range(len(keys.times))])
 
 

@@ -87,6 +87,19 @@ def test_stage_keys_round_trip(tmp_path, loop):
     assert mesh.GetTimeSamples() == points.GetTimeSamples()
 
 
+def test_an_animated_container_needs_frames_at_the_frame_times(tmp_path):
+    from apak_scene.errors import SceneError
+
+    base = circle((0.0, 0.0), 5.0, 32)
+    packing = dataclasses.replace(make_packing(), container_keys=two_keys(base, 1.2 * base))
+    frames = frames_from_packing(packing)
+    shifted = [dataclasses.replace(f, time=f.time + 0.01) for f in frames]
+    with pytest.raises(SceneError, match="evenly spaced frame times"):
+        write_packed_stage(packing, tmp_path / "packed.usda", frames=shifted)
+    assert not (tmp_path / "packed.usda").exists()
+    write_packed_stage(packing, tmp_path / "packed.usda", frames=frames)
+
+
 def test_static_stage_container_has_no_time_samples(tmp_path):
     out = write_packed_stage(make_packing(), tmp_path / "packed.usda")
     stage = Usd.Stage.Open(str(out))

@@ -64,6 +64,12 @@ class Stage:
         self.attr.Set(points(shape), Usd.TimeCode(code))
         return self
 
+    def closed(self):
+        """The closing sample a looping scene needs: at the end time code, the first sample's shape."""
+        first = self.attr.GetTimeSamples()[0]
+        self.attr.Set(self.attr.Get(Usd.TimeCode(first)), Usd.TimeCode(100))
+        return self
+
     def load(self):
         self.stage.GetRootLayer().Save()
         return load(self.path)
@@ -143,7 +149,7 @@ def test_holes_are_keyed_clockwise_in_the_outer_loops_order(tmp_path):
     rest = [square((20.0, 0.0), 10.0)[::-1], square()[::-1]]
     moved = [square((-20.0, 0.0), 10.0)[::-1], square(r=110.0)[::-1]]
     s = Stage(tmp_path, rest)
-    s.at(0, rest).at(50, moved)
+    s.at(0, rest).at(50, moved).closed()
     keys = loaded_keys(s)
     assert len(keys.holes) == 1
     assert all(signed_area(o) > 0 for o in keys.outer) and all(signed_area(h) < 0 for h in keys.holes[0])
@@ -153,7 +159,7 @@ def test_holes_are_keyed_clockwise_in_the_outer_loops_order(tmp_path):
 
 def test_the_static_transform_applies_at_every_key(tmp_path):
     s = Stage(tmp_path, [square()])
-    s.at(0, [square()]).at(50, [square(r=120.0)])
+    s.at(0, [square()]).at(50, [square(r=120.0)]).closed()
     UsdGeom.Xformable(s.curves).AddTranslateOp().Set(Gf.Vec3d(10.0, -5.0, 0.0))
     keys = loaded_keys(s)
     assert np.allclose(keys.outer[1], square((10.0, -5.0), 120.0))
@@ -172,7 +178,7 @@ def test_a_point_count_change_between_samples(tmp_path):
 def test_a_bow_tie_at_one_time_code(tmp_path):
     s = Stage(tmp_path, [square()])
     bow_tie = [[(-100, -100), (100, 100), (100, -100), (-100, 100)]]
-    s.at(0, [square()]).at(40, bow_tie).at(80, [square(r=90.0)])
+    s.at(0, [square()]).at(40, bow_tie).at(80, [square(r=90.0)]).closed()
     e = s.fails("curve 0 is self-intersecting at time code 40")
     assert e.attribute == "points"
 
@@ -184,7 +190,7 @@ def test_a_fold_only_between_two_valid_samples(tmp_path):
         ok.attr.Set(points(shape))
         assert ok.load().container.keys is None
     s = Stage(tmp_path, leaning_left)
-    s.at(0, leaning_left).at(50, leaning_right)
+    s.at(0, leaning_left).at(50, leaning_right).closed()
     e = s.fails("curve 0 is self-intersecting between time codes 0 and 50")
     assert e.attribute == "points"
 
@@ -194,7 +200,7 @@ def test_the_fold_on_the_wrap_back_to_the_first_key(tmp_path):
     leaning_right = notched((75, 75), (25, 25))
     s = Stage(tmp_path, leaning_left)
     # Left to upright to right is fine, right back to left (through upright and crossing) is not.
-    s.at(0, leaning_left).at(30, upright_apart).at(60, leaning_right)
+    s.at(0, leaning_left).at(30, upright_apart).at(60, leaning_right).closed()
     s.fails("between time codes 60 and 100")
 
 
@@ -208,15 +214,22 @@ def test_the_loop_must_close(tmp_path):
 def test_a_hole_that_leaves_the_outer_loop_at_one_time(tmp_path):
     rest = [square(), square((50.0, 50.0), 10.0)]
     s = Stage(tmp_path, rest)
-    s.at(0, rest).at(50, [square(), square((95.0, 0.0), 10.0)]).at(75, rest)
+    s.at(0, rest).at(50, [square(), square((95.0, 0.0), 10.0)]).at(75, rest).closed()
     e = s.fails("hole (curve 1) is not inside the outer loop (curve 0) at time code 50")
     assert e.attribute == "points"
 
 
 def test_a_curve_that_turns_round(tmp_path):
     s = Stage(tmp_path, [square()])
-    s.at(0, [square()]).at(50, [square(r=120.0)[::-1]])
+    s.at(0, [square()]).at(50, [square(r=120.0)[::-1]]).closed()
     s.fails("curve 0 runs clockwise at time code 50, but counter-clockwise at time code 0")
+
+
+def test_a_looping_scene_needs_the_closing_sample(tmp_path):
+    s = Stage(tmp_path, [square()])
+    s.at(0, [square()]).at(50, [square(r=120.0)])
+    s.fails("need a closing sample at the end time code 100 equal to the one at time code 0",
+            "the last sample is at 50")
 
 
 def test_a_sample_outside_the_time_range(tmp_path):
@@ -233,23 +246,21 @@ def test_animated_curve_vertex_counts(tmp_path):
     assert e.attribute == "curveVertexCounts"
 
 
-def test_mirror_symmetry_is_checked_at_every_key(tmp_path):
+def test_mirror_needs_a_static_container(tmp_path):
     s = Stage(tmp_path, [square()])
     s.settings.GetAttribute("apak:option:mirror").Set("x")
-    s.at(0, [square()]).at(50, [square(r=120.0)])
-    assert s.load().container.keys is not None  # grows about the mirror line: still symmetric
-    s.at(75, [square((10.0, 0.0))])
+    s.at(0, [square()]).at(50, [square(r=120.0)]).closed()  # symmetric at every time, but moving
     s.stage.GetRootLayer().Save()
     with pytest.raises(SceneError) as info:
         load(s.path)
     text = str(info.value)
     assert info.value.prim == SETTINGS and info.value.attribute == "apak:option:mirror", text
-    assert "about the vertical line x = 0 at time code 75" in text, text
+    assert "is animated: a mirrored packing needs a static container" in text, text
 
 
 def test_apak_validate_says_it_in_one_line_with_exit_status_2(tmp_path):
     s = Stage(tmp_path, [square()])
-    s.at(0, [square()]).at(40, [[(-100, -100), (100, 100), (100, -100), (-100, 100)]])
+    s.at(0, [square()]).at(40, [[(-100, -100), (100, 100), (100, -100), (-100, 100)]]).closed()
     s.stage.GetRootLayer().Save()
     err = io.StringIO()
     with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
@@ -262,7 +273,7 @@ def test_apak_validate_says_it_in_one_line_with_exit_status_2(tmp_path):
 def test_apak_validate_describes_an_animated_container(tmp_path):
     # A square of side 200 growing to side 300 at time code 50 and back: area 40,000 to 90,000.
     s = Stage(tmp_path, [square()])
-    s.at(0, [square()]).at(50, [square(r=150.0)])
+    s.at(0, [square()]).at(50, [square(r=150.0)]).closed()
     s.stage.GetRootLayer().Save()
     out = io.StringIO()
     with contextlib.redirect_stdout(out):

@@ -361,3 +361,29 @@ def test_no_vertex_is_left_outside_a_moving_container():
     packing = pack(disc_scene(sliding, element_count=8))
     for s in range(6):
         assert farthest_outside(packing, s) < 1e-3, s
+
+
+def corner_pushes(ring: np.ndarray, corner) -> np.ndarray:
+    """corner_push_kernel on one slice whose outline is `ring` (counter-clockwise), a static corner."""
+    n = len(ring)
+    out = wp.zeros(n, dtype=wp.vec2, device="cpu")
+    index = np.arange(n)
+    wp.launch(B.corner_push_kernel, n, device="cpu",
+              inputs=[0, wp.array(np.column_stack([ring, np.zeros(n)]).astype(np.float32), dtype=wp.vec3),
+                      wp.array(index.astype(np.int32), dtype=wp.int32),
+                      wp.array(np.roll(index, 1).astype(np.int32), dtype=wp.int32),
+                      wp.array(np.roll(index, -1).astype(np.int32), dtype=wp.int32),
+                      wp.zeros(n, dtype=wp.int32), wp.zeros(1, dtype=wp.int32), wp.full(1, n, dtype=wp.int32),
+                      wp.array(np.array([corner], np.float32), dtype=wp.vec2), wp.zeros(1, dtype=wp.float32), 500.0, 1],
+              outputs=[out])
+    return out.numpy()
+
+
+def test_only_a_corner_inside_the_outline_pushes_it():
+    # A thin bar 2 long and 0.2 wide: a corner 0.1 above its bottom edge is inside it and moves that
+    # edge's ends 0.1 up (s = 1/2: weight 1 each); one 0.5 above is beyond its top, in front of the
+    # bottom edge within its length but outside the bar: nothing moves.
+    bar = np.array([[0.0, 0.0], [2.0, 0.0], [2.0, 0.2], [0.0, 0.2]])
+    np.testing.assert_allclose(corner_pushes(bar, (1.0, 0.1)), [[0, 0.1], [0, 0.1], [0, -0.1], [0, -0.1]],
+                               atol=1e-6)
+    np.testing.assert_array_equal(corner_pushes(bar, (1.0, 0.5)), np.zeros((4, 2)))

@@ -12,9 +12,10 @@ Animated container: time samples on `points` (never on `curveVertexCounts`, so e
 has the same point count per curve), each at a time code within [startTimeCode, endTimeCode],
 mapped to loop time t as element keys are (stage.LoadContext.animation_time); USD's linear
 interpolation between samples is the container's between its keys (scene.ContainerKeys). In a
-looping scene (apak:option:loop) a sample at the end time code must equal the shape at the
-start (within 1e-6 of the container's size) and is dropped, so the animation wraps from its
-last key to its first; a scene that does not loop keeps every sample and holds the end keys.
+looping scene (apak:option:loop) there must be a sample at the end time code, equal to the
+shape at the start (within 1e-6 of the container's size); it is dropped, and the animation
+wraps from its last key to its first (USD holds the last sample to the end, so without it a
+viewer's loop would jump). A scene that does not loop keeps every sample and holds the end keys.
 One sample, or samples all equal, make a static container. The curve of largest area at the
 first key is the outer loop throughout. At every key, and halfway between consecutive keys
 (where linear interpolation can fold a curve), each curve passes the static checks, the holes
@@ -27,9 +28,9 @@ errors name the time code. Loops are reordered to run as above, the same way at 
 `orientationGridSize` (rows, cols), each at least 2, returned as a (rows, cols, 2) array;
 grid values with another field are an error. Elements with orientation "field" need a field.
 
-Mirror (`apak:option:mirror` x or y): the container, holes included, must equal its
-reflection about the line through its bounding-box centre at t = 0 (symmetric difference
-below 1e-6 of its area); an animated one at every key, about that same line.
+Mirror (`apak:option:mirror` x or y): the container must be static and, holes included, equal
+its reflection about the line through its bounding-box centre (symmetric difference below 1e-6
+of its area).
 """
 
 from __future__ import annotations
@@ -55,10 +56,11 @@ def read_container(ctx: LoadContext, prims: list[Usd.Prim], options: Options) ->
     """The container from the prims that apply ApakContainerAPI (there must be exactly one)."""
     prim, mask = container_prim(ctx, prims)
     codes, shapes = read_shapes(ctx, prim)
-    if codes is not None and options.loop:
+    still = codes is None or all(same_shape(shapes[0], s) for s in shapes[1:])
+    if not still and options.loop:
         codes, shapes = close_loop(ctx, prim, codes, shapes)
     keys = None
-    if codes is None or all(same_shape(shapes[0], s) for s in shapes[1:]):
+    if still:
         order = check_shape(ctx, prim, shapes[0], "" if codes is None else f" at time code {codes[0]:g}")
         outer, *holes = oriented(shapes[0], order, flips(shapes[0], order))
     else:
@@ -122,11 +124,17 @@ def close_loop(ctx: LoadContext, prim: Usd.Prim, codes: list[float],
                shapes: list[list[np.ndarray]]) -> tuple[list[float], list[list[np.ndarray]]]:
     """A looping scene's samples without the closing one at the end time code, which must match the start.
 
-    USD holds the first sample before it, so the shape at the start is the first sample's. Where
-    that sample comes later, the closing sample becomes the key at the start: it is the same shape,
-    and the hold up to the first sample stays a hold."""
-    if len(codes) < 2 or codes[-1] != ctx.end:
+    The closing sample is required: USD holds the last sample up to the end time code, so without
+    it a viewer's loop would jump back to the start, and the packing, whose loop closes, would
+    disagree with the stage. USD holds the first sample before it, so the shape at the start is the
+    first sample's. Where that sample comes later, a key at the start with the first sample's shape
+    is added (the closing sample's, within tolerance), and the hold up to the first sample stays a hold."""
+    if len(codes) < 2:
         return codes, shapes
+    if codes[-1] != ctx.end:
+        raise ctx.error(f"the container's animation must loop: the scene loops (apak:option:loop), so its points "
+                        f"need a closing sample at the end time code {ctx.end:g} equal to the one at time code "
+                        f"{ctx.start:g} (the last sample is at {codes[-1]:g})", prim, "points")
     size = float(np.ptp(np.vstack(shapes[0]), axis=0).max())
     if not same_shape(shapes[-1], shapes[0], LOOP_TOLERANCE * size):
         gap = max(float(np.abs(p - q).max()) for p, q in zip(shapes[-1], shapes[0]))
@@ -259,23 +267,23 @@ def oriented(loops: list[np.ndarray], order: list[int], flipped: list[bool]) -> 
 
 
 def check_mirror(ctx: LoadContext, container: Container, options: Options, settings_prim: str) -> None:
-    """With apak:option:mirror, the container must equal its reflection about the chosen line, at every key."""
+    """With apak:option:mirror, the container must be static and equal its reflection about the
+    chosen line (the solver packs one half and reflects it, which a moving container would not allow)."""
     if options.mirror == "none":
         return
+    if container.animated:
+        raise ctx.error(f"is '{options.mirror}', but the container {container.prim_path} is animated: a mirrored "
+                        "packing needs a static container (set apak:option:mirror to \"none\")",
+                        settings_prim, "apak:option:mirror")
     lo, hi = container.outer.min(axis=0), container.outer.max(axis=0)
-    centre = (lo + hi) / 2  # of the shape at t = 0, where the solver draws the mirror line
-    keys = container.keys
-    shapes = ([("", container.outer, container.holes)] if keys is None else
-              [(f" at time code {ctx.start + t * (ctx.end - ctx.start):g}", keys.outer[k],
-                [h[k] for h in keys.holes]) for k, t in enumerate(keys.times)])
-    for when, outer, holes in shapes:
-        diff = mirror_difference(outer, holes, options.mirror, centre)
-        if diff >= 1e-6:
-            line = (f"the vertical line x = {centre[0]:g}" if options.mirror == "x"
-                    else f"the horizontal line y = {centre[1]:g}")
-            raise ctx.error(f"is '{options.mirror}', but the container {container.prim_path} is not mirror-"
-                            f"symmetric about {line}{when} (its reflection differs by {diff:.3g} of its area)",
-                            settings_prim, "apak:option:mirror")
+    centre = (lo + hi) / 2
+    diff = mirror_difference(container.outer, container.holes, options.mirror, centre)
+    if diff >= 1e-6:
+        line = (f"the vertical line x = {centre[0]:g}" if options.mirror == "x"
+                else f"the horizontal line y = {centre[1]:g}")
+        raise ctx.error(f"is '{options.mirror}', but the container {container.prim_path} is not mirror-"
+                        f"symmetric about {line} (its reflection differs by {diff:.3g} of its area)",
+                        settings_prim, "apak:option:mirror")
 
 
 def mirror_difference(outer: np.ndarray, holes: list[np.ndarray], mirror: str, centre: np.ndarray) -> float:

@@ -12,7 +12,7 @@ from apak_scene.atomic import atomic_path  # isort: skip
 from apak_scene.errors import SceneError  # isort: skip
 from pxr import Sdf, Tf, Usd, UsdGeom, Vt  # isort: skip
 
-from solver.frames import ElementFrame, Frame, frames_from_packing, element_keys
+from solver.frames import ElementFrame, Frame, element_keys, frame_times, frames_from_packing
 from solver.packing import Packing
 from exporters.container import packing_container
 from exporters.usd_stage.dcc import Materials, author_camera, author_container_mesh, author_kinds
@@ -82,6 +82,12 @@ def _check_frames(packing: Packing, frames: list[Frame]) -> None:
     if not frames:
         raise SceneError("there are no frames to write")
     names = [e.name for e in packing.elements]
+    if packing.container_keys is not None:
+        # The container's samples sit at the time codes of these times: other frames would leave it out of step.
+        expected = frame_times(len(frames), packing.loop)
+        if not np.allclose([f.time for f in frames], expected, rtol=0.0, atol=1e-9):
+            raise SceneError(f"an animated container needs the {len(frames)} frames at the evenly spaced frame "
+                             "times (solver.frames.frame_times), not at other times")
     first = frames[0]
     for i, frame in enumerate(frames):
         got = [e.name for e in frame.elements]
@@ -202,11 +208,7 @@ def _container_samples(packing: Packing, count: int) -> list[tuple[float, list[n
     if keys is None:
         return None
     per_loop = codes_per_loop(count, packing.loop)
-
-    def loops(k: int) -> list[np.ndarray]:
-        return [keys.outer[k], *(hole[k] for hole in keys.holes)]
-
-    samples = [(float(t) * per_loop, loops(k)) for k, t in enumerate(keys.times)]
+    samples = [(float(t) * per_loop, keys.loops(k)) for k, t in enumerate(keys.times)]
     if keys.periodic:
         outer, holes = keys.at(0.0)
         if keys.times[0] > 0.0:

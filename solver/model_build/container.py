@@ -103,7 +103,7 @@ def container_arrays(scene: Scene, frame: BoxFrame) -> dict[str, np.ndarray | in
 def key_loops(container) -> list[list[np.ndarray]]:
     """An animated container's loops (outer, then holes) at each key."""
     keys = container.keys
-    return [[keys.outer[k], *(h[k] for h in keys.holes)] for k in range(len(keys.times))]
+    return [keys.loops(k) for k in range(len(keys.times))]
 
 
 def reflex_corners(loops_per_key: list[list[np.ndarray]], frame: BoxFrame) -> np.ndarray:

@@ -19,11 +19,12 @@ def slice_kinds(slices: int) -> np.ndarray:
 
 def slice_arrays(scene: Scene, layout: Layout) -> dict[str, np.ndarray | int | float]:
     """Each slice's vertex range, kind and own time, and each element's range of slices."""
-    first, count, kind, rest_t, grows = [], [], [], [], []
+    first, count, boundary, kind, rest_t, grows = [], [], [], [], [], []
     for p, vertex_base, _ in instances(layout):
         st = p.spacetime
         first.append(slice_first_vertices(p, vertex_base))
         count.append(np.full(st.slices, st.vertices_per_slice))
+        boundary.append(np.full(st.slices, st.boundary_count))
         kind.append(slice_kinds(st.slices))
         grows.append(np.full(st.slices, int(p.grows)))
         rest_t.append(slice_rest_times(p, scene.options))
@@ -33,6 +34,7 @@ def slice_arrays(scene: Scene, layout: Layout) -> dict[str, np.ndarray | int | f
         "slice_spacing": float(max(np.diff(t).max() for t in rest_t)),
         "slice_first_vertex": np.concatenate(first),
         "slice_vertex_count": np.concatenate(count),
+        "slice_boundary_count": np.concatenate(boundary),
         "slice_kind": np.concatenate(kind),
         "slice_grows": np.concatenate(grows).astype(np.int32),
         "slice_rest_t": np.concatenate(rest_t),
