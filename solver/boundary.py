@@ -109,6 +109,19 @@ def container_keys_at(z: float, key_t: wp.array(dtype=wp.float32), period: float
 
 
 @wp.func
+def cell_clearance(p: wp.vec2, interval: int, clearance: wp.array2d(dtype=wp.float32), clearance_origin: wp.vec2,
+                   clearance_cell: float) -> float:
+    """How far p's clearance cell lies inside the container over key interval `interval` (<= 0 where
+    it is not, or off the grid)."""
+    n = clearance.shape[1]
+    gx = int(wp.floor((p[0] - clearance_origin[0]) / clearance_cell))
+    gy = int(wp.floor((p[1] - clearance_origin[1]) / clearance_cell))
+    if gx >= 0 and gy >= 0 and gx < n and gy < n:
+        return clearance[interval * n + gx, gy]
+    return -1.0
+
+
+@wp.func
 def container_pull(
     x: wp.vec3,
     container_a: wp.array(dtype=wp.vec2),
@@ -129,12 +142,8 @@ def container_pull(
     one look-up (solver.model_build.container)."""
     k0, k1, w = container_keys_at(x[2], key_t, period, periodic)
     p = wp.vec2(x[0], x[1])
-    n = clearance.shape[1]
-    gx = int(wp.floor((p[0] - clearance_origin[0]) / clearance_cell))
-    gy = int(wp.floor((p[1] - clearance_origin[1]) / clearance_cell))
-    if gx >= 0 and gy >= 0 and gx < n and gy < n:
-        if clearance[k0 * n + gx, gy] > 0.0:
-            return wp.vec2(0.0), int(0)
+    if cell_clearance(p, k0, clearance, clearance_origin, clearance_cell) > 0.0:
+        return wp.vec2(0.0), int(0)
     return segments_pull(p, container_a, container_b, k0, k1, w, container_a.shape[0] // key_t.shape[0], k_boundary)
 
 
@@ -254,6 +263,9 @@ def corner_push_kernel(
     key_t: wp.array(dtype=wp.float32),
     period: float,
     periodic: int,
+    clearance: wp.array2d(dtype=wp.float32),
+    clearance_origin: wp.vec2,
+    clearance_cell: float,
     # Out:
     corner_push: wp.array(dtype=wp.vec2),
 ):
@@ -268,9 +280,15 @@ def corner_push_kernel(
     before = wp.vec2(positions[boundary_prev[i]][0], positions[boundary_prev[i]][1])
     after = wp.vec2(positions[boundary_next[i]][0], positions[boundary_next[i]][1])
     k0, k1, w = container_keys_at(x[2], key_t, period, periodic)
+    push = wp.vec2(0.0)
+    # A corner an edge of v cuts off lies within 1.5 edge lengths of v (over the edge, less than its
+    # length deep): a vertex deeper inside than that, most of them, has none to test.
+    reach = 1.5 * wp.max(wp.length(after - p), wp.length(p - before))
+    if cell_clearance(p, k0, clearance, clearance_origin, clearance_cell) > reach:
+        corner_push[v] = push
+        return
     count = container_corners.shape[0] // key_t.shape[0]
     s = vertex_slice[v]
-    push = wp.vec2(0.0)
     for r in range(count):
         c = keyed_point(container_corners, k0, k1, w, count, r)
         share = corner_share(c, p, after, 1) + corner_share(c, before, p, 0)
@@ -373,7 +391,8 @@ def contain(model: Model, state: State, work: Workspace, dt: float) -> None:
     crushing their meshes in one."""
     if not is_animated(model):
         return
-    corners = [model.container_corners, model.container_key_t, model.time_extent, model.container_periodic]
+    corners = [model.container_corners, model.container_key_t, model.time_extent, model.container_periodic,
+               model.container_clearance, wp.vec2(CLEARANCE_ORIGIN, CLEARANCE_ORIGIN), CLEARANCE_CELL]
     work.launcher.launch(corner_push_kernel, model.boundary_vertices.shape[0],
                          inputs=[state.positions, model.boundary_vertices, model.boundary_prev, model.boundary_next,
                                  model.vertex_slice, model.slice_first_vertex, model.slice_boundary_count, *corners], outputs=[work.corner_push], device=model.device,

@@ -374,7 +374,8 @@ def corner_pushes(ring: np.ndarray, corner) -> np.ndarray:
                       wp.array(np.roll(index, 1).astype(np.int32), dtype=wp.int32),
                       wp.array(np.roll(index, -1).astype(np.int32), dtype=wp.int32),
                       wp.zeros(n, dtype=wp.int32), wp.zeros(1, dtype=wp.int32), wp.full(1, n, dtype=wp.int32),
-                      wp.array(np.array([corner], np.float32), dtype=wp.vec2), wp.zeros(1, dtype=wp.float32), 500.0, 1],
+                      wp.array(np.array([corner], np.float32), dtype=wp.vec2), wp.zeros(1, dtype=wp.float32), 500.0, 1,
+                      wp.full((1, 1), -1.0, dtype=wp.float32), ORIGIN, CLEARANCE_CELL],  # no cell settled
               outputs=[out])
     return out.numpy()
 
