@@ -334,7 +334,7 @@ def pack(
                 state, layout = lifted, stages[-1].layout
                 break
             previous = (stage, state)
-        if options.secondary_elements != 0 and run.stop_reason != "interrupted" and not is_static(options):
+        if options.secondary_elements != 0 and run.stop_reason != "interrupted":
             model, state, layout = _secondary_pass(scene, layout, model, state, chosen.projection, launcher,
                                                    run, digest=digest, progress=progress, check_every=check_every)
     packing = packing_from_state(scene, model, layout, state, iterations=run.iteration,

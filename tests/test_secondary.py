@@ -100,3 +100,21 @@ def test_progress_line_names_the_secondary_pass_and_counts_its_budget_from_its_s
     left.update(Progress(400, 100, 1.0, 1.0, 8.0, 30, 40, 50.0, 10.0, 0.05, "full"))
     left.update(Progress(410, 500, 1.0, 1.0, 8.0, 30, 40, 50.0, 10.0, 0.05, "secondary"))
     assert left.stage_bounds(Progress(420, 500, 1.0, 1.0, 8.0, 30, 40, 50.0, 10.0, 0.05, "secondary")) == (450, 500)
+
+
+def test_a_static_packing_gets_secondary_elements_too():
+    # One slice (RepulsionPak's setting, where secondary elements come from): the dots go into the
+    # gaps the three discs leave, and the packing covers more of the container.
+    def still(scene):
+        return replace(scene, options=replace(scene.options, slices=1, frames=1, max_iterations=300))
+
+    without = pack(still(scene_with_dots()))
+    with_dots = pack(still(scene_with_dots(secondary_elements=2)))
+    added = [e for e in with_dots.elements if e.secondary]
+    assert len(added) == 2 and not any(e.secondary for e in without.elements)
+    region = Polygon(with_dots.container_outer)
+
+    def covered(packing):
+        return sum(Polygon(e.slice_vertices[0][e.boundary]).intersection(region).area for e in packing.elements)
+
+    assert covered(with_dots) > covered(without)
