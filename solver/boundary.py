@@ -17,6 +17,10 @@ import warp as wp
 
 from solver.launch import SplitFrom
 from solver.model import CLEARANCE_CELL, CLEARANCE_ORIGIN, Model, State
+from solver.model_build.container import REFLEX_MARGIN
+
+# The largest margin a corner has (solver.model_build.container), for the kernels.
+MOST_MARGIN = wp.constant(REFLEX_MARGIN)
 
 if TYPE_CHECKING:  # annotations only: solver.forces imports this module
     from solver.forces import Workspace
@@ -211,40 +215,71 @@ def probe_boundary_kernel(
 
 
 @wp.func
-def corner_share(c: wp.vec2, a: wp.vec2, b: wp.vec2, at_a: int) -> wp.vec2:
-    """How far end a (at_a = 1) or b of the element edge a -> b (the element on its left) must move
-    so that the edge passes through container corner c, where c lies on the element's side of the
-    edge, over it and less than its length deep (the edge cuts the corner off the container): the
-    least-norm ends' move that carries the edge's point at c onto c. Zero where c is not there."""
+def corner_depth(c: wp.vec2, a: wp.vec2, b: wp.vec2, margin: float) -> float:
+    """How far container corner c lies on the element's side of its edge a -> b (the element on the
+    edge's left), plus `margin`, where c is over the edge and that is more than 0 and less than the
+    edge's length: the edge cuts the corner off the container, or passes within `margin` of it.
+    Zero where c is not there."""
     e = b - a
     length_sq = wp.dot(e, e)
     if length_sq < 1.0e-12:
-        return wp.vec2(0.0)
+        return 0.0
     s = wp.dot(c - a, e) / length_sq
     if s <= 0.0 or s >= 1.0:
-        return wp.vec2(0.0)
+        return 0.0
     length = wp.sqrt(length_sq)
-    inward = wp.vec2(-e[1], e[0]) / length
-    depth = wp.dot(c - a, inward)
+    depth = wp.dot(c - a, wp.vec2(-e[1], e[0]) / length) + margin
     if depth <= 0.0 or depth >= length:
+        return 0.0
+    return depth
+
+
+@wp.func
+def corner_share(c: wp.vec2, a: wp.vec2, b: wp.vec2, at_a: int, margin: float) -> wp.vec2:
+    """How far end a (at_a = 1) or b of the element edge a -> b must move for the edge to pass
+    `margin` clear of corner c (`corner_depth`): the least-norm move of the ends that carries the
+    edge's point over c that far inward."""
+    depth = corner_depth(c, a, b, margin)
+    if depth == 0.0:
         return wp.vec2(0.0)
+    e = b - a
+    s = wp.dot(c - a, e) / wp.dot(e, e)
     weight = s
     if at_a == 1:
         weight = 1.0 - s
+    inward = wp.vec2(-e[1], e[0]) / wp.length(e)
     return inward * (depth * weight / ((1.0 - s) * (1.0 - s) + s * s))
 
 
 @wp.func
-def inside_ring(c: wp.vec2, positions: wp.array(dtype=wp.vec3), first: int, count: int) -> int:
-    """1 where c lies inside the closed ring of `count` vertices from `first` (even crossings to its right: 0)."""
+def ring_nearest(c: wp.vec2, positions: wp.array(dtype=wp.vec3), first: int, count: int):
+    """Whether c lies inside the closed ring of `count` vertices from `first` (1; even crossings to
+    its right: 0), and the least depth of c in front of one of its edges (`corner_depth`, no margin):
+    the edge c came in through."""
     crossings = int(0)
+    nearest = float(1.0e30)
     for k in range(count):
-        a = positions[first + k]
-        b = positions[first + (k + 1) % count]
+        a = wp.vec2(positions[first + k][0], positions[first + k][1])
+        b = wp.vec2(positions[first + (k + 1) % count][0], positions[first + (k + 1) % count][1])
         if (a[1] > c[1]) != (b[1] > c[1]):
             if c[0] < a[0] + (c[1] - a[1]) * (b[0] - a[0]) / (b[1] - a[1]):
                 crossings += 1
-    return crossings % 2
+        depth = corner_depth(c, a, b, 0.0)
+        if depth > 0.0:
+            nearest = wp.min(nearest, depth)
+    return crossings % 2, nearest
+
+
+@wp.func
+def corner_is_over(depth: float, margin: float, inside: int, nearest: float) -> int:
+    """Whether an edge `depth` in front of a corner (negative: the corner is outside the edge; the
+    margin left out) is the one to push off it: the corner outside the outline, or inside it with
+    this edge the one it is least deep in front of (to round-off)."""
+    if depth <= -margin:
+        return 0
+    if depth <= 0.0:
+        return int(inside == 0)
+    return int(inside == 1 and depth <= nearest + 1.0e-3)
 
 
 @wp.kernel
@@ -260,6 +295,7 @@ def corner_push_kernel(
     slice_first_vertex: wp.array(dtype=wp.int32),
     slice_boundary_count: wp.array(dtype=wp.int32),
     container_corners: wp.array(dtype=wp.vec2),
+    container_corner_margin: wp.array(dtype=wp.float32),
     key_t: wp.array(dtype=wp.float32),
     period: float,
     periodic: int,
@@ -281,9 +317,9 @@ def corner_push_kernel(
     after = wp.vec2(positions[boundary_next[i]][0], positions[boundary_next[i]][1])
     k0, k1, w = container_keys_at(x[2], key_t, period, periodic)
     push = wp.vec2(0.0)
-    # A corner an edge of v cuts off lies within 1.5 edge lengths of v (over the edge, less than its
-    # length deep): a vertex deeper inside than that, most of them, has none to test.
-    reach = 1.5 * wp.max(wp.length(after - p), wp.length(p - before))
+    # A corner an edge of v cuts off lies within 1.5 edge lengths and the margin of v (over the edge,
+    # less than its length deep): a vertex deeper inside than that, most of them, has none to test.
+    reach = 1.5 * wp.max(wp.length(after - p), wp.length(p - before)) + MOST_MARGIN
     if cell_clearance(p, k0, clearance, clearance_origin, clearance_cell) > reach:
         corner_push[v] = push
         return
@@ -291,12 +327,19 @@ def corner_push_kernel(
     s = vertex_slice[v]
     for r in range(count):
         c = keyed_point(container_corners, k0, k1, w, count, r)
-        share = corner_share(c, p, after, 1) + corner_share(c, before, p, 0)
-        # Only a corner inside the slice's outline: in front of an edge of a thin element, a corner
-        # can lie beyond the element's far side.
-        if wp.length_sq(share) > 0.0:
-            if inside_ring(c, positions, slice_first_vertex[s], slice_boundary_count[s]) == 1:
-                push += share
+        margin = container_corner_margin[r]
+        ahead = corner_depth(c, p, after, margin)
+        behind = corner_depth(c, before, p, margin)
+        if ahead == 0.0 and behind == 0.0:
+            continue
+        # An edge is pushed off a corner outside the outline that it passes within the margin of, or
+        # off one inside the outline that it is the nearest edge to: in front of an edge of a thin
+        # element a corner can lie beyond the element's far side, or nearer another of its edges.
+        inside, nearest = ring_nearest(c, positions, slice_first_vertex[s], slice_boundary_count[s])
+        if corner_is_over(ahead - margin, margin, inside, nearest):
+            push += corner_share(c, p, after, 1, margin)
+        if corner_is_over(behind - margin, margin, inside, nearest):
+            push += corner_share(c, before, p, 0, margin)
     corner_push[v] = push
 
 
@@ -391,7 +434,7 @@ def contain(model: Model, state: State, work: Workspace, dt: float) -> None:
     crushing their meshes in one."""
     if not is_animated(model):
         return
-    corners = [model.container_corners, model.container_key_t, model.time_extent, model.container_periodic,
+    corners = [model.container_corners, model.container_corner_margin, model.container_key_t, model.time_extent, model.container_periodic,
                model.container_clearance, wp.vec2(CLEARANCE_ORIGIN, CLEARANCE_ORIGIN), CLEARANCE_CELL]
     work.launcher.launch(corner_push_kernel, model.boundary_vertices.shape[0],
                          inputs=[state.positions, model.boundary_vertices, model.boundary_prev, model.boundary_next,

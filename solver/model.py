@@ -135,9 +135,10 @@ class Model:
     container_a: wp.array = device_array(wp.vec2)  # (K * C) segment starts, box units
     container_b: wp.array = device_array(wp.vec2)  # (K * C) segment ends
     container_key_t: wp.array = device_array(wp.float32)  # (K): each key's time, box units (t * time_extent)
-    # The container's reflex corners (where its outline turns away from the inside) at each key,
-    # key-major as the edges: an element edge can pass over such a corner with both ends inside.
+    # The container's outline points at each key, key-major as the edges (an element edge can pass
+    # over one with both ends inside), and how far edges keep clear of each (solver.model_build.container).
     container_corners: wp.array = device_array(wp.vec2)  # (K * R), box units
+    container_corner_margin: wp.array = device_array(wp.float32)  # (R)
     # 2D (K * n, n): per key interval (from key k to the next), how far each clearance cell lies inside
     # over the whole interval; rows k * n to (k + 1) * n - 1 are interval k's grid.
     container_clearance: wp.array = device_array(wp.float32)

@@ -316,14 +316,14 @@ def test_coarse_stage_secondary_pass_and_threads_in_an_animated_container():
 # -- the hard wall: corners and projection ---------------------------------------------------------------
 
 @wp.kernel
-def _corner_share_kernel(c: wp.vec2, a: wp.vec2, b: wp.vec2, out: wp.array(dtype=wp.vec2)):
-    out[0] = B.corner_share(c, a, b, 1)
-    out[1] = B.corner_share(c, a, b, 0)
+def _corner_share_kernel(c: wp.vec2, a: wp.vec2, b: wp.vec2, margin: float, out: wp.array(dtype=wp.vec2)):
+    out[0] = B.corner_share(c, a, b, 1, margin)
+    out[1] = B.corner_share(c, a, b, 0, margin)
 
 
-def corner_shares(c, a, b) -> np.ndarray:
+def corner_shares(c, a, b, margin: float = 0.0) -> np.ndarray:
     out = wp.zeros(2, dtype=wp.vec2, device="cpu")
-    wp.launch(_corner_share_kernel, dim=1, inputs=[wp.vec2(*c), wp.vec2(*a), wp.vec2(*b), out], device="cpu")
+    wp.launch(_corner_share_kernel, dim=1, inputs=[wp.vec2(*c), wp.vec2(*a), wp.vec2(*b), margin, out], device="cpu")
     return out.numpy()
 
 
@@ -336,22 +336,27 @@ def test_an_edge_over_a_corner_moves_to_pass_through_it():
     # Below the edge (outside the element), beyond its ends, or deeper than its length: no move.
     for corner in ((1.0, -0.5), (-0.5, 0.5), (2.5, 0.5), (1.0, 2.5)):
         np.testing.assert_array_equal(corner_shares(corner, (0.0, 0.0), (2.0, 0.0)), np.zeros((2, 2)))
+    # With a margin the edge keeps that far clear: a corner 0.5 below it moves it 1.5 up at margin 2.
+    np.testing.assert_allclose(corner_shares((1.0, -0.5), (0.0, 0.0), (2.0, 0.0), margin=2.0),
+                               [[0.0, 1.5], [0.0, 1.5]], atol=1e-6)
 
 
-def test_reflex_corners_are_where_the_outline_turns_away_from_the_inside():
-    from solver.model_build.container import reflex_corners
+def test_every_outline_point_is_a_corner_and_reflex_ones_keep_a_margin():
+    from solver.model_build.container import REFLEX_MARGIN, container_corners
 
     ell = np.array([[0, 0], [2, 0], [2, 1], [1, 1], [1, 2], [0, 2]], dtype=np.float64)  # counter-clockwise
     hole = square(0.2, (0.5, 0.5))[::-1]  # clockwise: every corner of a hole juts into the region
-    corners = reflex_corners([[ell, hole]], IDENTITY)
-    assert corners.shape == (1, 5, 2)
-    np.testing.assert_array_equal(corners[0, 0], [1.0, 1.0])
-    # A corner reflex at one key only is kept at every key, so it blends from key to key.
+    points, margins = container_corners([[ell, hole]], IDENTITY)
+    assert points.shape == (1, 10, 2)
+    np.testing.assert_array_equal(points[0, :6], ell)
+    np.testing.assert_array_equal(margins, [0, 0, 0, REFLEX_MARGIN, 0, 0] + [REFLEX_MARGIN] * 4)
+    # A corner reflex at one key only keeps its margin at every key, and every point blends key to key.
     bent = ell.copy()
     bent[3] = [1.5, 1.5]  # convex at this key
-    both = reflex_corners([[bent], [ell]], IDENTITY)
-    np.testing.assert_array_equal(both[:, 0], [[1.5, 1.5], [1.0, 1.0]])
-    assert reflex_corners([[square(1.0)]], IDENTITY).shape == (1, 0, 2)
+    points, margins = container_corners([[bent], [ell]], IDENTITY)
+    np.testing.assert_array_equal(points[:, 3], [[1.5, 1.5], [1.0, 1.0]])
+    assert margins[3] == REFLEX_MARGIN
+    assert not container_corners([[square(1.0)]], IDENTITY)[1].any()
 
 
 def test_no_vertex_is_left_outside_a_moving_container():
@@ -363,8 +368,9 @@ def test_no_vertex_is_left_outside_a_moving_container():
         assert farthest_outside(packing, s) < 1e-3, s
 
 
-def corner_pushes(ring: np.ndarray, corner) -> np.ndarray:
-    """corner_push_kernel on one slice whose outline is `ring` (counter-clockwise), a static corner."""
+def corner_pushes(ring: np.ndarray, corner, margin: float = 2.0) -> np.ndarray:
+    """corner_push_kernel on one slice whose outline is `ring` (counter-clockwise), one static corner
+    keeping `margin` (a reflex one's)."""
     n = len(ring)
     out = wp.zeros(n, dtype=wp.vec2, device="cpu")
     index = np.arange(n)
@@ -374,17 +380,24 @@ def corner_pushes(ring: np.ndarray, corner) -> np.ndarray:
                       wp.array(np.roll(index, 1).astype(np.int32), dtype=wp.int32),
                       wp.array(np.roll(index, -1).astype(np.int32), dtype=wp.int32),
                       wp.zeros(n, dtype=wp.int32), wp.zeros(1, dtype=wp.int32), wp.full(1, n, dtype=wp.int32),
-                      wp.array(np.array([corner], np.float32), dtype=wp.vec2), wp.zeros(1, dtype=wp.float32), 500.0, 1,
+                      wp.array(np.array([corner], np.float32), dtype=wp.vec2), wp.full(1, margin, dtype=wp.float32),
+                      wp.zeros(1, dtype=wp.float32), 500.0, 1,
                       wp.full((1, 1), -1.0, dtype=wp.float32), ORIGIN, CLEARANCE_CELL],  # no cell settled
               outputs=[out])
     return out.numpy()
 
 
-def test_only_a_corner_inside_the_outline_pushes_it():
-    # A thin bar 2 long and 0.2 wide: a corner 0.1 above its bottom edge is inside it and moves that
-    # edge's ends 0.1 up (s = 1/2: weight 1 each); one 0.5 above is beyond its top, in front of the
-    # bottom edge within its length but outside the bar: nothing moves.
-    bar = np.array([[0.0, 0.0], [2.0, 0.0], [2.0, 0.2], [0.0, 0.2]])
-    np.testing.assert_allclose(corner_pushes(bar, (1.0, 0.1)), [[0, 0.1], [0, 0.1], [0, -0.1], [0, -0.1]],
-                               atol=1e-6)
-    np.testing.assert_array_equal(corner_pushes(bar, (1.0, 0.5)), np.zeros((4, 2)))
+def test_only_a_corner_inside_the_outline_or_near_it_pushes_it():
+    # A bar 20 long and 10 wide (box units; the margin is 2): a corner 1 above its bottom edge is
+    # inside it, 3 deep with the margin, and moves that edge's ends 3 up (s = 1/2: weight 1 each); one
+    # 1 below the bottom edge is outside but within the margin: 1 up. One 15 above the bottom edge
+    # (5 beyond the top) is in front of the bottom edge within its length, but outside the bar, and
+    # farther than the margin from the top edge: nothing moves.
+    bar = np.array([[0.0, 0.0], [20.0, 0.0], [20.0, 10.0], [0.0, 10.0]])
+    np.testing.assert_allclose(corner_pushes(bar, (10.0, 1.0)), [[0, 3], [0, 3], [0, 0], [0, 0]], atol=1e-5)
+    np.testing.assert_allclose(corner_pushes(bar, (10.0, -1.0)), [[0, 1], [0, 1], [0, 0], [0, 0]], atol=1e-5)
+    np.testing.assert_array_equal(corner_pushes(bar, (10.0, 15.0)), np.zeros((4, 2)))
+    # A convex outline point keeps no margin: inside, it moves the edge onto itself; outside, nothing.
+    np.testing.assert_allclose(corner_pushes(bar, (10.0, 1.0), margin=0.0), [[0, 1], [0, 1], [0, 0], [0, 0]],
+                               atol=1e-5)
+    np.testing.assert_array_equal(corner_pushes(bar, (10.0, -1.0), margin=0.0), np.zeros((4, 2)))

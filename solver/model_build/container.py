@@ -9,6 +9,11 @@ from shapely.geometry import Polygon
 
 from apak_scene.scene import Container, Scene
 from solver.model import CLEARANCE_CELL, CLEARANCE_ORIGIN
+
+# How far element edges keep clear of the container's reflex corners (box units, 0.4 % of the box):
+# frames between slices interpolate both, and an edge that only touched the heart's cusp at two
+# slices cut it in between (1.6 % of a star outside at full resolution, at no margin).
+REFLEX_MARGIN = 2.0
 from solver.model_build.layout import simulated_container, time_extent
 from solver.placement import BOX, BoxFrame, container_key_segments, container_polygon, container_segments
 
@@ -82,7 +87,7 @@ def container_arrays(scene: Scene, frame: BoxFrame) -> dict[str, np.ndarray | in
         return {
             "container_a": segments[:, 0],
             "container_b": segments[:, 1],
-            "container_corners": reflex_corners([[container.outer, *container.holes]], frame).reshape(-1, 2),
+            **corner_arrays([[container.outer, *container.holes]], frame),
             "container_key_t": np.zeros(1),
             "container_periodic": 1,
             "container_clearance": container_clearance(container_polygon(container, frame)),
@@ -92,7 +97,7 @@ def container_arrays(scene: Scene, frame: BoxFrame) -> dict[str, np.ndarray | in
     return {
         "container_a": segments[:, :, 0].reshape(-1, 2),
         "container_b": segments[:, :, 1].reshape(-1, 2),
-        "container_corners": reflex_corners(key_loops(container), frame).reshape(-1, 2),
+        **corner_arrays(key_loops(container), frame),
         "container_key_t": container.keys.times * time_extent(scene.options),
         "container_periodic": int(container.keys.periodic),
         "container_clearance": animated_clearance(container, frame, segments),
@@ -106,17 +111,24 @@ def key_loops(container) -> list[list[np.ndarray]]:
     return [keys.loops(k) for k in range(len(keys.times))]
 
 
-def reflex_corners(loops_per_key: list[list[np.ndarray]], frame: BoxFrame) -> np.ndarray:
-    """(K, R, 2) box units: the loop points where the outline turns away from the inside at any key
-    (a right turn, the outer loop running counter-clockwise and the holes clockwise), at every key;
-    (K, 0, 2) for a convex container without holes. A corner keeps one index at every key, so it
-    blends key to key as the edges do."""
-    turns = []
-    for loops in loops_per_key:
-        turns.append(np.concatenate([_right_turns(frame.to_box(loop)) for loop in loops]))
-    reflex = np.any(turns, axis=0)
-    points = [np.concatenate([frame.to_box(loop) for loop in loops])[reflex] for loops in loops_per_key]
-    return np.stack(points).reshape(len(loops_per_key), -1, 2)
+def corner_arrays(loops_per_key: list[list[np.ndarray]], frame: BoxFrame) -> dict[str, np.ndarray]:
+    points, margins = container_corners(loops_per_key, frame)
+    return {"container_corners": points.reshape(-1, 2), "container_corner_margin": margins}
+
+
+def container_corners(loops_per_key: list[list[np.ndarray]], frame: BoxFrame) -> tuple[np.ndarray, np.ndarray]:
+    """Every outline point of the container at every key, (K, R, 2) box units, and each one's
+    margin, (R,): `reflex_margin` where the outline turns away from the inside there at some key (a
+    right turn, the outer loop running counter-clockwise and the holes clockwise), 0 elsewhere.
+
+    Any container point strictly inside an element's outline is a place where the element crosses
+    the wall, though all its vertices are inside: an edge spanning a notch (the heart's cusp, the
+    lobes' sides beside it). Reflex corners jut into the room the elements fill, and frames between
+    slices interpolate the two, so an edge keeps the margin clear of them."""
+    turns = np.any([np.concatenate([_right_turns(frame.to_box(loop)) for loop in loops]) for loops in loops_per_key],
+                   axis=0)
+    points = np.stack([np.concatenate([frame.to_box(loop) for loop in loops]) for loops in loops_per_key])
+    return points, np.where(turns, REFLEX_MARGIN, 0.0)
 
 
 def _right_turns(loop: np.ndarray) -> np.ndarray:
