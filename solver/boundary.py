@@ -305,10 +305,11 @@ def corner_push_kernel(
     # Out:
     corner_push: wp.array(dtype=wp.vec2),
 ):
-    """Boundary vertex i's move off the container's reflex corners, from its two boundary edges:
-    the boundary force holds vertices inside, but an edge between two of them can still pass over a
-    corner that juts into the element (the heart's cusp). Read here, applied in contain_kernel,
-    so no index reads a position another index writes."""
+    """Boundary vertex i's move off the container's outline points, from its two boundary edges:
+    the boundary force holds vertices inside, but an edge between two of them can still pass over
+    outline points that jut into the element (the lobes beside the heart's cusp), and keeps a
+    reflex corner's margin clear. Read here, applied in contain_kernel, so no index reads a
+    position another index writes."""
     i = wp.tid() + offset
     v = boundary_vertices[i]
     x = positions[v]
