@@ -368,22 +368,11 @@ def _guide_element(e: Element, targets: np.ndarray, path: str, guides_as: str) -
 
 
 def _container_samples(c: Container) -> list[tuple[float, list[np.ndarray]]]:
-    """(t, [outer, *holes]) to author on the container's points: its shape at t = 0 when static.
-
-    An animated one gets every key, and a sample at t = 0 and at t = 1 where no key sits, so that
-    USD's interpolation between samples (and its hold beyond them) gives the keys' shape at every t:
-    a looping container's sample at t = 1 is its start again, which USD viewers then loop."""
+    """(t, [outer, *holes]) to author on the container's points: its shape at t = 0 when static,
+    else its keys with both ends held (ContainerKeys.usd_samples)."""
     if c.keys is None:
         return [(0.0, [c.outer, *c.holes])]
-    keys = c.keys
-    samples = [(float(t), keys.loops(k)) for k, t in enumerate(keys.times)]
-    if keys.times[0] > 0.0:
-        outer, holes = keys.at(0.0)
-        samples.insert(0, (0.0, [outer, *holes]))
-    if keys.times[-1] < 1.0:
-        outer, holes = keys.at(1.0)
-        samples.append((1.0, [outer, *holes]))
-    return samples
+    return c.keys.usd_samples(hold_ends=True)
 
 
 def _author_orientation_field(prim: Usd.Prim, c: Container) -> None:

@@ -131,6 +131,22 @@ class ContainerKeys:
         """Key k's loops: the outer loop, then the holes."""
         return [self.outer[k], *(hole[k] for hole in self.holes)]
 
+    def usd_samples(self, hold_ends: bool) -> list[tuple[float, list[np.ndarray]]]:
+        """(t, [outer, *holes]) to author as USD time samples, so that USD's linear interpolation
+        between samples, and its hold before the first and after the last, give `at(t)` at every t:
+        every key, plus the shape at t = 0 where the first key is later and at t = 1 where the last
+        is earlier. A periodic animation always gets them (its t = 1 is its start again, which a
+        viewer then loops); one that is not gets them only with `hold_ends` (USD holds them anyway)."""
+        samples = [(float(t), self.loops(k)) for k, t in enumerate(self.times)]
+        if self.periodic or hold_ends:
+            if self.times[0] > 0.0:
+                outer, holes = self.at(0.0)
+                samples.insert(0, (0.0, [outer, *holes]))
+            if self.times[-1] < 1.0:
+                outer, holes = self.at(1.0)
+                samples.append((1.0, [outer, *holes]))
+        return samples
+
     def at(self, t: float) -> tuple[np.ndarray, list[np.ndarray]]:
         """The outer loop and holes at loop time t."""
         k0, k1, w = self.weights(t)

@@ -199,22 +199,15 @@ def _build_stage(packing: Packing, frames: list[Frame], fps: float, mpu: float, 
 
 
 def _container_samples(packing: Packing, count: int) -> list[tuple[float, list[np.ndarray]]] | None:
-    """An animated container's time samples as (time code, [outer, *holes]): one at every key's time,
-    and for a periodic animation the closing sample at t = 1 (the shape at t = 0 again), so that a
-    DCC app interpolating between samples plays the last key into the first; USD holds a value
-    before its first sample, so a periodic animation whose first key is past t = 0 opens with
-    the shape at t = 0 too. None when the container is static."""
+    """An animated container's time samples as (time code, [outer, *holes]) (ContainerKeys.usd_samples:
+    every key, and for a periodic animation its shape at t = 0 and the closing sample at t = 1, so
+    that a DCC app interpolating between samples plays the last key into the first). None when the
+    container is static."""
     keys = packing.container_keys
     if keys is None:
         return None
     per_loop = codes_per_loop(count, packing.loop)
-    samples = [(float(t) * per_loop, keys.loops(k)) for k, t in enumerate(keys.times)]
-    if keys.periodic:
-        outer, holes = keys.at(0.0)
-        if keys.times[0] > 0.0:
-            samples.insert(0, (0.0, [outer, *holes]))
-        samples.append((float(per_loop), [outer, *holes]))
-    return samples
+    return [(t * per_loop, loops) for t, loops in keys.usd_samples(hold_ends=False)]
 
 
 def _scripted_area_provenance(packing: Packing, frames: list[Frame]) -> dict | None:
