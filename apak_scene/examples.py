@@ -83,8 +83,11 @@ def time_springs_low_scene() -> Scene:
     """Fig. 16b: the aquatic scene with time springs 1 % as stiff: tighter, but the animals jitter."""
     s = aquatic_scene()
     # Slices this loosely tied jump far between two slices: three probes per time edge, not one,
-    # keep their tubes from crossing in between (one let a pair cross by 61 % at 16 slices).
-    s.options = replace(s.options, k_time=Options().k_time * 0.01, time_probes=3)
+    # keep their tubes from crossing in between (one let a pair cross by 61 % at 16 slices); and the
+    # drift limit keeps neighbouring slices within half a grid cell of each other, where the probes
+    # see the other tubes exactly (without it, 217 of 500 frames crossed and growth stalled at
+    # coverage 0.150 at full resolution).
+    s.options = replace(s.options, k_time=Options().k_time * 0.01, time_probes=3, max_slice_drift=10.0)
     return s
 
 

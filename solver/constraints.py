@@ -7,8 +7,8 @@ from __future__ import annotations
 
 import warp as wp
 
-from solver.forces import Workspace
-from solver.launch import Launcher, SplitFrom
+from solver.forces import Workspace, slice_centroid_kernel, time_neighbour
+from solver.launch import SplitFrom
 from solver.model import NO_NEIGHBOUR, Model, SliceKind, State
 
 
@@ -96,6 +96,51 @@ def loop_kernel(
     vb = velocities[b]
     velocities[a] = wp.vec3(0.5 * (va[0] + vb[0]), 0.5 * (va[1] + vb[1]), va[2])
     velocities[b] = wp.vec3(0.5 * (va[0] + vb[0]), 0.5 * (va[1] + vb[1]), vb[2])
+
+
+@wp.kernel
+def slice_drift_kernel(
+    offset: int,  # first index of this part of a split launch (solver.launch)
+    # Model:
+    slice_element: wp.array(dtype=wp.int32),
+    slice_reference_centroid: wp.array(dtype=wp.vec2),
+    max_drift: float,
+    # State in:
+    slice_centroid: wp.array(dtype=wp.vec2),
+    # Out:
+    slice_shift: wp.array(dtype=wp.vec2),
+):
+    """The drift limit: how far slice s moves so that its offset from its scripted path differs from
+    each neighbour's in time by at most max_drift. Each side of a pair over the limit takes half
+    the excess, toward the other; a pair within it asks nothing."""
+    s = wp.tid() + offset
+    count = slice_element.shape[0]
+    drift = slice_centroid[s] - slice_reference_centroid[s]
+    shift = wp.vec2(0.0)
+    for step in range(-1, 2, 2):
+        n = time_neighbour(s, step, count, slice_element)
+        if n >= 0:
+            apart = (slice_centroid[n] - slice_reference_centroid[n]) - drift
+            d = wp.length(apart)
+            if d > max_drift:
+                shift += (0.5 * (d - max_drift) / d) * apart
+    slice_shift[s] = shift
+
+
+@wp.kernel
+def slice_shift_kernel(
+    offset: int,  # first index of this part of a split launch (solver.launch)
+    # Model:
+    vertex_slice: wp.array(dtype=wp.int32),
+    # State in:
+    slice_shift: wp.array(dtype=wp.vec2),
+    # Out:
+    positions: wp.array(dtype=wp.vec3),
+):
+    v = wp.tid() + offset
+    shift = slice_shift[vertex_slice[v]]
+    x = positions[v]
+    positions[v] = wp.vec3(x[0] + shift[0], x[1] + shift[1], x[2])
 
 
 @wp.kernel
@@ -272,9 +317,11 @@ def integrate(model: Model, state: State, work: Workspace, dt: float) -> None:
     )
 
 
-def apply_slice_constraints(model: Model, state: State, launcher: Launcher) -> None:
+def apply_slice_constraints(model: Model, state: State, work: Workspace) -> None:
     """Split: a slice writes only its own vertices, a vertex only itself. The loop pairs stay one
-    launch: few, and each thread writes its partner's vertex as well as its own."""
+    launch: few, and each thread writes its partner's vertex as well as its own. The loop goes
+    last, so that a packing's first and last slices leave every step as one."""
+    launcher = work.launcher
     launcher.launch(
         slice_time_kernel,
         model.slice_count,
@@ -286,9 +333,26 @@ def apply_slice_constraints(model: Model, state: State, launcher: Launcher) -> N
     if model.mirror_axis >= 0:
         launcher.launch(mirror_kernel, model.vertex_count, inputs=[model.mirror_axis, model.mirror_cut],
                         outputs=[state.positions], device=model.device)
+    limit_slice_drift(model, state, work)
     if model.loop_a.shape[0] > 0:
         launcher.launch_whole(loop_kernel, model.loop_a.shape[0], inputs=[model.loop_a, model.loop_b],
                               outputs=[state.positions, state.velocities], device=model.device)
+
+
+def limit_slice_drift(model: Model, state: State, work: Workspace) -> None:
+    """The drift limit between neighbouring slices in time (max_slice_drift > 0): Jacobi, one pass a
+    step; a pair over the limit comes back within it over a few steps."""
+    if model.options.max_slice_drift <= 0.0:
+        return
+    work.launcher.launch(slice_centroid_kernel, model.slice_count,
+                         inputs=[state.positions, model.slice_first_vertex, model.slice_vertex_count],
+                         outputs=[work.slice_centroid], device=model.device, min_split_dim=SplitFrom.MEDIUM)
+    work.launcher.launch(slice_drift_kernel, model.slice_count,
+                         inputs=[model.slice_element, model.slice_reference_centroid, model.options.max_slice_drift,
+                                 work.slice_centroid],
+                         outputs=[work.slice_shift], device=model.device, min_split_dim=SplitFrom.MEDIUM)
+    work.launcher.launch(slice_shift_kernel, model.vertex_count, inputs=[model.vertex_slice, work.slice_shift],
+                         outputs=[state.positions], device=model.device)
 
 
 def update_element_min_scale(model: Model, state: State, work: Workspace) -> None:

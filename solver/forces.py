@@ -22,7 +22,7 @@ from solver.boundary import (boundary_kernel, eval_boundary_forces, eval_probe_b
                              probe_boundary_kernel)
 from solver.collision import NEIGHBOUR_MIN_POINTS, NEIGHBOUR_SKIN, collision_kernel, gather_probes_kernel
 from solver.launch import Launcher, SplitFrom
-from solver.model import NO_NEIGHBOUR, NOT_IN_FIELD, Model, SliceKind, SpringClass, State
+from solver.model import NO_NEIGHBOUR, NOT_IN_FIELD, Model, SpringClass, State
 from solver.neighbours import MAX_NEIGHBOURS, NeighbourLists
 from solver.placement import BOX
 from solver.spatial import CollisionGrid
@@ -291,6 +291,18 @@ def wrapped(angle: float) -> float:
     return wp.atan2(wp.sin(angle), wp.cos(angle))
 
 
+@wp.func
+def time_neighbour(s: int, step: int, slice_count: int, slice_element: wp.array(dtype=wp.int32)) -> int:
+    """Slice s + step where it is a slice of the same element, else -1 (a static element's one slice
+    has no neighbour in time)."""
+    n = s + step
+    if n < 0 or n >= slice_count:
+        return -1
+    if slice_element[n] != slice_element[s]:
+        return -1
+    return n
+
+
 @wp.kernel
 def time_torsion_kernel(
     offset: int,  # first index of this part of a split launch (solver.launch)
@@ -298,7 +310,7 @@ def time_torsion_kernel(
     positions: wp.array(dtype=wp.vec3),
     # Model:
     vertex_slice: wp.array(dtype=wp.int32),
-    slice_kind: wp.array(dtype=wp.int32),
+    slice_element: wp.array(dtype=wp.int32),
     # State in:
     slice_centroid: wp.array(dtype=wp.vec2),
     slice_turn: wp.array(dtype=wp.float32),
@@ -315,15 +327,13 @@ def time_torsion_kernel(
     holds their relative turn, whatever the element's absolute orientation (Eq. 5 holds that)."""
     v = wp.tid() + offset
     s = vertex_slice[v]
-    kind = slice_kind[s]
     total = float(0.0)
     count = float(0.0)
-    if kind != SliceKind.FIRST:
-        total += wrapped(slice_turn[s - 1] - slice_turn[s])
-        count += 1.0
-    if kind != SliceKind.LAST:
-        total += wrapped(slice_turn[s + 1] - slice_turn[s])
-        count += 1.0
+    for step in range(-1, 2, 2):
+        n = time_neighbour(s, step, slice_element.shape[0], slice_element)
+        if n >= 0:
+            total += wrapped(slice_turn[n] - slice_turn[s])
+            count += 1.0
     if count == 0.0:
         return
     x = positions[v]
@@ -373,6 +383,7 @@ class Workspace:
         self.corner_push = wp.zeros(V, dtype=wp.vec2, device=device)
         self.slice_centroid = wp.zeros(S, dtype=wp.vec2, device=device)
         self.slice_turn = wp.zeros(S, dtype=wp.float32, device=device)
+        self.slice_shift = wp.zeros(S, dtype=wp.vec2, device=device)
         P = model.probe_a.shape[0]
         self.probe_force = wp.zeros(P, dtype=wp.vec3, device=device)
         self.probe_overlap = wp.zeros(P, dtype=wp.int32, device=device)
@@ -552,7 +563,7 @@ def eval_time_torsion_forces(model: Model, state: State, work: Workspace) -> Non
     work.launcher.launch(
         time_torsion_kernel,
         model.vertex_count,
-        inputs=[state.positions, model.vertex_slice, model.slice_kind, work.slice_centroid, work.slice_turn,
+        inputs=[state.positions, model.vertex_slice, model.slice_element, work.slice_centroid, work.slice_turn,
                 model.options.k_time_torsion],
         outputs=[work.forces],
         device=model.device,

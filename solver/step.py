@@ -33,7 +33,7 @@ class Solver:
     def step(self, state: State, dt: float) -> None:
         eval_forces(self.model, state, self.work)
         integrate(self.model, state, self.work, dt)
-        apply_slice_constraints(self.model, state, self.work.launcher)
+        apply_slice_constraints(self.model, state, self.work)
         contain(self.model, state, self.work, dt)
         if self.projection is not None:
             self.projection(self.model, state)

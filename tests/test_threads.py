@@ -150,7 +150,7 @@ STAGES = {
     "temporal_kernel": eval_temporal_forces,
     "integrate_kernel": lambda model, state, work: (eval_spring_forces(model, state, work),
                                                     integrate(model, state, work, 0.05)),
-    "slice_time_kernel": lambda model, state, work: apply_slice_constraints(model, state, work.launcher),
+    "slice_time_kernel": lambda model, state, work: apply_slice_constraints(model, state, work),
     "growth_kernel": _collision_then(lambda model, state, work: grow(model, state, work, state.slice_gap, 0.05)),
 }
 

@@ -95,7 +95,8 @@ def check_options(o: Options, file: str = "", prim: str = "") -> None:
                   "frames_per_second", "repulsion_softness"):
         if getattr(o, fname) <= 0:
             raise bad(fname, f"must be > 0, got {getattr(o, fname)}")
-    for fname in ("growth_rate", "growth_threshold", "stop_distance", "density", "stall_growth", "growth_spread"):
+    for fname in ("growth_rate", "growth_threshold", "stop_distance", "density", "stall_growth", "growth_spread",
+                  "max_slice_drift"):
         if getattr(o, fname) < 0:
             raise bad(fname, f"must be >= 0, got {getattr(o, fname)}")
     for f in fields(Options):
