@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import warp as wp
 
-from solver.forces import Workspace, slice_centroid_kernel, time_neighbour
+from solver.forces import Workspace, slice_centroid_kernel
 from solver.launch import SplitFrom
 from solver.model import NO_NEIGHBOUR, Model, SliceKind, State
 
@@ -98,33 +98,50 @@ def loop_kernel(
     velocities[b] = wp.vec3(0.5 * (va[0] + vb[0]), 0.5 * (va[1] + vb[1]), vb[2])
 
 
+# Gauss-Seidel sweeps of the drift limit a step, alternately forward and back along t. One Jacobi
+# pass only halves the excess of a run of jumps: a small scene's worst pair ended at 2.8x the limit;
+# with four sweeps its inner pairs end within 1.25x, and the loop constraint, which runs after and
+# averages an element's first and last slices, leaves its end pairs within 1.7x
+# (tests/test_solver.py).
+DRIFT_SWEEPS = wp.constant(4)
+
+
 @wp.kernel
 def slice_drift_kernel(
     offset: int,  # first index of this part of a split launch (solver.launch)
     # Model:
-    slice_element: wp.array(dtype=wp.int32),
+    element_first_slice: wp.array(dtype=wp.int32),
+    element_slice_count: wp.array(dtype=wp.int32),
     slice_reference_centroid: wp.array(dtype=wp.vec2),
     max_drift: float,
-    # State in:
+    # State in (each element's own slices, rewritten as drifts):
     slice_centroid: wp.array(dtype=wp.vec2),
     # Out:
     slice_shift: wp.array(dtype=wp.vec2),
 ):
-    """The drift limit: how far slice s moves so that its offset from its scripted path differs from
-    each neighbour's in time by at most max_drift. Each side of a pair over the limit takes half
-    the excess, toward the other; a pair within it asks nothing."""
-    s = wp.tid() + offset
-    count = slice_element.shape[0]
-    drift = slice_centroid[s] - slice_reference_centroid[s]
-    shift = wp.vec2(0.0)
-    for step in range(-1, 2, 2):
-        n = time_neighbour(s, step, count, slice_element)
-        if n >= 0:
-            apart = (slice_centroid[n] - slice_reference_centroid[n]) - drift
+    """The drift limit of one element: how far each of its slices moves so that its offset from
+    its scripted path differs from its neighbours' in time by at most max_drift. A pair over the
+    limit splits the excess, each side moving half of it toward the other."""
+    e = wp.tid() + offset
+    first = element_first_slice[e]
+    n = element_slice_count[e]
+    for k in range(n):
+        slice_centroid[first + k] = slice_centroid[first + k] - slice_reference_centroid[first + k]
+        slice_shift[first + k] = wp.vec2(0.0)
+    for sweep in range(DRIFT_SWEEPS):
+        for j in range(n - 1):
+            k = j
+            if sweep % 2 == 1:
+                k = n - 2 - j
+            a = first + k
+            apart = slice_centroid[a + 1] - slice_centroid[a]
             d = wp.length(apart)
             if d > max_drift:
-                shift += (0.5 * (d - max_drift) / d) * apart
-    slice_shift[s] = shift
+                move = (0.5 * (d - max_drift) / d) * apart
+                slice_centroid[a] = slice_centroid[a] + move
+                slice_centroid[a + 1] = slice_centroid[a + 1] - move
+                slice_shift[a] = slice_shift[a] + move
+                slice_shift[a + 1] = slice_shift[a + 1] - move
 
 
 @wp.kernel
@@ -340,16 +357,16 @@ def apply_slice_constraints(model: Model, state: State, work: Workspace) -> None
 
 
 def limit_slice_drift(model: Model, state: State, work: Workspace) -> None:
-    """The drift limit between neighbouring slices in time (max_slice_drift > 0): Jacobi, one pass a
-    step; a pair over the limit comes back within it over a few steps."""
+    """The drift limit between neighbouring slices in time (max_slice_drift > 0), before the loop
+    constraint. Split by element: an element writes only its own slices and then its own vertices."""
     if model.options.max_slice_drift <= 0.0:
         return
     work.launcher.launch(slice_centroid_kernel, model.slice_count,
                          inputs=[state.positions, model.slice_first_vertex, model.slice_vertex_count],
                          outputs=[work.slice_centroid], device=model.device, min_split_dim=SplitFrom.MEDIUM)
-    work.launcher.launch(slice_drift_kernel, model.slice_count,
-                         inputs=[model.slice_element, model.slice_reference_centroid, model.options.max_slice_drift,
-                                 work.slice_centroid],
+    work.launcher.launch(slice_drift_kernel, model.element_count,
+                         inputs=[model.element_first_slice, model.element_slice_count, model.slice_reference_centroid,
+                                 model.options.max_slice_drift, work.slice_centroid],
                          outputs=[work.slice_shift], device=model.device, min_split_dim=SplitFrom.MEDIUM)
     work.launcher.launch(slice_shift_kernel, model.vertex_count, inputs=[model.vertex_slice, work.slice_shift],
                          outputs=[state.positions], device=model.device)

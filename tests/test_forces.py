@@ -488,12 +488,37 @@ def test_time_torsion_turns_a_slice_toward_its_neighbour_in_time():
               inputs=[0, positions, reference, ints([0, 2]), ints([2, 2]), centroids, centroids], outputs=[turn])
     np.testing.assert_allclose(turn.numpy(), [0.0, np.pi / 2], atol=1e-6)
     forces = wp.zeros(4, dtype=wp.vec3)
-    wp.launch(F.time_torsion_kernel, 4, inputs=[0, positions, ints([0, 0, 1, 1]), ints([0, 2]), centroids, turn, 2.0],
+    wp.launch(F.time_torsion_kernel, 4, inputs=[0, positions, ints([0, 0, 1, 1]), ints([0, 0]), centroids, turn, 2.0],
               outputs=[forces])
     # Slice 0 is pushed a quarter turn forward (counter-clockwise), slice 1 as far back:
     # k * dphi * u_perp with u_perp = (-u_y, u_x).
     q = 2.0 * np.pi / 2
     np.testing.assert_allclose(forces.numpy(), [[0, q, 0], [0, -q, 0], [q, 0, 0], [-q, 0, 0]], atol=1e-5)
+    # The same two slices as two static elements of one slice each: neither has a neighbour in time,
+    # so neither turns toward the other (slice 1 once read slice 0's turn as its neighbour's).
+    forces.zero_()
+    wp.launch(F.time_torsion_kernel, 4, inputs=[0, positions, ints([0, 0, 1, 1]), ints([0, 1]), centroids, turn, 2.0],
+              outputs=[forces])
+    np.testing.assert_array_equal(forces.numpy(), np.zeros((4, 3)))
+
+
+def test_the_drift_limit_pulls_a_slice_that_jumped_back_toward_its_neighbours():
+    # Element 0 has three slices, element 1 two, one vertex each. References sit at the origin except
+    # element 0's middle slice, scripted at (5, 0): drift is the centroid minus the reference.
+    # Drifts: element 0 (0, 0), (30, 0), (0, 0); element 1 (0, 0), (0, 8). Limit 10.
+    reference = wp.array(np.array([[0, 0], [5, 0], [0, 0], [0, 0], [0, 0]], np.float32), dtype=wp.vec2)
+    positions = vec3s([[0, 0, 0], [35, 0, 250], [0, 0, 500], [0, 0, 0], [0, 8, 500]])
+    centroids = wp.array(np.array([[0, 0], [35, 0], [0, 0], [0, 0], [0, 8]], np.float32), dtype=wp.vec2)
+    shift = wp.full(5, wp.vec2(7.0, 7.0), dtype=wp.vec2)  # stale values: the kernel starts from zero
+    wp.launch(C.slice_drift_kernel, 2, inputs=[0, ints([0, 3]), ints([3, 2]), reference, 10.0, centroids],
+              outputs=[shift])
+    # Forward sweep: pair (0, 1) is 30 apart, 20 over: each side moves 10, drifts (10, 20, 0); pair
+    # (1, 2) is then 20 apart, 10 over: 5 each, drifts (10, 15, 5). The backward sweep finds both
+    # pairs within the limit. Element 1's pair is within it and asks nothing.
+    np.testing.assert_allclose(shift.numpy(), [[10, 0], [-15, 0], [5, 0], [0, 0], [0, 0]], atol=1e-5)
+    wp.launch(C.slice_shift_kernel, 5, inputs=[0, ints([0, 1, 2, 3, 4]), shift], outputs=[positions])
+    np.testing.assert_allclose(positions.numpy(), [[10, 0, 0], [20, 0, 250], [5, 0, 500], [0, 0, 0], [0, 8, 500]],
+                               atol=1e-5)
 
 
 def test_a_probe_sees_a_tube_leave_the_container_between_two_slices():

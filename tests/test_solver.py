@@ -47,6 +47,33 @@ def test_constraints_hold_after_every_step():
     assert layout.placed[pairs["guide_b"]].loop_partner == pairs["guide_a"]
 
 
+def worst_neighbour_drift(model, state):
+    """The largest difference, between two neighbouring slices of one element, of their centroids'
+    offsets from the scripted path (box units)."""
+    positions = state.positions.numpy()
+    first, count = model.slice_first_vertex.numpy(), model.slice_vertex_count.numpy()
+    drift = np.array([positions[f : f + n, :2].mean(axis=0) for f, n in zip(first, count)])
+    drift -= model.slice_reference_centroid.numpy()
+    element = model.slice_element.numpy()
+    same = element[1:] == element[:-1]
+    return float(np.linalg.norm(np.diff(drift, axis=0), axis=1)[same].max())
+
+
+def test_the_drift_limit_holds_neighbouring_slices_together():
+    worst = {}
+    for limit in (0.0, 0.5):
+        scene = small_scene(count=4, slices=8, max_slice_drift=limit)
+        model, state, _ = build_model(scene)
+        solver = Solver(model)
+        for _ in range(200):
+            solver.step(state, scene.options.timestep)
+        worst[limit] = worst_neighbour_drift(model, state)
+    # Unlimited, slices wander 18 apart; limited to 0.5, within 0.85 (the loop constraint, after the
+    # limit, averages each element's first and last slices: constraints.DRIFT_SWEEPS).
+    assert worst[0.0] > 10.0
+    assert worst[0.5] < 2 * 0.5
+
+
 def test_initial_configuration_of_37_elements_has_no_overlap():
     scene = small_scene(count=37, slices=6, guided=False)
     layout = layout_scene(scene)
