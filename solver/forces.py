@@ -293,8 +293,8 @@ def wrapped(angle: float) -> float:
 
 @wp.func
 def time_neighbour(s: int, step: int, slice_count: int, slice_element: wp.array(dtype=wp.int32)) -> int:
-    """Slice s + step where it is a slice of the same element, else -1 (a static element's one slice
-    has no neighbour in time)."""
+    """Slice s + step where it is a slice of the same element, else -1: the first and last slices
+    have a neighbour in time on one side only, and never one of the next element."""
     n = s + step
     if n < 0 or n >= slice_count:
         return -1

@@ -494,8 +494,8 @@ def test_time_torsion_turns_a_slice_toward_its_neighbour_in_time():
     # k * dphi * u_perp with u_perp = (-u_y, u_x).
     q = 2.0 * np.pi / 2
     np.testing.assert_allclose(forces.numpy(), [[0, q, 0], [0, -q, 0], [q, 0, 0], [-q, 0, 0]], atol=1e-5)
-    # The same two slices as two static elements of one slice each: neither has a neighbour in time,
-    # so neither turns toward the other (slice 1 once read slice 0's turn as its neighbour's).
+    # The same two slices as the ends of two elements: neither is the other's neighbour in time, so
+    # neither turns toward the other.
     forces.zero_()
     wp.launch(F.time_torsion_kernel, 4, inputs=[0, positions, ints([0, 0, 1, 1]), ints([0, 1]), centroids, turn, 2.0],
               outputs=[forces])
