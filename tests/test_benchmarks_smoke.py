@@ -95,3 +95,15 @@ def test_growth_blocks_reports_every_200_iterations(capsys):
     assert growth_blocks.main(["demo", "--slices", "4", "--iterations", "200", "--reduced"]) == 0
     line = capsys.readouterr().out.strip().splitlines()[-1]
     assert line.startswith("iteration 200: g ") and "smallest slice held by" in line and "step median" in line
+
+
+def test_slice_drift_times_the_limit_only_where_it_is_on(tmp_path):
+    from benchmarks import slice_drift
+
+    out = tmp_path / "drift.json"
+    assert slice_drift.main(["--slices", "4", "--iterations", "2", "--rounds", "1", "--warm", "1", "--json",
+                             str(out)]) == 0
+    figures = json.loads(out.read_text())["figures"]
+    assert set(figures) == {"off", "10"}
+    # The limit is timed inside the step, so it is a part of it.
+    assert all(0.0 <= f["drift limit"] <= f["step"] for f in figures.values())
