@@ -75,7 +75,10 @@ def aquatic_scene() -> Scene:
     for e in aquatic_library():
         b.add_element(e)
     b.guides.extend(penguin_swap())
-    b.set_options(element_count=35, k_boundary=40.0)
+    # The drift limit (half a grid cell between neighbouring slices): at full resolution it packed
+    # fuller (coverage 0.447 against 0.427) in fewer iterations (16,800 against 24,600), every frame
+    # bound kept; its penguins cross the container once a loop, slowly enough to be stepped round.
+    b.set_options(element_count=35, k_boundary=40.0, max_slice_drift=10.0)
     return b.build(validate=False)
 
 
