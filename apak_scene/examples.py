@@ -119,7 +119,9 @@ def heart_stars_scene() -> Scene:
     b.add_element(artwork.star(6, +1, name="star6_ccw", pulsate=True, color=(0.95, 0.35, 0.45)), **upright)
     b.add_element(artwork.star(4, -1, name="star4_cw", pulsate=True, pulse_phase=0.5,
                                color=(0.85, 0.2, 0.3)), **upright)
-    b.set_options(element_count=26, k_boundary=40.0)
+    # The drift limit (as aquatic): at full resolution coverage 0.407 against 0.380, growth stalled
+    # at 9,400 iterations instead of running to the 30,000 limit, every frame bound kept.
+    b.set_options(element_count=26, k_boundary=40.0, max_slice_drift=10.0)
     return b.build(validate=False)
 
 
