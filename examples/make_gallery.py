@@ -75,8 +75,10 @@ def frame_columns(r: dict) -> str:
 def scenes_for(full: bool) -> dict:
     if full:
         return example_scenes()
-    return {name: replace(s, options=replace(s.options, slices=16, boundary_samples=14, max_iterations=2500,
-                                             frames=48))
+    # A static packing (one slice, one frame: animals_static) stays static.
+    return {name: replace(s, options=replace(s.options, boundary_samples=14, max_iterations=2500,
+                                             slices=16 if s.options.slices > 1 else 1,
+                                             frames=48 if s.options.frames > 1 else 1))
             for name, s in example_scenes(reduced=True).items()}
 
 
