@@ -13,41 +13,16 @@ hard wall (`solver.boundary.contain`), one thread, CPU device.
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
-import statistics
 import sys
-import time
 from dataclasses import replace
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
+from benchmarks.turns import Clock, take_turns, turn_arguments, warmed  # noqa: E402
+
 SCENES = ("heart_stars", "beating_heart")
-
-
-class Clock:
-    """Wall seconds spent inside the wrapped calls since the last `take`."""
-
-    def __init__(self):
-        self.seconds = 0.0
-
-    def wrap(self, fn):
-        import warp as wp
-
-        def timed(*args, **kwargs):
-            wp.synchronize()
-            started = time.perf_counter()
-            try:
-                return fn(*args, **kwargs)
-            finally:
-                wp.synchronize()
-                self.seconds += time.perf_counter() - started
-        return timed
-
-    def take(self) -> float:
-        seconds, self.seconds = self.seconds, 0.0
-        return seconds
 
 
 def prepared(name: str, slices: int, warm: int, clocks: dict):
@@ -60,20 +35,12 @@ def prepared(name: str, slices: int, warm: int, clocks: dict):
     scene = replace(scene, options=replace(scene.options, slices=slices))
     model, state, _ = build_model(scene)
     solver = Solver(model)
-    for _ in range(warm):
-        solver.step(state, scene.options.timestep)
-    for clock in clocks.values():
-        clock.take()
+    warmed(solver, state, scene.options.timestep, warm, clocks.values())
     return solver, state, scene.options.timestep
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--slices", type=int, default=16)
-    parser.add_argument("--iterations", type=int, default=200)
-    parser.add_argument("--rounds", type=int, default=3)
-    parser.add_argument("--warm", type=int, default=300)
-    parser.add_argument("--json", help="also write the figures here")
+    parser = turn_arguments(__doc__.splitlines()[0], slices=16, iterations=200, warm=300)
     args = parser.parse_args(argv)
 
     import warp as wp
@@ -90,20 +57,7 @@ def main(argv=None) -> int:
     step.contain = clocks["wall"].wrap(boundary.contain)
 
     runs = {name: prepared(name, args.slices, args.warm, clocks) for name in SCENES}
-    per_round = {name: {"step": [], "boundary": [], "wall": []} for name in SCENES}
-    for _ in range(args.rounds):
-        for name in SCENES:
-            solver, state, dt = runs[name]
-            wp.synchronize()
-            started = time.perf_counter()
-            for _ in range(args.iterations):
-                solver.step(state, dt)
-            wp.synchronize()
-            per_round[name]["step"].append((time.perf_counter() - started) / args.iterations)
-            for part, clock in clocks.items():
-                per_round[name][part].append(clock.take() / args.iterations)
-    figures = {name: {part: 1e3 * statistics.median(v) for part, v in parts.items()}
-               for name, parts in per_round.items()}
+    figures = take_turns(runs, clocks, args.iterations, args.rounds)
     vertices = {name: runs[name][0].model.vertex_count for name in SCENES}
     print(f"{args.slices} slices, {args.iterations} iterations x {args.rounds} rounds, ms per step (median):")
     for name in SCENES:

@@ -12,17 +12,14 @@ on both alike. Per run: the median over rounds of the time per step, and of it t
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
-import statistics
 import sys
-import time
 from dataclasses import replace
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
-from benchmarks.animated_container import Clock  # noqa: E402
+from benchmarks.turns import Clock, take_turns, turn_arguments, warmed  # noqa: E402
 
 SCENE = "time_springs_low"
 
@@ -37,19 +34,12 @@ def prepared(max_slice_drift: float, slices: int, warm: int, clock: Clock):
     scene = replace(scene, options=replace(scene.options, slices=slices, max_slice_drift=max_slice_drift))
     model, state, _ = build_model(scene)
     solver = Solver(model)
-    for _ in range(warm):
-        solver.step(state, scene.options.timestep)
-    clock.take()
+    warmed(solver, state, scene.options.timestep, warm, [clock])
     return solver, state, scene.options.timestep
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--slices", type=int, default=100)
-    parser.add_argument("--iterations", type=int, default=100)
-    parser.add_argument("--rounds", type=int, default=3)
-    parser.add_argument("--warm", type=int, default=200)
-    parser.add_argument("--json", help="also write the figures here")
+    parser = turn_arguments(__doc__.splitlines()[0], slices=100, iterations=100, warm=200)
     args = parser.parse_args(argv)
 
     import warp as wp
@@ -64,18 +54,7 @@ def main(argv=None) -> int:
     limit = example_scenes(reduced=True)[SCENE].options.max_slice_drift
     runs = {"off": prepared(0.0, args.slices, args.warm, clock), f"{limit:g}": prepared(limit, args.slices, args.warm,
                                                                                      clock)}
-    per_round = {name: {"step": [], "drift limit": []} for name in runs}
-    for _ in range(args.rounds):
-        for name, (solver, state, dt) in runs.items():
-            wp.synchronize()
-            started = time.perf_counter()
-            for _ in range(args.iterations):
-                solver.step(state, dt)
-            wp.synchronize()
-            per_round[name]["step"].append((time.perf_counter() - started) / args.iterations)
-            per_round[name]["drift limit"].append(clock.take() / args.iterations)
-    figures = {name: {part: 1e3 * statistics.median(v) for part, v in parts.items()}
-               for name, parts in per_round.items()}
+    figures = take_turns(runs, {"drift limit": clock}, args.iterations, args.rounds)
     vertices = runs["off"][0].model.vertex_count
     print(f"{SCENE} (reduced), {args.slices} slices, {vertices:,} vertices, {args.iterations} iterations x "
           f"{args.rounds} rounds, ms per step (median):")
