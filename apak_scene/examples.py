@@ -104,7 +104,11 @@ def snake_bird_scene() -> Scene:
     for element, start, name in ((artwork.snake(), 0.0, "snake_lead"), (artwork.bird(), 180.0, "bird_lead")):
         targets = _arc_targets(170.0, start, -360.0, 13)
         b.add_guide(element, targets, name=name, orientations=start - 90.0 - 360.0 * targets[:, 2], torsion=True)
-    b.set_options(element_count=35, k_boundary=40.0)
+    # 40,000 iterations, not the default 30,000: at full resolution its growth was still going at
+    # 30,000 (coverage 0.276) and stalls at 34,400 (0.285), every frame bound kept. The drift limit
+    # stays off here: its guided snake and bird sweep past the others faster than they could step
+    # aside (with it, coverage 0.306 but 12 of 500 frames crossing).
+    b.set_options(element_count=35, k_boundary=40.0, max_iterations=40000)
     return b.build(validate=False)
 
 
