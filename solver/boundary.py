@@ -235,11 +235,10 @@ def corner_depth(c: wp.vec2, a: wp.vec2, b: wp.vec2, margin: float) -> float:
 
 
 @wp.func
-def corner_share(c: wp.vec2, a: wp.vec2, b: wp.vec2, at_a: int, margin: float) -> wp.vec2:
-    """How far end a (at_a = 1) or b of the element edge a -> b must move for the edge to pass
-    `margin` clear of corner c (`corner_depth`): the least-norm move of the ends that carries the
-    edge's point over c that far inward."""
-    depth = corner_depth(c, a, b, margin)
+def corner_share(c: wp.vec2, a: wp.vec2, b: wp.vec2, at_a: int, depth: float) -> wp.vec2:
+    """How far end a (at_a = 1) or b of the element edge a -> b must move for the edge to pass its
+    margin clear of corner c, `depth` (`corner_depth`, margin included) in front of it: the
+    least-norm move of the ends that carries the edge's point over c that far inward."""
     if depth == 0.0:
         return wp.vec2(0.0)
     e = b - a
@@ -259,8 +258,10 @@ def ring_nearest(c: wp.vec2, positions: wp.array(dtype=wp.vec3), first: int, cou
     crossings = int(0)
     nearest = float(1.0e30)
     for k in range(count):
-        a = wp.vec2(positions[first + k][0], positions[first + k][1])
-        b = wp.vec2(positions[first + (k + 1) % count][0], positions[first + (k + 1) % count][1])
+        a3 = positions[first + k]
+        b3 = positions[first + (k + 1) % count]
+        a = wp.vec2(a3[0], a3[1])
+        b = wp.vec2(b3[0], b3[1])
         if (a[1] > c[1]) != (b[1] > c[1]):
             if c[0] < a[0] + (c[1] - a[1]) * (b[0] - a[0]) / (b[1] - a[1]):
                 crossings += 1
@@ -338,9 +339,9 @@ def corner_push_kernel(
         # element a corner can lie beyond the element's far side, or nearer another of its edges.
         inside, nearest = ring_nearest(c, positions, slice_first_vertex[s], slice_boundary_count[s])
         if corner_is_over(ahead - margin, margin, inside, nearest):
-            push += corner_share(c, p, after, 1, margin)
+            push += corner_share(c, p, after, 1, ahead)
         if corner_is_over(behind - margin, margin, inside, nearest):
-            push += corner_share(c, before, p, 0, margin)
+            push += corner_share(c, before, p, 0, behind)
     corner_push[v] = push
 
 
@@ -435,8 +436,9 @@ def contain(model: Model, state: State, work: Workspace, dt: float) -> None:
     crushing their meshes in one."""
     if not is_animated(model):
         return
-    corners = [model.container_corners, model.container_corner_margin, model.container_key_t, model.time_extent, model.container_periodic,
-               model.container_clearance, wp.vec2(CLEARANCE_ORIGIN, CLEARANCE_ORIGIN), CLEARANCE_CELL]
+    corners = [model.container_corners, model.container_corner_margin, model.container_key_t, model.time_extent,
+               model.container_periodic, model.container_clearance, wp.vec2(CLEARANCE_ORIGIN, CLEARANCE_ORIGIN),
+               CLEARANCE_CELL]
     work.launcher.launch(corner_push_kernel, model.boundary_vertices.shape[0],
                          inputs=[state.positions, model.boundary_vertices, model.boundary_prev, model.boundary_next,
                                  model.vertex_slice, model.slice_first_vertex, model.slice_boundary_count, *corners], outputs=[work.corner_push], device=model.device,

@@ -114,9 +114,10 @@ def slice_drift_kernel(
     element_slice_count: wp.array(dtype=wp.int32),
     slice_reference_centroid: wp.array(dtype=wp.vec2),
     max_drift: float,
-    # State in (each element's own slices, rewritten as drifts):
+    # State in:
     slice_centroid: wp.array(dtype=wp.vec2),
-    # Out:
+    # Out: each slice's offset from its scripted path as the sweeps leave it, and its move
+    slice_drift: wp.array(dtype=wp.vec2),
     slice_shift: wp.array(dtype=wp.vec2),
 ):
     """The drift limit of one element: how far each of its slices moves so that its offset from
@@ -126,7 +127,7 @@ def slice_drift_kernel(
     first = element_first_slice[e]
     n = element_slice_count[e]
     for k in range(n):
-        slice_centroid[first + k] = slice_centroid[first + k] - slice_reference_centroid[first + k]
+        slice_drift[first + k] = slice_centroid[first + k] - slice_reference_centroid[first + k]
         slice_shift[first + k] = wp.vec2(0.0)
     for sweep in range(DRIFT_SWEEPS):
         for j in range(n - 1):
@@ -134,12 +135,12 @@ def slice_drift_kernel(
             if sweep % 2 == 1:
                 k = n - 2 - j
             a = first + k
-            apart = slice_centroid[a + 1] - slice_centroid[a]
+            apart = slice_drift[a + 1] - slice_drift[a]
             d = wp.length(apart)
             if d > max_drift:
                 move = (0.5 * (d - max_drift) / d) * apart
-                slice_centroid[a] = slice_centroid[a] + move
-                slice_centroid[a + 1] = slice_centroid[a + 1] - move
+                slice_drift[a] = slice_drift[a] + move
+                slice_drift[a + 1] = slice_drift[a + 1] - move
                 slice_shift[a] = slice_shift[a] + move
                 slice_shift[a + 1] = slice_shift[a + 1] - move
 
@@ -367,7 +368,8 @@ def limit_slice_drift(model: Model, state: State, work: Workspace) -> None:
     work.launcher.launch(slice_drift_kernel, model.element_count,
                          inputs=[model.element_first_slice, model.element_slice_count, model.slice_reference_centroid,
                                  model.options.max_slice_drift, work.slice_centroid],
-                         outputs=[work.slice_shift], device=model.device, min_split_dim=SplitFrom.MEDIUM)
+                         outputs=[work.slice_drift, work.slice_shift], device=model.device,
+                         min_split_dim=SplitFrom.MEDIUM)
     work.launcher.launch(slice_shift_kernel, model.vertex_count, inputs=[model.vertex_slice, work.slice_shift],
                          outputs=[state.positions], device=model.device)
 

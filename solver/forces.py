@@ -383,6 +383,9 @@ class Workspace:
         self.corner_push = wp.zeros(V, dtype=wp.vec2, device=device)
         self.slice_centroid = wp.zeros(S, dtype=wp.vec2, device=device)
         self.slice_turn = wp.zeros(S, dtype=wp.float32, device=device)
+        # The drift limit's (solver.constraints.limit_slice_drift): slice offsets from the scripted
+        # path as its sweeps move them, and each slice's move.
+        self.slice_drift = wp.zeros(S, dtype=wp.vec2, device=device)
         self.slice_shift = wp.zeros(S, dtype=wp.vec2, device=device)
         P = model.probe_a.shape[0]
         self.probe_force = wp.zeros(P, dtype=wp.vec3, device=device)

@@ -317,8 +317,9 @@ def test_coarse_stage_secondary_pass_and_threads_in_an_animated_container():
 
 @wp.kernel
 def _corner_share_kernel(c: wp.vec2, a: wp.vec2, b: wp.vec2, margin: float, out: wp.array(dtype=wp.vec2)):
-    out[0] = B.corner_share(c, a, b, 1, margin)
-    out[1] = B.corner_share(c, a, b, 0, margin)
+    depth = B.corner_depth(c, a, b, margin)
+    out[0] = B.corner_share(c, a, b, 1, depth)
+    out[1] = B.corner_share(c, a, b, 0, depth)
 
 
 def corner_shares(c, a, b, margin: float = 0.0) -> np.ndarray:

@@ -510,8 +510,9 @@ def test_the_drift_limit_pulls_a_slice_that_jumped_back_toward_its_neighbours():
     positions = vec3s([[0, 0, 0], [35, 0, 250], [0, 0, 500], [0, 0, 0], [0, 8, 500]])
     centroids = wp.array(np.array([[0, 0], [35, 0], [0, 0], [0, 0], [0, 8]], np.float32), dtype=wp.vec2)
     shift = wp.full(5, wp.vec2(7.0, 7.0), dtype=wp.vec2)  # stale values: the kernel starts from zero
+    drift = wp.zeros(5, dtype=wp.vec2)
     wp.launch(C.slice_drift_kernel, 2, inputs=[0, ints([0, 3]), ints([3, 2]), reference, 10.0, centroids],
-              outputs=[shift])
+              outputs=[drift, shift])
     # Forward sweep: pair (0, 1) is 30 apart, 20 over: each side moves 10, drifts (10, 20, 0); pair
     # (1, 2) is then 20 apart, 10 over: 5 each, drifts (10, 15, 5). The backward sweep finds both
     # pairs within the limit. Element 1's pair is within it and asks nothing.

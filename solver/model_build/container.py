@@ -9,13 +9,13 @@ from shapely.geometry import Polygon
 
 from apak_scene.scene import Container, Scene
 from solver.model import CLEARANCE_CELL, CLEARANCE_ORIGIN
+from solver.model_build.layout import simulated_container, time_extent
+from solver.placement import BOX, BoxFrame, container_key_segments, container_polygon, container_segments
 
 # How far element edges keep clear of the container's reflex corners (box units, 0.4 % of the box):
 # frames between slices interpolate both, and an edge that only touched the heart's cusp at two
 # slices cut it in between (1.6 % of a star outside at full resolution, at no margin).
 REFLEX_MARGIN = 2.0
-from solver.model_build.layout import simulated_container, time_extent
-from solver.placement import BOX, BoxFrame, container_key_segments, container_polygon, container_segments
 
 
 def _clearance_centres() -> np.ndarray:
