@@ -180,6 +180,28 @@ def test_split_kernel_gives_the_bits_of_one_launch(kernels, split_everything, co
         assert split == whole
 
 
+def test_split_drift_limit_gives_the_bits_of_one_launch(split_everything, count_split_launches):
+    # The perturbed slices lie about 4 box units apart: a limit of 1 moves most of them.
+    def run(threads: int) -> list[bytes]:
+        model, state, _ = build_model(small_scene(count=4, slices=8, max_iterations=200, max_slice_drift=1.0),
+                                      device="cpu")
+        rng = np.random.default_rng(7)
+        positions = state.positions.numpy()
+        positions[:, :2] += rng.normal(0.0, 3.0, size=(len(positions), 2)).astype(np.float32)
+        state.positions.assign(positions)
+        with Launcher(threads) as launcher:
+            work = Workspace(model, launcher)
+            for _ in range(2):  # records, then replays
+                apply_slice_constraints(model, state, work)
+        return [a.numpy().tobytes() for a in (state.positions, work.slice_drift, work.slice_shift)]
+
+    whole = run(1)
+    for threads in (2, 3):
+        assert run(threads) == whole
+    assert {"slice_drift_kernel", "slice_shift_kernel"} <= set(count_split_launches)
+    assert np.abs(np.frombuffer(whole[2], np.float32)).max() > 0.1  # the limit moved slices
+
+
 def test_split_mirror_kernel_gives_the_bits_of_one_launch(split_everything):
     rng = np.random.default_rng(3)
     points = rng.uniform(0.0, 100.0, size=(5000, 3)).astype(np.float32)
