@@ -104,11 +104,15 @@ def snake_bird_scene() -> Scene:
     for element, start, name in ((artwork.snake(), 0.0, "snake_lead"), (artwork.bird(), 180.0, "bird_lead")):
         targets = _arc_targets(170.0, start, -360.0, 13)
         b.add_guide(element, targets, name=name, orientations=start - 90.0 - 360.0 * targets[:, 2], torsion=True)
-    # 40,000 iterations, not the default 30,000: at full resolution its growth was still going at
-    # 30,000 (coverage 0.276) and stalls at 34,400 (0.285), every frame bound kept. The drift limit
-    # stays off here: its guided snake and bird sweep past the others faster than they could step
-    # aside (with it, coverage 0.306 but 12 of 500 frames crossing).
-    b.set_options(element_count=35, k_boundary=40.0, max_iterations=40000)
+    # At full resolution (README, "snake_bird"): 20 coarse slices, not 10, halve how far the guided
+    # pair moves between two coarse slices; 24 boundary samples put a vertex inside wherever a thin
+    # snake tail sweeps across a thin bird tail between slices (with 14, 2 to 3 of 500 frames
+    # crossed); 1,500 refine iterations let the full resolution push apart what the coarse stage
+    # left crossed; growthRate 0.3 stalls at 12,800 iterations with coverage 0.355, every frame
+    # bound kept (0.285 at the defaults, 34,400 iterations). The drift limit stays off: its guided
+    # snake and bird sweep past the others faster than they could step aside.
+    b.set_options(element_count=35, k_boundary=40.0, max_iterations=40000, coarse_slices=20, refine_iterations=1500,
+                  growth_rate=0.3, boundary_samples=24)
     return b.build(validate=False)
 
 
