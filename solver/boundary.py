@@ -427,7 +427,8 @@ def eval_probe_boundary_forces(model: Model, state: State, work: Workspace) -> N
 
 def contain(model: Model, state: State, work: Workspace, dt: float) -> None:
     """An animated container's hard wall, after integration and the slice constraints: element edges
-    pushed off its reflex corners, then vertices left outside put back on it. Eq. 4 alone is a penalty, and a wall that moves into the elements leaves the ones it meets outside it until
+    pushed off its reflex corners, then vertices left outside put back on it. Eq. 4 alone is a
+    penalty, and a wall that moves into the elements leaves the ones it meets outside it until
     their springs yield (stars' tips 11 % of their area outside the beating heart at kBoundary 40,
     reduced; stiffer penalties overshoot at the time step). A static container keeps Eq. 4 alone,
     as the paper has it. A vertex moves at most as far as its capped velocity takes it in a step
@@ -441,8 +442,8 @@ def contain(model: Model, state: State, work: Workspace, dt: float) -> None:
                CLEARANCE_CELL]
     work.launcher.launch(corner_push_kernel, model.boundary_vertices.shape[0],
                          inputs=[state.positions, model.boundary_vertices, model.boundary_prev, model.boundary_next,
-                                 model.vertex_slice, model.slice_first_vertex, model.slice_boundary_count, *corners], outputs=[work.corner_push], device=model.device,
-                         min_split_dim=SplitFrom.MEDIUM)
+                                 model.vertex_slice, model.slice_first_vertex, model.slice_boundary_count, *corners],
+                         outputs=[work.corner_push], device=model.device, min_split_dim=SplitFrom.MEDIUM)
     # No k_boundary: the projection goes the whole way.
     inputs = [*container_inputs(model)[:-1], work.corner_push, model.options.velocity_cap * dt]
     work.launcher.launch(contain_kernel, model.vertex_count, inputs=inputs,
