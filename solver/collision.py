@@ -73,12 +73,17 @@ def closest_point_on_triangle(p: wp.vec3, a: wp.vec3, b: wp.vec3, c: wp.vec3) ->
 
 
 @wp.func
-def repulsion_term(u: wp.vec3, softness: float) -> wp.vec3:
-    """One term of Eq. 1: u/|u| * 1/(eps + |u|^2)."""
-    d = wp.length(u)
+def repulsion_at(u: wp.vec3, d: float, softness: float) -> wp.vec3:
+    """One term of Eq. 1, u/|u| * 1/(eps + |u|^2), given d = |u| (the exact loop has it already)."""
     if d < 1.0e-9:
         return wp.vec3(0.0)
     return u / (d * (softness + d * d))
+
+
+@wp.func
+def repulsion_term(u: wp.vec3, softness: float) -> wp.vec3:
+    """One term of Eq. 1: u/|u| * 1/(eps + |u|^2)."""
+    return repulsion_at(u, wp.length(u), softness)
 
 
 @wp.func
@@ -108,9 +113,7 @@ def segment_contact(
     near: bool,
     p: wp.vec3,
     is_vertex: bool,
-    positions: wp.array(dtype=wp.vec3),
-    envelope: wp.array(dtype=wp.vec3i),
-    sorted_triangles: wp.array(dtype=wp.int32),
+    sorted_corners: wp.array(dtype=wp.vec3),
     segment_start: wp.array(dtype=wp.int32),
     segment_end: wp.array(dtype=wp.int32),
     segment_point: wp.array(dtype=wp.vec3),
@@ -144,22 +147,24 @@ def segment_contact(
     if not is_vertex and box > nearest + PROBE_PRUNE_MARGIN:
         return push, nearest, nearest_side, nearest_point
     for k in range(segment_start[s], segment_end[s]):
-        tri = envelope[sorted_triangles[k]]
-        a = positions[tri[0]]
-        b = positions[tri[1]]
-        cc = positions[tri[2]]
+        a = sorted_corners[3 * k]
+        b = sorted_corners[3 * k + 1]
+        cc = sorted_corners[3 * k + 2]
         q = closest_point_on_triangle(p, a, b, cc)
         u = p - q
         d = wp.length(u)
         if is_vertex:  # a probe's push is never used
-            push += repulsion_term(u, softness)
-        # Outward normal; at a shared edge or corner prefer the face whose plane is farther.
-        n = wp.normalize(wp.cross(b - a, cc - a))
-        side = wp.dot(u, n)
-        if d < nearest - 1.0e-6 or (d < nearest + 1.0e-6 and wp.abs(side) > wp.abs(nearest_side)):
-            nearest = wp.min(d, nearest)
-            nearest_side = side
-            nearest_point = q
+            push += repulsion_at(u, d, softness)
+        # A triangle no nearer than the nearest so far (within the tie margin) changes nothing, so
+        # its normal is not computed: most tested triangles are farther (a running minimum).
+        if d < nearest + 1.0e-6:
+            # Outward normal; at a shared edge or corner prefer the face whose plane is farther.
+            n = wp.normalize(wp.cross(b - a, cc - a))
+            side = wp.dot(u, n)
+            if d < nearest - 1.0e-6 or wp.abs(side) > wp.abs(nearest_side):
+                nearest = wp.min(d, nearest)
+                nearest_side = side
+                nearest_point = q
     return push, nearest, nearest_side, nearest_point
 
 
@@ -174,9 +179,8 @@ def collision_kernel(
     probe_a: wp.array(dtype=wp.int32),
     probe_b: wp.array(dtype=wp.int32),
     probe_w: wp.array(dtype=wp.float32),
-    envelope: wp.array(dtype=wp.vec3i),
     # State in: this step's collision grid
-    sorted_triangles: wp.array(dtype=wp.int32),
+    sorted_corners: wp.array(dtype=wp.vec3),
     segment_start: wp.array(dtype=wp.int32),
     segment_end: wp.array(dtype=wp.int32),
     segment_point: wp.array(dtype=wp.vec3),
@@ -250,9 +254,9 @@ def collision_kernel(
             if ((entry >> 1) & element_mask) == own:
                 continue
             push, nearest, nearest_side, nearest_point = segment_contact(
-                entry >> (element_bits + 1), (entry & 1) == 1, p, is_vertex, positions, envelope, sorted_triangles,
-                segment_start, segment_end, segment_point, segment_weight, segment_lo, segment_hi, cell_width,
-                softness, push, nearest, nearest_side, nearest_point)
+                entry >> (element_bits + 1), (entry & 1) == 1, p, is_vertex, sorted_corners, segment_start,
+                segment_end, segment_point, segment_weight, segment_lo, segment_hi, cell_width, softness, push,
+                nearest, nearest_side, nearest_point)
     else:
         for dz in range(-shell, shell + 1):
             for dy in range(-shell, shell + 1):
@@ -265,7 +269,7 @@ def collision_kernel(
                         if segment_element[s] == own:
                             continue
                         push, nearest, nearest_side, nearest_point = segment_contact(
-                            s, near, p, is_vertex, positions, envelope, sorted_triangles, segment_start, segment_end,
+                            s, near, p, is_vertex, sorted_corners, segment_start, segment_end,
                             segment_point, segment_weight, segment_lo, segment_hi, cell_width, softness, push,
                             nearest, nearest_side, nearest_point)
     inside = int(0)

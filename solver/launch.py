@@ -25,9 +25,9 @@ plain `wp.launch`, whole, as before.
 
 from __future__ import annotations
 
+import threading
 from collections import OrderedDict
 from collections.abc import Sequence
-from concurrent.futures import ThreadPoolExecutor, wait
 
 import warp as wp
 
@@ -96,8 +96,7 @@ class Launcher:
         # The calling thread runs the first part of every split launch itself, so the pool holds
         # one thread fewer than the parts: one hand-over a launch saved, on a path that is mostly
         # hand-overs at 16 slices (benchmarks/README.md, "Threads").
-        self._pool = (ThreadPoolExecutor(self.threads - 1, thread_name_prefix="apak-launch")
-                      if self.threads > 1 else None)
+        self._pool = [_Helper(f"apak-launch_{k}") for k in range(self.threads - 1)] if self.threads > 1 else None
         self._parameters: dict[tuple, _Parameters] = {}
         # key -> (launches per thread, the arguments): holding the arguments keeps every array of a
         # key alive while its recording is kept, so no new array can take one of the key's id()s.
@@ -111,7 +110,8 @@ class Launcher:
 
     def close(self) -> None:
         if self._pool is not None:
-            self._pool.shutdown(wait=True)
+            for helper in self._pool:
+                helper.close()
             self._pool = None
         self.forget()
 
@@ -155,13 +155,19 @@ class Launcher:
             for launch in work[0]:
                 launch.launch()
             return
-        futures = [self._pool.submit(_launch_parts, kernel, launches) for launches in work[1:]]
+        helpers = self._pool[:len(work) - 1]
+        for helper, launches in zip(helpers, work[1:]):
+            helper.hand(kernel, launches)
+        errors = []
         try:
             _launch_parts(kernel, work[0])
         finally:
-            wait(futures)  # all parts done before an error is raised: none still writes into the outputs
-        for future in futures:
-            future.result()
+            # All parts done before an error is raised: none still writes into the outputs.
+            for helper in helpers:
+                errors.append(helper.collect())
+        for error in errors:
+            if error is not None:
+                raise error
 
     def _key(self, kernel, target, layout: tuple, args: tuple, offset: bool) -> tuple | None:
         """What a recording is kept by: the kernel, device, `layout` (stretches, ways) and, for each
@@ -232,6 +238,51 @@ def _write_values(launch: wp.Launch, parameters: _Parameters, args: tuple) -> No
         # one Warp converts, a struct, whose ctype Warp keeps apart from it) is packed again.
         if launch.params[p + 1] is not value:
             launch.set_param_at_index(p, value)
+
+
+class _Helper:
+    """One pool thread, handed one part of a launch at a time through two locks, each held by the
+    side that waits on it: `hand` releases `_go`, the thread runs the part and releases `_done`,
+    which `collect` takes. A lock's wait sleeps without the GIL and wakes in a few microseconds;
+    a ThreadPoolExecutor's future, queue and `wait` took 50 to 240 us of the main thread's time
+    per split launch (benchmarks/README.md, "Threads")."""
+
+    def __init__(self, name: str):
+        self._go, self._done = threading.Lock(), threading.Lock()
+        self._go.acquire()
+        self._done.acquire()
+        self._work: tuple | None = None
+        self._error: BaseException | None = None
+        # A daemon, so that a Launcher left unclosed never holds the interpreter open at exit.
+        self._thread = threading.Thread(target=self._serve, name=name, daemon=True)
+        self._thread.start()
+
+    def _serve(self) -> None:
+        while True:
+            self._go.acquire()
+            work = self._work
+            if work is None:
+                return  # closed
+            try:
+                _launch_parts(*work)
+            except BaseException as exc:  # handed back to the launching thread by `collect`
+                self._error = exc
+            self._done.release()
+
+    def hand(self, kernel, launches: list[wp.Launch]) -> None:
+        self._work, self._error = (kernel, launches), None
+        self._go.release()
+
+    def collect(self) -> BaseException | None:
+        """Wait for the part handed last; the error it raised, if any."""
+        self._done.acquire()
+        self._work = None
+        return self._error
+
+    def close(self) -> None:
+        self._work = None
+        self._go.release()
+        self._thread.join()
 
 
 def _launch_parts(kernel, launches: list[wp.Launch]) -> None:

@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 import warp as wp
 
-from solver.launch import Launcher
+from solver.launch import Launcher, SplitFrom
 
 SHELL = 2  # cells around the query cell: the 5x5x5 block
 MARGIN = 3  # cells of slack around the simulation box, where vertices may stray
@@ -89,42 +89,22 @@ def segment_heads_kernel(
 
 @wp.kernel
 def segments_kernel(
-    # State in: this build's sorted keys
-    keys: wp.array(dtype=wp.int32),
-    segment_number: wp.array(dtype=wp.int32),
-    # Model:
-    count: int,
-    # Out:
-    segment_start: wp.array(dtype=wp.int32),
-    segment_end: wp.array(dtype=wp.int32),
-    segment_key: wp.array(dtype=wp.int32),
-    segment_count: wp.array(dtype=wp.int32),
-):
-    i = wp.tid()
-    s = segment_number[i] - 1
-    if i == 0 or keys[i] != keys[i - 1]:
-        segment_start[s] = i
-        segment_key[s] = keys[i]
-    if i == count - 1 or keys[i + 1] != keys[i]:
-        segment_end[s] = i + 1
-    if i == count - 1:
-        segment_count[0] = s + 1
-
-
-@wp.kernel
-def segment_points_kernel(
+    offset: int,  # first index of this part of a split launch (solver.launch)
     # Model:
     envelope: wp.array(dtype=wp.vec3i),
     element_count: int,
-    # State in:
+    count: int,
+    # State in: this build's sorted keys and triangles, their segment numbers and centroids
     positions: wp.array(dtype=wp.vec3),
+    keys: wp.array(dtype=wp.int32),
+    values: wp.array(dtype=wp.int32),
+    segment_number: wp.array(dtype=wp.int32),
+    centroids: wp.array(dtype=wp.vec3),
+    # Out:
     segment_start: wp.array(dtype=wp.int32),
     segment_end: wp.array(dtype=wp.int32),
     segment_key: wp.array(dtype=wp.int32),
     segment_count: wp.array(dtype=wp.int32),
-    values: wp.array(dtype=wp.int32),
-    centroids: wp.array(dtype=wp.vec3),
-    # Out:
     segment_point: wp.array(dtype=wp.vec3),
     segment_weight: wp.array(dtype=wp.float32),
     segment_element: wp.array(dtype=wp.int32),
@@ -132,34 +112,48 @@ def segment_points_kernel(
     segment_hi: wp.array(dtype=wp.vec3),
     cell_first: wp.array(dtype=wp.int32),
     cell_last: wp.array(dtype=wp.int32),
+    sorted_corners: wp.array(dtype=wp.vec3),
 ):
-    s = wp.tid()
-    n = segment_count[0]
-    if s >= n:
+    """One index per sorted triangle; the first of each segment (a run of one key) writes that
+    segment's slots (and its triangles' corners, in sorted order: the collision search reads a
+    segment's corners as one run of memory, not through the envelope's scattered vertex indices),
+    and the first and last segment of a cell its cell's. Every slot has one
+    writer, and nothing the launch writes is read, so the launch may be split; split by sorted
+    position, each part gets about its share of the triangles to sum."""
+    i = wp.tid() + offset
+    key = keys[i]
+    if i > 0 and keys[i - 1] == key:
         return
+    s = segment_number[i] - 1
     total = wp.vec3(0.0)
     lo = wp.vec3(1.0e30)
     hi = wp.vec3(-1.0e30)
-    for i in range(segment_start[s], segment_end[s]):
-        f = values[i]
+    end = i
+    while end < count and keys[end] == key:
+        f = values[end]
         total += centroids[f]
         tri = envelope[f]
         for k in range(3):
             x = positions[tri[k]]
+            sorted_corners[3 * end + k] = x
             lo = wp.min(lo, x)
             hi = wp.max(hi, x)
-    members = segment_end[s] - segment_start[s]
+        end += 1
+    segment_start[s] = i
+    segment_end[s] = end
+    segment_key[s] = key
     segment_lo[s] = lo
     segment_hi[s] = hi
-    segment_point[s] = total / float(members)
-    segment_weight[s] = float(members)
-    key = segment_key[s]
+    segment_point[s] = total / float(end - i)
+    segment_weight[s] = float(end - i)
     segment_element[s] = key % element_count
     cell = key // element_count
-    if s == 0 or segment_key[s - 1] // element_count != cell:
+    if i == 0 or keys[i - 1] // element_count != cell:
         cell_first[cell] = s
-    if s == n - 1 or segment_key[s + 1] // element_count != cell:
+    if end == count or keys[end] // element_count != cell:
         cell_last[cell] = s + 1
+    if end == count:
+        segment_count[0] = s + 1
 
 
 class CollisionGrid:
@@ -202,6 +196,7 @@ class CollisionGrid:
         cells = cells_x * cells_x * cells_t
         self.cell_first = wp.zeros(cells, dtype=wp.int32, device=device)
         self.cell_last = wp.zeros(cells, dtype=wp.int32, device=device)
+        self.sorted_corners = wp.zeros(3 * n, dtype=wp.vec3, device=device)  # sorted triangle k: 3k, 3k+1, 3k+2
 
     def build(self, positions: wp.array, envelope: wp.array, envelope_element: wp.array) -> None:
         n = self.triangle_count
@@ -210,9 +205,7 @@ class CollisionGrid:
         if n == 0:
             return
         d = self.device
-        # Per-triangle gathers go through the launcher (split over its threads on CPU). The sort, the
-        # scan and the two scatters into segment and cell slots (segments_kernel, segment_points_kernel:
-        # a thread writes the slots of the segment or cell it opens or closes) stay single launches.
+        # Every pass but the sort and the scan is split over the launcher's threads on CPU.
         self.launcher.launch(triangle_keys_kernel, n,
                              inputs=[positions, envelope, envelope_element, self.origin, self.inv_cell, self.dims,
                                      self.element_count],
@@ -220,13 +213,11 @@ class CollisionGrid:
         wp.utils.radix_sort_pairs(self.keys, self.values, n)
         self.launcher.launch(segment_heads_kernel, n, inputs=[self.keys], outputs=[self.heads], device=d)
         wp.utils.array_scan(self.heads, self.segment_number, inclusive=True)
-        self.launcher.launch_whole(segments_kernel, n, inputs=[self.keys, self.segment_number, n],
-                                   outputs=[self.segment_start, self.segment_end, self.segment_key,
-                                            self.segment_count], device=d)
-        self.launcher.launch_whole(segment_points_kernel, n,
-                                   inputs=[envelope, self.element_count, positions, self.segment_start,
-                                           self.segment_end, self.segment_key, self.segment_count, self.values,
-                                           self.centroids],
-                                   outputs=[self.segment_point, self.segment_weight, self.segment_element,
-                                            self.segment_lo, self.segment_hi, self.cell_first, self.cell_last],
-                                   device=d)
+        self.launcher.launch(segments_kernel, n,
+                             inputs=[envelope, self.element_count, n, positions, self.keys, self.values,
+                                     self.segment_number, self.centroids],
+                             outputs=[self.segment_start, self.segment_end, self.segment_key, self.segment_count,
+                                      self.segment_point, self.segment_weight, self.segment_element,
+                                      self.segment_lo, self.segment_hi, self.cell_first, self.cell_last,
+                                      self.sorted_corners],
+                             device=d, min_split_dim=SplitFrom.MEDIUM)

@@ -48,7 +48,7 @@ def launch_collision(positions, vertex_element, boundary, envelope, grid, k=10.0
     wp.launch(
         F.collision_kernel,
         len(boundary) + count,
-        inputs=[0, positions, ints(vertex_element), ints(boundary), probe_a, probe_b, probe_w, envelope, grid.values,
+        inputs=[0, positions, ints(vertex_element), ints(boundary), probe_a, probe_b, probe_w, grid.sorted_corners,
                 grid.segment_start, grid.segment_end, grid.segment_point, grid.segment_weight, grid.segment_element,
                 grid.segment_lo, grid.segment_hi, grid.cell_first, grid.cell_last, *NO_LISTS, grid.origin,
                 grid.inv_cell, grid.dims, 1, k, softness, k_penetration],
@@ -557,3 +557,33 @@ def test_fast_elements_get_more_probes_per_time_edge():
     assert list(a) == [100] * 3 + [101] * 3 + [105] * 3 + [106] * 3
     np.testing.assert_array_equal(b, a + 5)
     np.testing.assert_allclose(w, [0.25, 0.5, 0.75] * 4)
+
+
+def test_grid_segments_are_runs_of_one_cell_and_element_in_key_order():
+    # Cell 20, one time cell of 20. Five triangles (centroids given): element 1 twice in cell (1, 1, 1)
+    # and once in (2, 1, 1); element 0 once in (1, 1, 1) and once in (2, 1, 1). Sorted by (cell, element):
+    # [(1,1,1) e0], [(1,1,1) e1 x2], [(2,1,1) e0], [(2,1,1) e1].
+    offsets = np.array([[-1, -1, 0], [1, -1, 0], [0, 2, 0]], dtype=np.float64)  # centroid at the origin
+    centroids = [(30, 30, 30), (32, 34, 30), (26, 24, 36), (50, 30, 30), (52, 28, 30)]
+    elements = [1, 0, 1, 1, 0]
+    points = np.concatenate([c + offsets for c in np.array(centroids, dtype=np.float64)])
+    envelope = wp.array(np.arange(15, dtype=np.int32).reshape(5, 3), dtype=wp.vec3i)
+    grid = CollisionGrid(5, 2, 20.0, 500.0, 500.0, "cpu")
+    grid.build(vec3s(points), envelope, ints(elements))
+    assert grid.segment_count.numpy()[0] == 4
+    np.testing.assert_array_equal(grid.segment_start.numpy()[:4], [0, 1, 3, 4])
+    np.testing.assert_array_equal(grid.segment_end.numpy()[:4], [1, 3, 4, 5])
+    np.testing.assert_array_equal(grid.segment_element.numpy()[:4], [0, 1, 0, 1])
+    np.testing.assert_array_equal(grid.segment_weight.numpy()[:4], [1, 2, 1, 1])
+    np.testing.assert_allclose(grid.segment_point.numpy()[:4],
+                               [[32, 34, 30], [28, 27, 33], [52, 28, 30], [50, 30, 30]], rtol=1e-6)
+    # The box of segment 1 holds both of its triangles' corners.
+    np.testing.assert_allclose(grid.segment_lo.numpy()[1], [25, 23, 30], rtol=1e-6)
+    np.testing.assert_allclose(grid.segment_hi.numpy()[1], [31, 32, 36], rtol=1e-6)
+    # MARGIN (3) cells of slack: box (1, 1, 1) is grid cell (4, 4, 2) (one time cell of slack).
+    dims = grid.dims
+    first, last = grid.cell_first.numpy(), grid.cell_last.numpy()
+    for cell_xyz, (a, b) in (((4, 4, 2), (0, 2)), ((5, 4, 2), (2, 4))):
+        cell = (cell_xyz[2] * dims[1] + cell_xyz[1]) * dims[0] + cell_xyz[0]
+        assert (first[cell], last[cell]) == (a, b)
+    assert (last > first).sum() == 2  # no other cell holds a segment

@@ -139,7 +139,8 @@ def _collision_then(stage):
 # and the collision grid's build in solver.spatial).
 STAGES = {
     "boundary_kernel": eval_boundary_forces,
-    "collision_kernel+probe_boundary_kernel+gather_probes_kernel+triangle_keys_kernel+segment_heads_kernel":
+    "collision_kernel+probe_boundary_kernel+gather_probes_kernel+triangle_keys_kernel+segment_heads_kernel"
+    "+segments_kernel":
         _collision_then(lambda model, state, work: None),
     "overlap_kernel": _collision_then(eval_overlap_forces),
     "spring_kernel": eval_spring_forces,
@@ -154,6 +155,8 @@ STAGES = {
     "growth_kernel": _collision_then(lambda model, state, work: grow(model, state, work, state.slice_gap, 0.05)),
 }
 
+GRID_OUTPUTS = ("segment_start", "segment_end", "segment_key", "segment_count", "segment_point", "segment_weight",
+                "segment_element", "segment_lo", "segment_hi", "cell_first", "cell_last")
 OUTPUTS = ("forces", "vertex_gap", "vertex_overlap", "vertex_outside", "slice_centroid", "slice_turn", "probe_force",
            "probe_overlap", "probe_outside")
 
@@ -165,6 +168,7 @@ def run_stage(stage, threads: int) -> dict[str, bytes]:
         stage(model, state, work)  # records the stage's launches (their modules load on this thread)
         stage(model, state, work)  # replays them, on the first pass's outputs
     out = {name: getattr(work, name).numpy().tobytes() for name in OUTPUTS}
+    out.update({name: getattr(work.grid, name).numpy().tobytes() for name in GRID_OUTPUTS})
     out.update({name: getattr(state, name).numpy().tobytes()
                 for name in ("positions", "velocities", "slice_scale", "slice_gap")})
     return out
