@@ -67,6 +67,7 @@ class StopCriteria:
     stall_growth: float = 0.0  # growth of mean g over a window below which the stage has stalled
     refine_iterations: int = 0  # the full stage's settle period after a coarse stage
     coarse_share: float = 1.0  # coarse slices / full slices: about how much faster a coarse iteration runs
+    refine_only: bool = False  # the full stage after a coarse one ends after its settle period (refineUntilStalled off)
 
     @classmethod
     def of(cls, options) -> StopCriteria:
@@ -75,7 +76,8 @@ class StopCriteria:
         return cls(stall_window=options.stall_window if options.stall_growth > 0 else 0,
                    stall_growth=options.stall_growth,
                    refine_iterations=options.refine_iterations if coarse else 0,
-                   coarse_share=coarse / options.slices if coarse else 1.0)
+                   coarse_share=coarse / options.slices if coarse else 1.0,
+                   refine_only=bool(coarse) and not options.refine_until_stalled)
 
 
 class TimeLeft:
@@ -198,6 +200,10 @@ class TimeLeft:
     def iterations(self, p) -> int | None:
         """Iterations left in the current stage: the earlier of the two criteria's expected
         stops, no earlier than the settle period's end, no later than the stage's limit."""
+        if self.criteria.refine_only and p.stage == "full":
+            # It ends after its settle period, whatever growth does; where that began is unknown
+            # in a run resumed at full resolution.
+            return None if self.stage_start is None else max(self.stage_bounds(p)[0] - p.iteration, 0)
         by_stall = None if self.stall_at is None else math.ceil(self.stall_at) - p.iteration
         found = [n for n in (by_stall, self.open_slice_iterations(p)) if n is not None]
         if not found:

@@ -214,6 +214,7 @@ class Options:
     max_iterations: int = 30000
     coarse_slices: int = -1  # > 0: pack with this many of the slices first, then refine; 0: off; -1: automatic (coarse_stage_slices)
     refine_iterations: int = 300  # iterations at full resolution after a coarse stage before the stop test
+    refine_until_stalled: bool = True  # False: the full stage after a coarse stage ends after refine_iterations
     stall_window: int = 200  # > 0: stop a stage when mean g grew by less than stall_growth over this many iterations
     stall_growth: float = 0.0005  # relative growth of mean g over one stall window below which growth has stalled
     time_probes: int = 1  # collision probes on every time edge between two slices (0: slice vertices only, as the paper)

@@ -39,7 +39,7 @@ MAX_RETRIES = 3
 # the main placement's draws.
 SECONDARY_SEED = 18
 # Stop reasons of a run that reached a stop criterion (resuming it returns it as it was).
-FINISHED = ("stop-distance", "max-scale", "growth-stalled")
+FINISHED = ("stop-distance", "max-scale", "growth-stalled", "refined")
 
 
 class SolverError(Exception):
@@ -97,6 +97,9 @@ class Stage:
     # The limit the progress line shows: 0 for the run's maxIterations; the secondary pass, whose
     # budget comes after the main pack's, shows its own max_iterations.
     shown_limit: int = 0
+    # True: the stage ends once settled, stop reason "refined" (a full stage after a coarse one with
+    # refineUntilStalled off).
+    ends_settled: bool = False
 
 
 def plan_stages(scene: Scene, layout: Layout) -> list[Stage]:
@@ -108,7 +111,7 @@ def plan_stages(scene: Scene, layout: Layout) -> list[Stage]:
     indices = coarse_slice_indices(o.slices, coarse_slices)
     settle = min(o.refine_iterations, o.max_iterations - 1)
     return [Stage("coarse", coarse_layout(layout, indices), 0, o.max_iterations - settle, indices),
-            Stage("full", layout, settle, o.max_iterations)]
+            Stage("full", layout, settle, o.max_iterations, ends_settled=not o.refine_until_stalled)]
 
 
 def _lift(coarse: Stage, full: Stage, model: Model, coarse_state: State, state: State) -> None:
@@ -183,6 +186,9 @@ def _run_stage(stage: Stage, model: Model, state: State, solver: Solver, run: _R
                                       float(gap), int(open_slices), model.slice_count, rate, elapsed, run.dt,
                                       stage.name))
                 settled = iteration - run.stage_start >= stage.settle_iterations
+                if settled and stage.ends_settled:
+                    run.stop_reason = "refined"
+                    break
                 if settled and min_g >= model.options.max_scale:
                     run.stop_reason = "max-scale"
                     break

@@ -311,6 +311,17 @@ def test_a_flat_start_shows_elapsed_only():
     assert last.endswith("elapsed 0:00:10") and "left" not in last, last
 
 
+def test_a_refine_only_full_stage_is_estimated_to_end_after_its_settle_period():
+    criteria = StopCriteria(stall_window=WINDOW, stall_growth=0.01, refine_iterations=300, coarse_share=0.25,
+                            refine_only=True)
+    time_left = TimeLeft(criteria)
+    for i in range(10, 1001, 10):
+        time_left.update(record(i, 1.0 + i / 1000, open_slices=max(1, 40 - i // 25), stage="coarse"))
+    for i in range(1010, 1301, 10):  # the full stage from 1000, still growing fast: it ends at 1300 all the same
+        left = time_left.update(record(i, 2.0 + i / 100, open_slices=30))
+        assert left == pytest.approx((1300 - i) / RATE), i
+
+
 def test_the_estimate_never_undercuts_the_settle_period_and_keeps_to_the_limit():
     criteria = StopCriteria(stall_window=WINDOW, stall_growth=0.01, refine_iterations=300, coarse_share=0.25)
     time_left = TimeLeft(criteria)

@@ -125,6 +125,29 @@ def test_stages_follow_the_options():
                                         layout)] == ["full"]
 
 
+def test_without_refine_until_stalled_the_full_stage_ends_after_its_settle_period():
+    # Coarse to fine with the stop tests made unreachable (no stall test, a stop distance no gap
+    # falls below): the full stage ends exactly refine_iterations after it began, "refined".
+    scene = small_scene(count=3, slices=9, coarse_slices=3, refine_iterations=40, max_iterations=200, stall_window=0,
+                        stop_distance=0.0, refine_until_stalled=False)
+    stages = []
+    packing = pack(scene, progress=lambda p: stages.append((p.stage, p.iteration)))
+    coarse_end = max(i for s, i in stages if s == "coarse")
+    assert coarse_end == 160  # the coarse stage's limit: max_iterations - refine_iterations
+    assert (packing.stop_reason, packing.iterations) == ("refined", 200)
+    # A coarse stage stopped by its own stall test (any growth under 1,000 % a window stalls: at
+    # its second window boundary, 40) is followed by 40 full iterations and no more.
+    refining = replace(scene, options=replace(scene.options, max_iterations=1000, stall_window=20, stall_growth=10.0))
+    stages.clear()
+    packing = pack(refining, progress=lambda p: stages.append((p.stage, p.iteration)))
+    assert max(i for s, i in stages if s == "coarse") == 40
+    assert (packing.stop_reason, packing.iterations) == ("refined", 80)
+    coarse, full = plan_stages(refining, layout_scene(refining))
+    assert full.ends_settled and not coarse.ends_settled
+    on = replace(refining, options=replace(refining.options, refine_until_stalled=True))
+    assert not plan_stages(on, layout_scene(on))[1].ends_settled
+
+
 def test_an_automatic_coarse_stage_has_ten_slices_from_twenty_slices_up():
     """coarseSlices -1 (the default): 10 coarse slices where there are at least 20, else none; a
     set value is kept where it fits and 0 is off."""
