@@ -13,6 +13,8 @@ from __future__ import annotations
 
 from dataclasses import replace
 
+import math
+
 import numpy as np
 
 from .polygon import signed_area
@@ -478,11 +480,16 @@ def heart_container(size: float = 250.0, n: int = 120, center=(0.0, 0.0)) -> Con
 
 
 def _centroid(loop: np.ndarray) -> np.ndarray:
-    """Area centroid of a closed loop (first point not repeated)."""
+    """Area centroid of a closed loop (first point not repeated).
+
+    Its sums are exactly rounded (math.fsum): numpy's sums take another order on another CPU's
+    vector units, and a symmetric container's centroid, 0 up to rounding, then leaves other
+    1e-16 residues in the examples make_examples.py writes (tests compare those files byte for byte)."""
     x, y = loop[:, 0], loop[:, 1]
     xn, yn = np.roll(x, -1), np.roll(y, -1)
     cross = x * yn - xn * y
-    return np.array([np.dot(x + xn, cross), np.dot(y + yn, cross)]) / (3.0 * cross.sum())
+    twice_area = math.fsum(cross)
+    return np.array([math.fsum((x + xn) * cross), math.fsum((y + yn) * cross)]) / (3.0 * twice_area)
 
 
 def _animated(container: Container, times: np.ndarray, shape_at) -> Container:

@@ -78,7 +78,11 @@ def aquatic_scene() -> Scene:
     # The drift limit (half a grid cell between neighbouring slices): at full resolution it packed
     # fuller (coverage 0.447 against 0.427) in fewer iterations (16,800 against 24,600), every frame
     # bound kept; its penguins cross the container once a loop, slowly enough to be stepped round.
-    b.set_options(element_count=35, k_boundary=40.0, max_slice_drift=10.0)
+    # The quick route (issue 17): growth ten times the default rate, and a full-resolution stage of
+    # 150 iterations that settles the slices between the coarse ones and stops (refineUntilStalled
+    # off; growth there adds a fraction of a percent per 200 iterations at 0.4 s an iteration).
+    b.set_options(element_count=35, k_boundary=40.0, max_slice_drift=10.0, growth_rate=0.1, refine_iterations=150,
+                  refine_until_stalled=False)
     return b.build(validate=False)
 
 
