@@ -165,7 +165,8 @@ def extent(points: np.ndarray, width: float) -> Vt.Vec3fArray:
     pad = 0.5 * width
     lo = points.min(axis=0).astype(np.float64) - pad
     hi = points.max(axis=0).astype(np.float64) + pad
-    return Vt.Vec3fArray([tuple(map(float, lo)), tuple(map(float, hi))])
+    # float64 to float32 rounds as Vt's own conversion of a Python float does: the same bits.
+    return Vt.Vec3fArray.FromNumpy(np.stack([lo, hi]).astype(np.float32))
 
 
 def mean_fill_color(face_colors) -> np.ndarray:
