@@ -117,9 +117,9 @@ def segments_kernel(
     """One index per sorted triangle; the first of each segment (a run of one key) writes that
     segment's slots (and its triangles' corners, in sorted order: the collision search reads a
     segment's corners as one run of memory, not through the envelope's scattered vertex indices),
-    and the first and last segment of a cell its cell's. Every slot has one
-    writer, and nothing the launch writes is read, so the launch may be split; split by sorted
-    position, each part gets about its share of the triangles to sum."""
+    and the first and last segment of a cell its cell's. Every slot has one writer, and nothing
+    the launch writes is read, so the launch may be split; split by sorted position, each part
+    gets about its share of the triangles to sum."""
     i = wp.tid() + offset
     key = keys[i]
     if i > 0 and keys[i - 1] == key:
