@@ -6,7 +6,8 @@ times and `apak check` figures.
 Without --full, the reduced resolution of `example_scenes(reduced=True)` with 16 slices and the
 default boundary sampling (the whole gallery packs in minutes): docs/gallery.md and
 docs/gallery/<name>.png. With --full, each example as examples/<name>.usda authors it (100 slices,
-coarse to fine), the same as `apak pack examples/<name>.usda -o <name>.usda`, then
+coarse to fine; the scene in memory, whose outlines are float64 where the file's are float32, so
+`apak pack examples/<name>.usda` takes another path to its stop: the same options, other figures), then
 `apak render <name>.usda --strip <name>.png` and `apak check <name>.usda`:
 docs/gallery_full.md and docs/gallery/full/<name>.png. Rows are added as each example finishes,
 so an interrupted --full run keeps the ones done (and --only redoes some).
@@ -115,8 +116,9 @@ def main(argv=None) -> int:
     if args.full:
         intro = ("Made by `.venv/bin/python examples/make_gallery.py --full`: every example as `examples/<name>.usda` "
                  "authors it (100 slices, 500 frames, packed coarse to fine by default: 10 coarse slices, `stallWindow` 200), "
-                 "the same as `apak pack examples/<name>.usda -o <name>.usda`. Pack time is the run's own (model builds included) on "
-                 "this 2-core machine's CPU device.")
+                 "with the options of `apak pack examples/<name>.usda -o <name>.usda` (the scene in memory, its outlines "
+                 "float64 where the file's are float32: a pack of the file takes another path to its stop, with other "
+                 "figures). Pack time is the run's own (model builds included) on this 2-core machine's CPU device.")
     else:
         intro = ("Made by `.venv/bin/python examples/make_gallery.py` (16 slices, 48 frames, half the element counts "
                  "of the full examples) on a 2-core CPU.")

@@ -107,3 +107,19 @@ def test_slice_drift_times_the_limit_only_where_it_is_on(tmp_path):
     assert set(figures) == {"off", "10"}
     # The limit is timed inside the step, so it is a part of it.
     assert all(0.0 <= f["drift limit"] <= f["step"] for f in figures.values())
+
+
+def test_checkpoint_steps_gives_one_state_for_every_thread_count(tmp_path, capsys):
+    from benchmarks import checkpoint_steps
+    from apak.api import load, with_options
+    from solver.run import pack
+
+    demo = str(Path(__file__).resolve().parents[1] / "examples" / "demo.usda")
+    checkpoint = str(tmp_path / "demo.npz")
+    pack(with_options(load(demo), max_iterations=20), checkpoint=checkpoint, threads=1)
+    out = tmp_path / "steps.json"
+    assert checkpoint_steps.main([checkpoint, demo, "--steps", "2", "--rounds", "1", "--json", str(out)]) == 0
+    assert "(the same)" in capsys.readouterr().out
+    data = json.loads(out.read_text())
+    assert [r["threads"] for r in data["runs"]] == [1, 2] and len(data["digests"]) == 1
+    assert data["collision"]["boundary_vertices"] > 0 and data["collision"]["us_per_vertex"] > 0
