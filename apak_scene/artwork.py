@@ -11,9 +11,8 @@ scene units, centred on the origin unless told otherwise; `pulsing` and
 
 from __future__ import annotations
 
-from dataclasses import replace
-
 import math
+from dataclasses import replace
 
 import numpy as np
 

@@ -71,19 +71,13 @@ def collision_split(args) -> dict:
     import warp as wp
 
     from solver.collision import collision_kernel
+    from solver.forces import collision_arguments
     from solver.step import Solver
 
     cp, model, state = prepared(args.checkpoint, args.scene, args.slices)
     solver = Solver(model)
     solver.step(state, cp.timestep)  # builds this state's grid and lists
-    work, o = solver.work, model.options
-    grid, lists = work.grid, work.neighbours
-    inputs = [state.positions, model.vertex_element, model.boundary_vertices, model.probe_a, model.probe_b,
-              model.probe_w, grid.sorted_corners, grid.segment_start, grid.segment_end, grid.segment_point,
-              grid.segment_weight, grid.segment_element, grid.segment_lo, grid.segment_hi, grid.cell_first,
-              grid.cell_last, lists.list_begin, lists.resolved, lists.resolved_count, grid.origin, grid.inv_cell,
-              grid.dims, lists.element_bits, o.k_repulsion, o.repulsion_softness, o.k_penetration]
-    outputs = [work.forces, work.vertex_gap, work.vertex_overlap, work.probe_force, work.probe_overlap]
+    inputs, outputs = collision_arguments(model, state, solver.work)
     boundary, probes = model.boundary_vertices.shape[0], model.probe_a.shape[0]
     out = {"boundary_vertices": boundary, "probes": probes}
     for name, start, count in (("vertex", 0, boundary), ("probe", boundary, probes)):

@@ -402,53 +402,30 @@ class Workspace:
         self.neighbours = NeighbourLists(model, self.grid, neighbour_skin, neighbour_capacity, self.launcher)
 
 
+def collision_arguments(model: Model, state: State, work: Workspace) -> tuple[list, list]:
+    """`collision_kernel`'s inputs (after its offset) and outputs, for this step's grid and lists
+    (built by `eval_collision_forces`)."""
+    o, grid, lists = model.options, work.grid, work.neighbours
+    inputs = [state.positions, model.vertex_element, model.boundary_vertices, model.probe_a, model.probe_b,
+              model.probe_w, grid.sorted_corners, grid.segment_start, grid.segment_end, grid.segment_point,
+              grid.segment_weight, grid.segment_element, grid.segment_lo, grid.segment_hi, grid.cell_first,
+              grid.cell_last, lists.list_begin, lists.resolved, lists.resolved_count, grid.origin, grid.inv_cell,
+              grid.dims, lists.element_bits, o.k_repulsion, o.repulsion_softness, o.k_penetration]
+    outputs = [work.forces, work.vertex_gap, work.vertex_overlap, work.probe_force, work.probe_overlap]
+    return inputs, outputs
+
+
 def eval_collision_forces(model: Model, state: State, work: Workspace) -> None:
     """Repulsion, penetration and overlap flags for slice vertices and time-edge probes; run after
     `eval_boundary_forces`, whose outside flags the probes' add to."""
-    o = model.options
-    grid = work.grid
-    grid.build(state.positions, model.envelope, model.envelope_element)
-    lists = work.neighbours
-    lists.update(model, state.positions, grid)
+    work.grid.build(state.positions, model.envelope, model.envelope_element)
+    work.neighbours.update(model, state.positions, work.grid)
     probes = model.probe_a.shape[0]
     boundary = model.boundary_vertices.shape[0]
     # A vertex searches 5x5x5 cells, a probe 3x3x3: each thread gets its share of both kinds.
-    work.launcher.launch(
-        collision_kernel,
-        boundary + probes,
-        inputs=[
-            state.positions,
-            model.vertex_element,
-            model.boundary_vertices,
-            model.probe_a,
-            model.probe_b,
-            model.probe_w,
-            grid.sorted_corners,
-            grid.segment_start,
-            grid.segment_end,
-            grid.segment_point,
-            grid.segment_weight,
-            grid.segment_element,
-            grid.segment_lo,
-            grid.segment_hi,
-            grid.cell_first,
-            grid.cell_last,
-            lists.list_begin,
-            lists.resolved,
-            lists.resolved_count,
-            grid.origin,
-            grid.inv_cell,
-            grid.dims,
-            lists.element_bits,
-            o.k_repulsion,
-            o.repulsion_softness,
-            o.k_penetration,
-        ],
-        outputs=[work.forces, work.vertex_gap, work.vertex_overlap, work.probe_force, work.probe_overlap],
-        device=model.device,
-        min_split_dim=SplitFrom.HEAVY,
-        segments=(boundary,),
-    )
+    inputs, outputs = collision_arguments(model, state, work)
+    work.launcher.launch(collision_kernel, boundary + probes, inputs=inputs, outputs=outputs, device=model.device,
+                         min_split_dim=SplitFrom.HEAVY, segments=(boundary,))
     if probes == 0:
         return
     eval_probe_boundary_forces(model, state, work)
