@@ -45,8 +45,7 @@ def count_kernel(
     segment_element: wp.array(dtype=wp.int32),
     segment_lo: wp.array(dtype=wp.vec3),
     segment_hi: wp.array(dtype=wp.vec3),
-    cell_first: wp.array(dtype=wp.int32),
-    cell_last: wp.array(dtype=wp.int32),
+    cell_start: wp.array(dtype=wp.int32),
     origin: wp.vec3,
     inv_cell: wp.vec3,
     dims: wp.vec3i,
@@ -73,10 +72,10 @@ def count_kernel(
                 if cell < 0:
                     continue
                 cells += 1
-                if cell_last[cell] > cell_first[cell]:
+                if cell_start[cell + 1] > cell_start[cell]:
                     nonempty += 1
                 near_block = wp.max(wp.max(wp.abs(dx), wp.abs(dy)), wp.abs(dz)) <= 1
-                for s in range(cell_first[cell], cell_last[cell]):
+                for s in range(cell_start[cell], cell_start[cell + 1]):
                     if segment_element[s] == own:
                         own_segments += 1
                         continue
@@ -117,7 +116,7 @@ def collision_counts(model, state, work) -> dict:
         dim=n,
         inputs=[state.positions, model.vertex_element, model.boundary_vertices, model.envelope, grid.values,
                 grid.segment_start, grid.segment_end, grid.segment_element, grid.segment_lo, grid.segment_hi,
-                grid.cell_first, grid.cell_last, grid.origin, grid.inv_cell, grid.dims,
+                grid.cell_start, grid.origin, grid.inv_cell, grid.dims,
                 wp.array(np.array(BINS, dtype=np.float32), dtype=wp.float32, device=model.device)],
         outputs=[counts, histogram],
         device=model.device,

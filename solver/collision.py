@@ -16,7 +16,7 @@ from __future__ import annotations
 import warp as wp
 
 from solver.model import NO_NEIGHBOUR
-from solver.spatial import SHELL, cell_coords, cell_index, grid_cell
+from solver.spatial import SHELL, cell_coords, cell_index
 
 # Neighbour lists (solver.neighbours), box units: a cell's list holds every (cell, element) pair of
 # its block that a triangle may reach before any vertex has moved more than NEIGHBOUR_SKIN / 2 since
@@ -188,8 +188,7 @@ def collision_kernel(
     segment_element: wp.array(dtype=wp.int32),
     segment_lo: wp.array(dtype=wp.vec3),
     segment_hi: wp.array(dtype=wp.vec3),
-    cell_first: wp.array(dtype=wp.int32),
-    cell_last: wp.array(dtype=wp.int32),
+    cell_start: wp.array(dtype=wp.int32),
     # State in: the neighbour lists, resolved for this step (solver.neighbours; empty when off)
     list_begin: wp.array(dtype=wp.int32),
     resolved: wp.array(dtype=wp.int32),
@@ -258,20 +257,32 @@ def collision_kernel(
                 segment_end, segment_point, segment_weight, segment_lo, segment_hi, cell_width, softness, push,
                 nearest, nearest_side, nearest_point)
     else:
+        # A row of the block along x is one run of segments, in the order of a cell-by-cell walk
+        # (cell, then element), so the sums keep their bits; its inner 3 cells are a run inside it.
+        x_first = wp.max(home[0] - shell, 0)
+        x_last = wp.min(home[0] + shell, dims[0] - 1)
         for dz in range(-shell, shell + 1):
+            z = home[2] + dz
+            if z < 0 or z >= dims[2]:
+                continue
             for dy in range(-shell, shell + 1):
-                for dx in range(-shell, shell + 1):
-                    cell = grid_cell(wp.vec3i(home[0] + dx, home[1] + dy, home[2] + dz), dims)
-                    if cell < 0:
+                y = home[1] + dy
+                if y < 0 or y >= dims[1]:
+                    continue
+                row = (z * dims[1] + y) * dims[0]
+                row_end = cell_start[row + x_last + 1]
+                near_first = row_end
+                near_end = row_end
+                if wp.abs(dy) <= 1 and wp.abs(dz) <= 1:
+                    near_first = cell_start[row + wp.max(home[0] - 1, 0)]
+                    near_end = cell_start[row + wp.min(home[0] + 1, dims[0] - 1) + 1]
+                for s in range(cell_start[row + x_first], row_end):
+                    if segment_element[s] == own:
                         continue
-                    near = wp.max(wp.max(wp.abs(dx), wp.abs(dy)), wp.abs(dz)) <= 1
-                    for s in range(cell_first[cell], cell_last[cell]):
-                        if segment_element[s] == own:
-                            continue
-                        push, nearest, nearest_side, nearest_point = segment_contact(
-                            s, near, p, is_vertex, sorted_corners, segment_start, segment_end,
-                            segment_point, segment_weight, segment_lo, segment_hi, cell_width, softness, push,
-                            nearest, nearest_side, nearest_point)
+                    push, nearest, nearest_side, nearest_point = segment_contact(
+                        s, s >= near_first and s < near_end, p, is_vertex, sorted_corners, segment_start,
+                        segment_end, segment_point, segment_weight, segment_lo, segment_hi, cell_width, softness,
+                        push, nearest, nearest_side, nearest_point)
     inside = int(0)
     if nearest < NO_NEIGHBOUR and nearest_side < 0.0:
         inside = 1

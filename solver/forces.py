@@ -408,8 +408,8 @@ def collision_arguments(model: Model, state: State, work: Workspace) -> tuple[li
     o, grid, lists = model.options, work.grid, work.neighbours
     inputs = [state.positions, model.vertex_element, model.boundary_vertices, model.probe_a, model.probe_b,
               model.probe_w, grid.sorted_corners, grid.segment_start, grid.segment_end, grid.segment_point,
-              grid.segment_weight, grid.segment_element, grid.segment_lo, grid.segment_hi, grid.cell_first,
-              grid.cell_last, lists.list_begin, lists.resolved, lists.resolved_count, grid.origin, grid.inv_cell,
+              grid.segment_weight, grid.segment_element, grid.segment_lo, grid.segment_hi, grid.cell_start,
+              lists.list_begin, lists.resolved, lists.resolved_count, grid.origin, grid.inv_cell,
               grid.dims, lists.element_bits, o.k_repulsion, o.repulsion_softness, o.k_penetration]
     outputs = [work.forces, work.vertex_gap, work.vertex_overlap, work.probe_force, work.probe_overlap]
     return inputs, outputs

@@ -1,8 +1,8 @@
 """The collision grid of Sect. 5.1: envelope triangles bucketed by the cell of their centroid.
 
 Triangles are sorted by (cell, element), so inside a cell each element's triangles form one
-contiguous segment. A query walks the 5x5x5 block of cells around a vertex one segment at a
-time: its own element's segments are skipped whole; in the inner 3x3x3 block every triangle of a
+contiguous segment, and a row of cells along x is one run of segments. A query walks the 5x5x5
+block of cells around a vertex row by row, one segment at a time: its own element's segments are skipped whole; in the inner 3x3x3 block every triangle of a
 segment counts exactly; in the outer shell a segment counts once, as the mean of its triangles'
 centroids weighted by how many triangles it stands for (the weighted far-field points of the
 authors' implementation). Building is a stable radix sort plus a few linear passes, all on the
@@ -110,14 +110,13 @@ def segments_kernel(
     segment_element: wp.array(dtype=wp.int32),
     segment_lo: wp.array(dtype=wp.vec3),
     segment_hi: wp.array(dtype=wp.vec3),
-    cell_first: wp.array(dtype=wp.int32),
-    cell_last: wp.array(dtype=wp.int32),
+    cell_start: wp.array(dtype=wp.int32),
     sorted_corners: wp.array(dtype=wp.vec3),
 ):
     """One index per sorted triangle; the first of each segment (a run of one key) writes that
     segment's slots (and its triangles' corners, in sorted order: the collision search reads a
     segment's corners as one run of memory, not through the envelope's scattered vertex indices),
-    and the first and last segment of a cell its cell's. Every slot has one writer, and nothing
+    and the starts of the cells up to its own (see below). Every slot has one writer, and nothing
     the launch writes is read, so the launch may be split; split by sorted position, each part
     gets about its share of the triangles to sum."""
     i = wp.tid() + offset
@@ -147,13 +146,19 @@ def segments_kernel(
     segment_point[s] = total / float(end - i)
     segment_weight[s] = float(end - i)
     segment_element[s] = key % element_count
+    # cell_start[c] is the first segment of a cell c or later: the head of a cell's first segment
+    # writes the cells from the previous segment's cell (excluded) to its own, the last segment
+    # the cells after its own, and the slot past the last cell.
     cell = key // element_count
-    if i == 0 or keys[i - 1] // element_count != cell:
-        cell_first[cell] = s
-    if end == count or keys[end] // element_count != cell:
-        cell_last[cell] = s + 1
+    previous = int(-1)
+    if i > 0:
+        previous = keys[i - 1] // element_count
+    for c in range(previous + 1, cell + 1):
+        cell_start[c] = s
     if end == count:
         segment_count[0] = s + 1
+        for c in range(cell + 1, cell_start.shape[0]):
+            cell_start[c] = s + 1
 
 
 class CollisionGrid:
@@ -193,16 +198,15 @@ class CollisionGrid:
         self.segment_element = wp.zeros(n, dtype=wp.int32, device=device)
         self.segment_lo = wp.zeros(n, dtype=wp.vec3, device=device)
         self.segment_hi = wp.zeros(n, dtype=wp.vec3, device=device)
-        cells = cells_x * cells_x * cells_t
-        self.cell_first = wp.zeros(cells, dtype=wp.int32, device=device)
-        self.cell_last = wp.zeros(cells, dtype=wp.int32, device=device)
+        # Cell c's segments are cell_start[c] to cell_start[c + 1]; cells follow x, then y, then t, so
+        # a row of cells along x is one run of segments too (the collision search reads rows).
+        self.cell_start = wp.zeros(cells_x * cells_x * cells_t + 1, dtype=wp.int32, device=device)
         self.sorted_corners = wp.zeros(3 * n, dtype=wp.vec3, device=device)  # sorted triangle k: 3k, 3k+1, 3k+2
 
     def build(self, positions: wp.array, envelope: wp.array, envelope_element: wp.array) -> None:
         n = self.triangle_count
-        self.cell_first.zero_()
-        self.cell_last.zero_()
         if n == 0:
+            self.cell_start.zero_()
             return
         d = self.device
         # Every pass but the sort and the scan is split over the launcher's threads on CPU.
@@ -218,6 +222,6 @@ class CollisionGrid:
                                      self.segment_number, self.centroids],
                              outputs=[self.segment_start, self.segment_end, self.segment_key, self.segment_count,
                                       self.segment_point, self.segment_weight, self.segment_element,
-                                      self.segment_lo, self.segment_hi, self.cell_first, self.cell_last,
+                                      self.segment_lo, self.segment_hi, self.cell_start,
                                       self.sorted_corners],
                              device=d, min_split_dim=SplitFrom.MEDIUM)

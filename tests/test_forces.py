@@ -50,7 +50,7 @@ def launch_collision(positions, vertex_element, boundary, envelope, grid, k=10.0
         len(boundary) + count,
         inputs=[0, positions, ints(vertex_element), ints(boundary), probe_a, probe_b, probe_w, grid.sorted_corners,
                 grid.segment_start, grid.segment_end, grid.segment_point, grid.segment_weight, grid.segment_element,
-                grid.segment_lo, grid.segment_hi, grid.cell_first, grid.cell_last, *NO_LISTS, grid.origin,
+                grid.segment_lo, grid.segment_hi, grid.cell_start, *NO_LISTS, grid.origin,
                 grid.inv_cell, grid.dims, 1, k, softness, k_penetration],
         outputs=[forces, gap, overlap, probe_force, probe_overlap],
     )
@@ -582,8 +582,10 @@ def test_grid_segments_are_runs_of_one_cell_and_element_in_key_order():
     np.testing.assert_allclose(grid.segment_hi.numpy()[1], [31, 32, 36], rtol=1e-6)
     # MARGIN (3) cells of slack: box (1, 1, 1) is grid cell (4, 4, 2) (one time cell of slack).
     dims = grid.dims
-    first, last = grid.cell_first.numpy(), grid.cell_last.numpy()
+    start = grid.cell_start.numpy()
+    assert start.shape[0] == dims[0] * dims[1] * dims[2] + 1
     for cell_xyz, (a, b) in (((4, 4, 2), (0, 2)), ((5, 4, 2), (2, 4))):
         cell = (cell_xyz[2] * dims[1] + cell_xyz[1]) * dims[0] + cell_xyz[0]
-        assert (first[cell], last[cell]) == (a, b)
-    assert (last > first).sum() == 2  # no other cell holds a segment
+        assert (start[cell], start[cell + 1]) == (a, b)
+    # Every cell before the first holds nothing and starts at 0, every cell after the last at 4.
+    assert (np.diff(start) > 0).sum() == 2 and start[0] == 0 and start[-1] == 4

@@ -156,7 +156,7 @@ STAGES = {
 }
 
 GRID_OUTPUTS = ("segment_start", "segment_end", "segment_key", "segment_count", "segment_point", "segment_weight",
-                "segment_element", "segment_lo", "segment_hi", "cell_first", "cell_last")
+                "segment_element", "segment_lo", "segment_hi", "cell_start")
 OUTPUTS = ("forces", "vertex_gap", "vertex_overlap", "vertex_outside", "slice_centroid", "slice_turn", "probe_force",
            "probe_overlap", "probe_outside")
 
