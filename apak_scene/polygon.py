@@ -47,9 +47,13 @@ def loop_region(loop) -> shapely.Geometry:
     return poly if poly.is_valid else areal(shapely.make_valid(poly))
 
 
+# Geometries are immutable, so one empty polygon serves every fill (Polygon() parses WKT each time).
+_EMPTY = Polygon()
+
+
 def even_odd_shape(loops: Iterable[np.ndarray]) -> shapely.Geometry:
     """The even-odd fill of closed loops: a loop inside another is a hole, one inside that an island."""
-    shape = Polygon()
+    shape = _EMPTY
     for loop in loops:
         region = loop_region(loop)
         if not region.is_empty and region.area > 0.0:

@@ -63,14 +63,20 @@ def frame_times(frames: int, loop: bool) -> np.ndarray:
 
 def slice_vertices_at(element: PackedElement, t: float) -> np.ndarray:
     """The element's slice triangulation at time t: the two bounding slices, linearly interpolated."""
-    return _interpolate_slices(element.slice_times, element.slice_vertices, t)
+    return _interpolate_slices(element.slice_times, element.slice_vertices, [t])[0]
 
 
-def _interpolate_slices(times: np.ndarray, slices: np.ndarray, t: float) -> np.ndarray:
-    upper = int(np.clip(np.searchsorted(times, t, side="right"), 1, len(times) - 1))
+def _interpolate_slices(times: np.ndarray, slices: np.ndarray, at) -> np.ndarray:
+    """The slices (S, V, 2) interpolated at every time of `at`: (len(at), V, 2). Element by element
+    the same arithmetic as one time at a time, so the same bits."""
+    at = np.asarray(at, dtype=np.float64)
+    upper = np.clip(np.searchsorted(times, at, side="right"), 1, len(times) - 1)
     lower = upper - 1
     span = times[upper] - times[lower]
-    w = 0.0 if span <= 0.0 else float(np.clip((t - times[lower]) / span, 0.0, 1.0))
+    moving = span > 0.0
+    w = np.zeros(len(at))
+    w[moving] = np.clip((at[moving] - times[lower][moving]) / span[moving], 0.0, 1.0)
+    w = w[:, None, None]
     return (1.0 - w) * slices[lower] + w * slices[upper]
 
 
@@ -84,15 +90,18 @@ def scripted_areas(element: PackedElement, times) -> list[float] | None:
 
     rest = np.asarray(element.rest_slice_vertices, dtype=np.float64)
     areas = []
-    for t in times:
-        vertices = _interpolate_slices(element.slice_times, rest, float(t))
+    for vertices in _interpolate_slices(element.slice_times, rest, times):
         loops = [loop.replay(vertices, element.triangles) for loop in element.silhouette]
         areas.append(float(even_odd_shape(loops).area))
     return areas
 
 
 def element_frame(element: PackedElement, t: float) -> ElementFrame:
-    vertices = slice_vertices_at(element, t)
+    return _element_frame(element, slice_vertices_at(element, t))
+
+
+def _element_frame(element: PackedElement, vertices: np.ndarray) -> ElementFrame:
+    """The element's artwork replayed on its slice triangulation `vertices` (V, 2)."""
     tris = element.triangles
     paths = [
         PathFrame(color=p.color, loops=[loop.replay(vertices, tris) for loop in p.loops]) for p in element.paths
@@ -110,8 +119,10 @@ def element_frame(element: PackedElement, t: float) -> ElementFrame:
 def frames_from_packing(packing: Packing, frames: int | None = None) -> list[Frame]:
     count = packing.frames if frames is None else frames
     times = frame_times(count, packing.loop)
+    per_element = [_interpolate_slices(e.slice_times, e.slice_vertices, times) for e in packing.elements]
     return [
-        Frame(index=i, time=float(t), elements=[element_frame(e, float(t)) for e in packing.elements])
+        Frame(index=i, time=float(t),
+              elements=[_element_frame(e, vertices[i]) for e, vertices in zip(packing.elements, per_element)])
         for i, t in enumerate(times)
     ]
 

@@ -23,7 +23,7 @@ from exporters.usd_stage.layout import (
     MATERIALS,
     ROOT,
 )
-from exporters.usd_stage.values import extent
+from exporters.usd_stage.values import set_point_samples
 
 
 def author_kinds(stage: Usd.Stage, element_paths: list[str]) -> None:
@@ -116,13 +116,11 @@ def author_container_mesh(stage: Usd.Stage, outer: np.ndarray, holes: list[np.nd
     mesh.CreateFaceVertexIndicesAttr(Vt.IntArray.FromNumpy(triangles.reshape(-1).astype(np.int32)))
     points_attr, extent_attr = mesh.CreatePointsAttr(), mesh.CreateExtentAttr()
     # Triangle keeps the input vertices first and in order, so point k is loop vertex k.
-    moving = samples is not None and len(points) == len(outer) + sum(len(h) for h in holes)
-    for code, loops in samples if moving else [(None, [points])]:
-        flat = np.concatenate([np.asarray(lp, dtype=np.float64).reshape(-1, 2) for lp in loops])
-        xyz = np.column_stack([flat, np.full(len(flat), z)]).astype(np.float32)
-        when = Usd.TimeCode.Default() if code is None else Usd.TimeCode(code)
-        points_attr.Set(Vt.Vec3fArray.FromNumpy(xyz), when)
-        extent_attr.Set(extent(xyz, 0.0), when)
+    if samples is not None and len(points) == len(outer) + sum(len(h) for h in holes):
+        codes, loops = zip(*samples)
+        set_point_samples(points_attr, extent_attr, loops, codes, 0.0, z)
+    else:
+        set_point_samples(points_attr, extent_attr, [[points]], None, 0.0, z)
     mesh.CreateDisplayColorPrimvar(UsdGeom.Tokens.constant).Set(Vt.Vec3fArray([CONTAINER_FILL_COLOR]))
     UsdShade.MaterialBindingAPI.Apply(mesh.GetPrim()).Bind(materials.of(CONTAINER_FILL_COLOR))
     return mesh

@@ -9,7 +9,7 @@ from pathlib import PurePath
 
 import numpy as np
 
-from pxr import Usd, Vt  # isort: skip
+from pxr import Sdf, Usd, Vt  # isort: skip
 
 from apak_scene.names import unique_name
 from exporters.usd_stage.layout import FALLBACK_COLOR
@@ -149,11 +149,6 @@ def tf_message(exc: Exception) -> str:
 # geometry helpers
 
 
-def xyz(points) -> np.ndarray:
-    xy = np.asarray(points, dtype=np.float64).reshape(-1, 2)
-    return np.column_stack([xy, np.zeros(len(xy))]).astype(np.float32)
-
-
 def xy(value) -> np.ndarray:
     array = np.asarray(value, dtype=np.float64).reshape(-1, 3)
     return array[:, :2].copy()
@@ -167,6 +162,39 @@ def extent(points: np.ndarray, width: float) -> Vt.Vec3fArray:
     hi = points.max(axis=0).astype(np.float64) + pad
     # float64 to float32 rounds as Vt's own conversion of a Python float does: the same bits.
     return Vt.Vec3fArray.FromNumpy(np.stack([lo, hi]).astype(np.float32))
+
+
+def set_point_samples(points_attr: Usd.Attribute, extent_attr: Usd.Attribute, per_code: Sequence[Sequence],
+                      codes: Sequence[float] | None, width: float, z: float = 0.0) -> None:
+    """Points and their extents (padded by width / 2, as `extent`) at each time code of `codes`:
+    per_code[k] is the loops (each (N, 2)) of code k, end to end at height z. `codes` None: one
+    entry, the attributes' default values.
+
+    Samples go straight into the attributes' layer in one change block: a Usd-level Set costs
+    about 70 us of change processing, and a 500-frame Aquatic stage has 150,000 samples. Extents
+    of every code come from one reduction; min and max are exact, so the bits are `extent`'s."""
+    xy = [[np.asarray(loop, dtype=np.float64).reshape(-1, 2) for loop in loops] for loops in per_code]
+    sizes = np.array([sum(len(loop) for loop in loops) for loops in xy], dtype=np.int64)
+    flat = np.concatenate([loop for loops in xy for loop in loops]) if sizes.sum() else np.zeros((0, 2))
+    points = np.column_stack([flat, np.full(len(flat), z)]).astype(np.float32)
+    ends = np.cumsum(sizes)
+    starts = ends - sizes
+    boxes = np.zeros((len(sizes), 2, 3), dtype=np.float32)
+    full = sizes > 0
+    if full.any():
+        pad = 0.5 * width
+        boxes[full, 0] = (np.minimum.reduceat(points, starts[full], axis=0).astype(np.float64) - pad).astype(np.float32)
+        boxes[full, 1] = (np.maximum.reduceat(points, starts[full], axis=0).astype(np.float64) + pad).astype(np.float32)
+    if codes is None:
+        points_attr.Set(Vt.Vec3fArray.FromNumpy(points))
+        extent_attr.Set(Vt.Vec3fArray.FromNumpy(boxes[0]))
+        return
+    layer = points_attr.GetStage().GetEditTarget().GetLayer()
+    points_path, extent_path = points_attr.GetPath(), extent_attr.GetPath()
+    with Sdf.ChangeBlock():
+        for k, code in enumerate(codes):
+            layer.SetTimeSample(points_path, float(code), Vt.Vec3fArray.FromNumpy(points[starts[k]:ends[k]]))
+            layer.SetTimeSample(extent_path, float(code), Vt.Vec3fArray.FromNumpy(boxes[k]))
 
 
 def mean_fill_color(face_colors) -> np.ndarray:

@@ -17,7 +17,8 @@ from solver.packing import Packing
 from exporters.container import packing_container
 from exporters.usd_stage.dcc import Materials, author_camera, author_container_mesh, author_kinds
 from exporters.usd_stage.layout import CAMERA, CONTAINER, CURVE_WIDTH_FRACTION, ELEMENTS, ROOT, SPACETIME, UP_AXIS, USD_EXTENSIONS, CONTAINER_COLOR, OUTLINE_COLOR, codes_per_loop
-from exporters.usd_stage.values import extent, mean_fill_color, signed_mesh_area, tf_message, tool_version, usd_dict, xyz, unique_identifiers
+from exporters.usd_stage.values import (extent, mean_fill_color, set_point_samples, signed_mesh_area, tf_message,
+                                        tool_version, unique_identifiers, usd_dict)
 
 
 def write_packed_stage(
@@ -252,11 +253,8 @@ def _author_element(stage: Usd.Stage, prim_path: str, element, per_frame: list[E
     color_var = mesh.CreateDisplayColorPrimvar(UsdGeom.Tokens.uniform)
     color_var.Set(Vt.Vec3fArray.FromNumpy(colors.astype(np.float32)))
     materials.bind_fill(mesh, colors, mean_fill_color(colors))
-    points_attr, extent_attr = mesh.CreatePointsAttr(), mesh.CreateExtentAttr()
-    for t, ef in zip(times, per_frame):
-        pts = xyz(ef.fill_points)
-        points_attr.Set(Vt.Vec3fArray.FromNumpy(pts), Usd.TimeCode(t))
-        extent_attr.Set(extent(pts, 0.0), Usd.TimeCode(t))
+    set_point_samples(mesh.CreatePointsAttr(), mesh.CreateExtentAttr(), [[ef.fill_points] for ef in per_frame],
+                      times, 0.0)
 
     paths_prim = UsdGeom.Xform.Define(stage, f"{prim_path}/Paths")
     # The paths repeat what Fill shows; they are data for redrawing the artwork, hidden by default.
@@ -322,12 +320,7 @@ def _define_curves(stage: Usd.Stage, prim_path: str, loops, width: float, color,
     curves.CreateWidthsAttr(Vt.FloatArray([width]))
     curves.SetWidthsInterpolation(UsdGeom.Tokens.constant)
     curves.CreateDisplayColorPrimvar(UsdGeom.Tokens.constant).Set(Vt.Vec3fArray([tuple(float(c) for c in color)]))
-    points_attr, extent_attr = curves.CreatePointsAttr(), curves.CreateExtentAttr()
-    for k, frame_loops in enumerate(per_time):
-        pts = xyz(np.concatenate([np.asarray(lp, dtype=np.float64).reshape(-1, 2) for lp in frame_loops]) if counts else np.zeros((0, 2)))
-        code = Usd.TimeCode.Default() if times is None else Usd.TimeCode(times[k])
-        points_attr.Set(Vt.Vec3fArray.FromNumpy(pts), code)
-        extent_attr.Set(extent(pts, width), code)
+    set_point_samples(curves.CreatePointsAttr(), curves.CreateExtentAttr(), per_time, times, width)
     return curves
 
 
