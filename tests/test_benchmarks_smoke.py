@@ -123,3 +123,18 @@ def test_checkpoint_steps_gives_one_state_for_every_thread_count(tmp_path, capsy
     data = json.loads(out.read_text())
     assert [r["threads"] for r in data["runs"]] == [1, 2] and len(data["digests"]) == 1
     assert data["collision"]["boundary_vertices"] > 0 and data["collision"]["us_per_vertex"] > 0
+
+
+def test_stage_write_writes_the_same_stage_every_time(tmp_path, capsys):
+    from benchmarks import stage_write
+    from exporters.usd_stage import read_packed_stage
+
+    demo = str(Path(__file__).resolve().parents[1] / "examples" / "demo.usda")
+    out = tmp_path / "write.json"
+    assert stage_write.main([demo, "--iterations", "2", "--repeat", "2", "--out", str(tmp_path), "--json", str(out)]) == 0
+    data = json.loads(out.read_text())
+    assert len(data["sha256"]) == 2 and data["sha256"][0] == data["sha256"][1]
+    assert data["bytes"] == (tmp_path / "stage.usda").stat().st_size
+    _, frames, _ = read_packed_stage(tmp_path / "stage.usda")
+    assert len(frames) == data["frames"] > 1 and len(frames[0].elements) == data["elements"]
+    assert "sha256" in capsys.readouterr().out
