@@ -2,10 +2,10 @@
 
 Triangles are sorted by (cell, element), so inside a cell each element's triangles form one
 contiguous segment, and a row of cells along x is one run of segments. A query walks the 5x5x5
-block of cells around a vertex row by row, one segment at a time: its own element's segments are skipped whole; in the inner 3x3x3 block every triangle of a
-segment counts exactly; in the outer shell a segment counts once, as the mean of its triangles'
-centroids weighted by how many triangles it stands for (the weighted far-field points of the
-authors' implementation). Building is a stable radix sort plus a few linear passes, all on the
+block of cells around a vertex row by row, one segment at a time: its own element's segments are
+skipped whole; in the inner 3x3x3 block every triangle of a segment counts exactly; in the outer
+shell a segment counts once, as the mean of its triangles' centroids weighted by how many
+triangles it stands for (the weighted far-field points of the authors' implementation). Building is a stable radix sort plus a few linear passes, all on the
 device, so results are the same on every run.
 
 Kernel parameters are grouped as in solver.forces: `# Model:` (with the grid's fixed geometry),
