@@ -269,7 +269,7 @@ def collision_kernel(
                 y = home[1] + dy
                 if y < 0 or y >= dims[1]:
                     continue
-                row = (z * dims[1] + y) * dims[0]
+                row = cell_index(wp.vec3i(0, y, z), dims)
                 row_end = cell_start[row + x_last + 1]
                 near_first = row_end
                 near_end = row_end

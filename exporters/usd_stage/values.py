@@ -155,13 +155,22 @@ def xy(value) -> np.ndarray:
 
 
 def extent(points: np.ndarray, width: float) -> Vt.Vec3fArray:
-    if len(points) == 0:
-        return Vt.Vec3fArray([(0.0, 0.0, 0.0), (0.0, 0.0, 0.0)])
-    pad = 0.5 * width
-    lo = points.min(axis=0).astype(np.float64) - pad
-    hi = points.max(axis=0).astype(np.float64) + pad
-    # float64 to float32 rounds as Vt's own conversion of a Python float does: the same bits.
-    return Vt.Vec3fArray.FromNumpy(np.stack([lo, hi]).astype(np.float32))
+    """The bounds of `points` (N, 3), padded by width / 2 (zeros for no points)."""
+    return Vt.Vec3fArray.FromNumpy(_bounds(points, np.array([len(points)]), width)[0])
+
+
+def _bounds(points: np.ndarray, sizes: np.ndarray, width: float) -> np.ndarray:
+    """(K, 2, 3) float32: the padded bounds of each of K runs of `sizes` points end to end, zeros for an
+    empty run. Min and max are exact, and float64 to float32 rounds as Vt's own conversion of a Python
+    float does, so a run's bounds are the same bits whichever way they are asked for."""
+    boxes = np.zeros((len(sizes), 2, 3), dtype=np.float32)
+    full = sizes > 0
+    if full.any():
+        starts = (np.cumsum(sizes) - sizes)[full]
+        pad = 0.5 * width
+        boxes[full, 0] = (np.minimum.reduceat(points, starts, axis=0).astype(np.float64) - pad).astype(np.float32)
+        boxes[full, 1] = (np.maximum.reduceat(points, starts, axis=0).astype(np.float64) + pad).astype(np.float32)
+    return boxes
 
 
 def set_point_samples(points_attr: Usd.Attribute, extent_attr: Usd.Attribute, per_code: Sequence[Sequence],
@@ -172,19 +181,14 @@ def set_point_samples(points_attr: Usd.Attribute, extent_attr: Usd.Attribute, pe
 
     Samples go straight into the attributes' layer in one change block: a Usd-level Set costs
     about 70 us of change processing, and a 500-frame Aquatic stage has 150,000 samples. Extents
-    of every code come from one reduction; min and max are exact, so the bits are `extent`'s."""
+    of every code come from one reduction."""
     xy = [[np.asarray(loop, dtype=np.float64).reshape(-1, 2) for loop in loops] for loops in per_code]
     sizes = np.array([sum(len(loop) for loop in loops) for loops in xy], dtype=np.int64)
     flat = np.concatenate([loop for loops in xy for loop in loops]) if sizes.sum() else np.zeros((0, 2))
     points = np.column_stack([flat, np.full(len(flat), z)]).astype(np.float32)
+    boxes = _bounds(points, sizes, width)
     ends = np.cumsum(sizes)
     starts = ends - sizes
-    boxes = np.zeros((len(sizes), 2, 3), dtype=np.float32)
-    full = sizes > 0
-    if full.any():
-        pad = 0.5 * width
-        boxes[full, 0] = (np.minimum.reduceat(points, starts[full], axis=0).astype(np.float64) - pad).astype(np.float32)
-        boxes[full, 1] = (np.maximum.reduceat(points, starts[full], axis=0).astype(np.float64) + pad).astype(np.float32)
     if codes is None:
         points_attr.Set(Vt.Vec3fArray.FromNumpy(points))
         extent_attr.Set(Vt.Vec3fArray.FromNumpy(boxes[0]))
