@@ -132,8 +132,10 @@ def heart_stars_scene() -> Scene:
     b.add_element(artwork.star(4, -1, name="star4_cw", pulsate=True, pulse_phase=0.5,
                                color=(0.85, 0.2, 0.3)), **upright)
     # The drift limit (as aquatic): at full resolution coverage 0.407 against 0.380, growth stalled
-    # at 9,400 iterations instead of running to the 30,000 limit, every frame bound kept.
-    b.set_options(element_count=26, k_boundary=40.0, max_slice_drift=10.0)
+    # at 9,400 iterations instead of running to the 30,000 limit, every frame bound kept. Fitted
+    # slices (the six- and four-pointed stars' 1.50 and 1.41 times their art's area, not 1.80 and
+    # 1.70): 0.455, growth stalled at 14,200 iterations, every frame bound kept.
+    b.set_options(element_count=26, k_boundary=40.0, max_slice_drift=10.0, boundary_sampling="fitted")
     return b.build(validate=False)
 
 

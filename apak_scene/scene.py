@@ -229,6 +229,7 @@ class Options:
     mirror: str = "none"  # "none" | "x" (reflect across the vertical line through the container's centre) | "y"
     boundary_samples: int = 14  # boundary vertices per slice (the minimum, with auto_boundary_samples)
     auto_boundary_samples: bool = True  # spiky art whose samples would cut into it gets more (up to 56)
+    boundary_sampling: str = "even"  # "even" (the paper's) | "fitted" (chords fitted to the art on the Δs outline)
     interior_spacing: float = 0.2  # interior sample spacing, relative to the element's unit square
     device: str = "cpu"
     # apak:force:*

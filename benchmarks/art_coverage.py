@@ -16,6 +16,10 @@ examples/icons/icon_heart.usda among them), with the scene's interior spacing:
 * ``d@N`` / ``d@auto``: the effective offset the coverage strategy needed (Δs is 0.04 in every
   scene here), and ``A@N`` / ``A@auto``: the slice area over the area of the Δs-offset silhouette
   (the empty space the inflation adds).
+* ``fit`` / ``A@fit``: the boundary vertex count and the same area ratio of the default *fitted*
+  boundary (`build_slice(boundary_sampling="fitted")`, the even columns above are
+  ``boundary_sampling="even"``), and ``/art``: the slice area over the art's own area, even (at
+  the automatic count) and fitted: what bounds the coverage a packing of these slices can reach.
 
 The summary gives median and max over distinct artworks (an element used by several scenes counts
 once) for the gallery and for the icons, and lists the elements that got more samples.
@@ -53,14 +57,25 @@ def _digest(element) -> str:
 
 def measure(element, samples: int, interior_spacing: float, threshold: float) -> dict:
     t0 = time.process_time()
-    fixed = build_slice(element, boundary_samples=samples, interior_spacing=interior_spacing, outside_threshold=None)
+    fixed = build_slice(element, boundary_samples=samples, interior_spacing=interior_spacing,
+                        boundary_sampling="even", outside_threshold=None)
     t1 = time.process_time()
     auto = build_slice(element, boundary_samples=samples, interior_spacing=interior_spacing,
-                       outside_threshold=threshold)
+                       boundary_sampling="even", outside_threshold=threshold)
     t2 = time.process_time()
+    fitted = build_slice(element, boundary_samples=samples, interior_spacing=interior_spacing,
+                         boundary_sampling="fitted", outside_threshold=threshold)
+    t3 = time.process_time()
     art = art_region(fixed.path_loops)
     dilated = art.buffer(fixed.offset, quad_segs=32).area
     return {
+        "count_fitted": fitted.boundary_count,
+        "area_fitted": fitted.slice_polygon().area / dilated,
+        "over_art_auto": auto.slice_polygon().area / art.area,
+        "over_art_fitted": fitted.slice_polygon().area / art.area,
+        "mesh_fitted": art_outside_share(fitted),
+        "vertices_fitted": fitted.vertex_count,
+        "build_s_fitted": t3 - t2,
         "cut_fixed": fixed.requested_outside_share,
         "count": auto.boundary_count,
         "cut_auto": auto.sampling_outside_share,
@@ -96,7 +111,7 @@ def main(argv=None) -> int:
     seen: dict[str, dict] = {}
     print(f"requested {args.samples} samples, threshold {args.threshold:.2%}")
     print(f"{'scene':<24}{'element':<18}{'cut@N':>8}{'auto':>6}{'cut@auto':>9}{'mesh@N':>9}{'mesh@auto':>10}"
-          f"{'d@N':>7}{'d@auto':>7}{'A@N':>6}{'A@auto':>7}")
+          f"{'d@N':>7}{'d@auto':>7}{'A@N':>6}{'A@auto':>7}{'fit':>5}{'A@fit':>7}{'/art even':>10}{'/art fit':>9}")
     for f in files:
         scene = apak_scene.load(f)
         elements = list(scene.library) + [g.element for g in scene.guides]
@@ -111,7 +126,8 @@ def main(argv=None) -> int:
             rows.append(r)
             print(f"{r['scene']:<24}{e.name:<18}{r['cut_fixed']:>8.2%}{r['count']:>6}{r['cut_auto']:>9.2%}"
                   f"{r['mesh_fixed']:>9.1e}{r['mesh_auto']:>10.1e}{r['d_fixed']:>7.3f}{r['d_auto']:>7.3f}"
-                  f"{r['area_fixed']:>6.2f}{r['area_auto']:>7.2f}")
+                  f"{r['area_fixed']:>6.2f}{r['area_auto']:>7.2f}{r['count_fitted']:>5}{r['area_fitted']:>7.2f}"
+                  f"{r['over_art_auto']:>10.2f}{r['over_art_fitted']:>9.2f}")
 
     print()
     for label, icon in (("gallery", False), ("icons", True)):
@@ -127,6 +143,9 @@ def main(argv=None) -> int:
               f"{max(max(r['mesh_fixed'], r['mesh_auto']) for r in group):.1e}; slice area / Δs-silhouette "
               f"median {am14:.2f} -> {ama:.2f}, max {ax14:.2f} -> {axa:.2f}")
         print(f"  more samples: {', '.join(raised) if raised else 'none'}")
+        (oa, oax), (of, ofx) = _stats(group, "over_art_auto"), _stats(group, "over_art_fitted")
+        print(f"  slice area / art: even median {oa:.2f} max {oax:.2f}; fitted median {of:.2f} max {ofx:.2f}; "
+              f"fitted mesh share max {max(r['mesh_fitted'] for r in group):.1e}")
     if args.json:
         with open(args.json, "w") as fh:
             json.dump({"samples": args.samples, "threshold": args.threshold, "rows": rows}, fh, indent=1)

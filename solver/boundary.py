@@ -4,8 +4,8 @@ to the closest boundary point and flagged (its slice pauses growth, solver.const
 The container's edges are kept at K keys (K = 1: static) and tested at each point's own time:
 the point's z (box units, the slices' t * time_extent) picks the two keys around it, as
 apak_scene.scene.ContainerKeys.weights does, and every edge's ends blend linearly between them;
-one key is used as it is, so a static pack computes what it did with edges of its own. An
-animated container also has a hard wall (`contain`). Launches go through the
+one key is used as it is, so a static pack computes what it did with edges of its own. The
+container is also a hard wall (`contain`). Launches go through the
 Workspace's launcher (solver.launch), as in solver.forces.
 """
 
@@ -398,11 +398,6 @@ def contain_kernel(
             velocities[v] = wp.vec3(vel[0] - along * inward[0], vel[1] - along * inward[1], vel[2])
 
 
-def is_animated(model: Model) -> bool:
-    """Whether the model's container has more than one key."""
-    return model.container_key_t.shape[0] > 1
-
-
 def container_inputs(model: Model) -> list:
     """The Model inputs of `container_pull`, in its order (key times in box units, period time_extent)."""
     return [model.container_a, model.container_b, model.container_key_t, model.time_extent,
@@ -426,17 +421,16 @@ def eval_probe_boundary_forces(model: Model, state: State, work: Workspace) -> N
 
 
 def contain(model: Model, state: State, work: Workspace, dt: float) -> None:
-    """An animated container's hard wall, after integration and the slice constraints: element edges
-    pushed off its reflex corners, then vertices left outside put back on it. Eq. 4 alone is a
-    penalty, and a wall that moves into the elements leaves the ones it meets outside it until
-    their springs yield (stars' tips 11 % of their area outside the beating heart at kBoundary 40,
-    reduced; stiffer penalties overshoot at the time step). A static container keeps Eq. 4 alone,
-    as the paper has it. A vertex moves at most as far as its capped velocity takes it in a step
+    """The container's hard wall, after integration and the slice constraints: element edges pushed
+    off its reflex corners, then vertices left outside put back on it. Eq. 4 alone is a penalty: a
+    wall that moves into the elements leaves the ones it meets outside it until their springs yield
+    (stars' tips 11 % of their area outside the beating heart at kBoundary 40, reduced; stiffer
+    penalties overshoot at the time step), and a static wall yields to the packing's pressure (a
+    star's tip 9 % of its area out of the heart_stars heart's top notch, a snake 5.5 % out of
+    snake_bird's ring). A vertex moves at most as far as its capped velocity takes it in a step
     (velocity cap x dt), so the wall cancels any step outward, and a wall far into the elements
     (a layout made for a larger container) squeezes them in over several steps instead of
     crushing their meshes in one."""
-    if not is_animated(model):
-        return
     corners = [model.container_corners, model.container_corner_margin, model.container_key_t, model.time_extent,
                model.container_periodic, model.container_clearance, wp.vec2(CLEARANCE_ORIGIN, CLEARANCE_ORIGIN),
                CLEARANCE_CELL]

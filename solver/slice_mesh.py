@@ -25,6 +25,16 @@
   clearance is at least ``min_clearance`` (default Δs / 4). Otherwise d grows by ``offset_step``
   and we retry. The effective offset is stored (`effective_offset`) with the outline the samples
   were taken from (`offset_outline`); every boundary vertex lies on that outline.
+* **Fitted boundary** (``boundary_sampling="fitted"``; the default ``"even"`` is the paper's
+  sampling above alone). Even samples on an outline with a tail notch or fins must inflate the
+  offset for every chord to clear the art (a fish's slice 1.67 times its art's area, 1.39 for the
+  Δs-offset silhouette itself). A fitted boundary keeps the offset at Δs and puts its vertices where
+  they are needed: on the Δs outline (sampled at `FITTED_RING_POINTS` positions), each chord
+  reaching as far along it as it may while it keeps ``min_clearance`` from the art, and spanning at
+  most 1 / count of the outline (so a circle keeps ``count`` vertices); of ``phase_count`` starts, the
+  one with the fewest vertices, then the longest shortest edge. Where the even candidate is still
+  smaller (a five-pointed star, whose even chords cut across the outline at its concave corners),
+  it is taken instead; the slice is never larger than the even one.
 * **Boundary sample count.** ``boundary_samples`` is the minimum. Few samples on an outline with
   spikes, thin limbs or ears cut chords through the artwork; the coverage strategy then has to
   inflate the offset (1.9 times the area of the Δs-offset silhouette for a star of 8 thin spikes),
@@ -83,6 +93,8 @@ if TYPE_CHECKING:  # only for annotations: importing apak_scene pulls in USD
 _AREA_TOL = 1e-10  # smallest triangle area accepted in a slice (unit-square units)
 DEFAULT_OUTSIDE_THRESHOLD = 0.01  # sampling outside share above which more boundary samples are used
 DEFAULT_MAX_BOUNDARY_SAMPLES = 56  # the automatic count's cap (the requested count wins if larger)
+BOUNDARY_SAMPLINGS = ("even", "fitted")  # apak:option:boundarySampling's tokens
+FITTED_RING_POINTS = 512  # positions on the Δs outline a fitted boundary vertex may take
 
 
 @dataclass
@@ -537,11 +549,56 @@ def _choose_boundary(
         yield c[2], c[3], c[4], c[0]
 
 
+def _fitted_boundary(ring: np.ndarray, cover, clearance: float, count: int, phase_count: int,
+                     dense: int = FITTED_RING_POINTS) -> np.ndarray | None:
+    """Boundary vertices on the Δs outline, each chord reaching as far along it as it may while it
+    keeps `clearance` from the art and spans at most 1 / count of the outline; the start (of
+    `phase_count`) giving the fewest vertices, then the longest shortest edge (no slivers). None if
+    no start gives a simple polygon."""
+    points = _sample_ring(ring, dense, 0.0)
+    twice = np.vstack([points, points])
+    max_step = -(-dense // max(int(count), 3))  # a circle keeps `count` vertices
+    zone = cover.buffer(clearance, quad_segs=16) if clearance > 0 else cover
+    start = np.repeat(np.arange(dense), max_step)
+    step = np.tile(np.arange(1, max_step + 1), dense)
+    chords = shapely.linestrings(np.stack([twice[start], twice[start + step]], axis=1))
+    clear = ~shapely.intersects(chords, zone).reshape(dense, max_step)
+    # the reach from each point: the chords up to the first one that enters the zone
+    reach = np.maximum(np.where(clear.all(axis=1), max_step, np.argmin(clear, axis=1)), 1)
+    best, best_key = None, None
+    for first in np.unique(np.linspace(0, dense, phase_count, endpoint=False).astype(np.int64)):
+        picks = [int(first)]
+        while picks[-1] + reach[picks[-1] % dense] < first + dense:
+            picks.append(picks[-1] + int(reach[picks[-1] % dense]))
+        if len(picks) < 3:
+            continue
+        vertices = points[np.asarray(picks) % dense]
+        if signed_area(vertices) <= 0.0 or not Polygon(vertices).is_valid:
+            continue
+        shortest = float(np.min(np.linalg.norm(vertices - np.roll(vertices, -1, axis=0), axis=1)))
+        key = (len(picks), -shortest)
+        if best_key is None or key < best_key:
+            best, best_key = vertices, key
+    return best
+
+
+def _tighter_first(fitted, even_candidates):
+    """The fitted boundary and the even candidates, the smaller slice first: spiky art (a
+    five-pointed star) can be tighter with chords cutting across its outline than on it."""
+    even = iter(even_candidates)
+    first_even = next(even, None)
+    pair = [c for c in (fitted, first_even) if c is not None]
+    pair.sort(key=lambda c: Polygon(c[0]).area)
+    yield from pair
+    yield from even
+
+
 def build_slice(
     element: Element,
     boundary_samples: int = 14,
     interior_spacing: float = 0.2,
     *,
+    boundary_sampling: str = "even",
     min_clearance: float | None = None,
     phase_count: int = 32,
     offset_step: float | None = None,
@@ -552,7 +609,12 @@ def build_slice(
 
     `boundary_samples` is the minimum count; with `outside_threshold` set the count is raised (up
     to `max_boundary_samples`) until the sampling outside share is at most that threshold.
+    `boundary_sampling` is "even" (the paper's: even samples, the offset inflated until they
+    cover the art) or "fitted" (chords fitted to the art on the Δs outline, or the even samples
+    where those are tighter).
     """
+    if boundary_sampling not in BOUNDARY_SAMPLINGS:
+        raise ValueError(f"boundary_sampling must be one of {', '.join(BOUNDARY_SAMPLINGS)}")
     if boundary_samples < 3:
         raise ValueError("boundary_samples must be at least 3")
     if outside_threshold is not None and not 0.0 <= outside_threshold < 1.0:
@@ -591,10 +653,18 @@ def build_slice(
         silhouette, offset, requested, outside_threshold, max(int(max_boundary_samples), requested), phase_count
     )
 
-    chosen = None
-    for samples, ring, d_eff, clearance in _choose_boundary(
+    candidates = _choose_boundary(
         silhouette, art_points, offset, count, clearance_req, phase_count, step, max(2.0, 4 * offset)
-    ):
+    )
+    if boundary_sampling == "fitted" and offset > 0.0:
+        cover = silhouette.union(MultiPoint(art_points))
+        outline = _requested_outline(silhouette, offset)
+        fitted = _fitted_boundary(outline, cover, clearance_req, count, phase_count)
+        if fitted is not None:
+            fitted_clearance = float(Polygon(fitted).exterior.distance(cover))
+            candidates = _tighter_first((fitted, outline, offset, fitted_clearance), candidates)
+    chosen = None
+    for samples, ring, d_eff, clearance in candidates:
         poly = Polygon(samples)
         interior = _hex_lattice(poly, interior_spacing, 0.5 * interior_spacing)
         if len(interior) == 0:

@@ -104,12 +104,13 @@ def spring_pairs(mesh: SliceMesh, n_s: int) -> dict[str, np.ndarray]:
 
 
 def extrude(element: Element, n_s: int, boundary_samples: int, interior_spacing: float,
-            auto_boundary_samples: bool = True) -> SpacetimeElement:
+            auto_boundary_samples: bool = True, boundary_sampling: str = "even") -> SpacetimeElement:
     """The element's tube of `n_s` slices; `auto_boundary_samples` lets spiky art get more boundary
-    samples than asked for (solver.slice_mesh, "Boundary sample count")."""
+    samples than asked for (solver.slice_mesh, "Boundary sample count"), `boundary_sampling` says
+    where they go ("even" or "fitted")."""
     threshold = DEFAULT_OUTSIDE_THRESHOLD if auto_boundary_samples else None
     mesh = build_slice(element, boundary_samples=boundary_samples, interior_spacing=interior_spacing,
-                       outside_threshold=threshold)
+                       boundary_sampling=boundary_sampling, outside_threshold=threshold)
     times = slice_times(n_s)
     return SpacetimeElement(
         element=element,

@@ -187,7 +187,7 @@ def test_a_static_container_is_one_key_with_todays_arrays():
     np.testing.assert_array_equal(model.container_clearance.numpy(),
                                   container_clearance(container_polygon(scene.container, layout.frame))
                                   .astype(np.float32))
-    assert not B.is_animated(model)
+    assert model.container_key_t.shape[0] == 1
 
 
 def test_an_animated_model_holds_every_key_in_box_units():
@@ -198,7 +198,7 @@ def test_an_animated_model_holds_every_key_in_box_units():
     a = model.container_a.numpy().reshape(2, 4, 2)
     np.testing.assert_allclose(a[1], layout.frame.to_box(square(10.0, (2, 0))), rtol=1e-6)
     np.testing.assert_allclose(model.container_key_t.numpy(), [0.0, 250.0])
-    assert model.container_periodic == 1 and B.is_animated(model)
+    assert model.container_periodic == 1 and model.container_key_t.shape[0] == 2
 
 
 # -- placement ----------------------------------------------------------------------------------------

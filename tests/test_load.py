@@ -650,6 +650,11 @@ def test_unknown_mirror_token(fs):
     fs.fails("/W", "apak:option:mirror", "none, x, y", "xy")
 
 
+def test_unknown_boundary_sampling_token(fs):
+    fs.settings.GetAttribute("apak:option:boundarySampling").Set("uniform")
+    fs.fails("/W", "apak:option:boundarySampling", "even, fitted", "uniform")
+
+
 def test_mirror_x_on_a_symmetric_container(fs):
     fs.settings.GetAttribute("apak:option:mirror").Set("x")  # the hole is centred on x = 0
     assert fs.load().options.mirror == "x"

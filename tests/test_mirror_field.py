@@ -61,7 +61,9 @@ def test_elements_start_along_a_radial_field_and_every_slice_keeps_it():
     for placed, packed in zip(layout.placed, packing.elements):
         rest = placed.spacetime.rest_slices[0]
         start = layout.frame.to_scene(placed.positions[0])
-        direction = field_directions(scene.container, start.mean(axis=0)[None])[0]
+        # placement turns the slice about its area centroid, and reads the field there
+        centre = np.asarray(Polygon(start[: placed.spacetime.boundary_count]).centroid.coords[0])
+        direction = field_directions(scene.container, centre[None])[0]
         assert abs(slice_angle(rest, start) - np.degrees(np.arctan2(direction[1], direction[0]))) < 0.05
         for s, final in enumerate(packed.slice_vertices):
             # The arrow is not animated: every slice's rest shape is slice 0's.

@@ -118,9 +118,13 @@ def test_container_api_defaults_match_container():
 
 
 def test_token_attributes_list_their_allowed_values():
-    from apak_scene.load import ELEMENT_ORIENTATIONS, MIRRORS
+    from apak_scene.load import BOUNDARY_SAMPLINGS, ELEMENT_ORIENTATIONS, MIRRORS
+    from solver import slice_mesh
 
     d = definition("ApakSceneAPI")
+    sampling = list(d.GetPropertyMetadata("apak:option:boundarySampling", "allowedTokens"))
+    assert sampling == list(BOUNDARY_SAMPLINGS) == list(slice_mesh.BOUNDARY_SAMPLINGS) == ["even", "fitted"]
+    assert d.GetAttributeFallbackValue("apak:option:boundarySampling") == Options().boundary_sampling == "even"
     assert list(d.GetPropertyMetadata("apak:option:mirror", "allowedTokens")) == list(MIRRORS) == ["none", "x", "y"]
     assert d.GetAttributeFallbackValue("apak:option:mirror") == Options().mirror == "none"
     e = definition("ApakElementAPI")

@@ -81,7 +81,20 @@ SHAPES = {
 
 @pytest.fixture(scope="module")
 def meshes() -> dict[str, SliceMesh]:
+    """The paper's even sampling, the default (its count, spacing and offset inflation are tested below)."""
     return {k: build_slice(element(v, name=k)) for k, v in SHAPES.items()}
+
+
+@pytest.fixture(scope="module")
+def fitted_meshes() -> dict[str, SliceMesh]:
+    """Chords fitted to the art on the Δs outline, or the even samples where tighter."""
+    return {k: build_slice(element(v, name=k), boundary_sampling="fitted") for k, v in SHAPES.items()}
+
+
+@pytest.fixture(params=["even", "fitted"])
+def any_meshes(request, meshes, fitted_meshes) -> dict[str, SliceMesh]:
+    """What holds for a slice whichever way its boundary was sampled."""
+    return meshes if request.param == "even" else fitted_meshes
 
 
 def tri_areas(v, t):
@@ -112,8 +125,8 @@ AUTO_COUNT = {"star": 20, "u": 20}
 
 
 @pytest.mark.parametrize("name", NAMES)
-def test_triangles_ccw_and_not_degenerate(meshes, name):
-    m = meshes[name]
+def test_triangles_ccw_and_not_degenerate(any_meshes, name):
+    m = any_meshes[name]
     assert m.triangles.dtype == np.int64 and m.triangles.shape[1] == 3
     a = tri_areas(m.rest_vertices, m.triangles)
     assert np.all(a > 1e-12)
@@ -123,10 +136,13 @@ def test_triangles_ccw_and_not_degenerate(meshes, name):
 
 
 @pytest.mark.parametrize("name", NAMES)
-def test_boundary_first_ccw_and_tiles_polygon(meshes, name):
-    m = meshes[name]
+def test_boundary_first_ccw_and_tiles_polygon(any_meshes, meshes, name):
+    m = any_meshes[name]
     nb = m.boundary_count
-    assert nb == AUTO_COUNT.get(name, 14)
+    if m is meshes[name]:
+        assert nb == AUTO_COUNT.get(name, 14)
+    else:  # fitted chords span at most 1 / 14 of the outline (rounded up to its 512 positions)
+        assert nb >= 14 - 1
     assert m.requested_boundary_samples == 14
     poly = Polygon(m.rest_vertices[:nb])
     assert poly.is_valid
@@ -168,8 +184,8 @@ def test_boundary_samples_on_offset_outline_evenly_spaced(meshes, name):
 
 
 @pytest.mark.parametrize("name", NAMES)
-def test_slice_covers_artwork(meshes, name):
-    m = meshes[name]
+def test_slice_covers_artwork(any_meshes, name):
+    m = any_meshes[name]
     cover = shapely.union_all([Polygon(p) for p in m.rest_vertices[m.triangles]])
     sil = silhouette_of(m)
     assert sil.difference(cover).area < 1e-9
@@ -179,8 +195,8 @@ def test_slice_covers_artwork(meshes, name):
 
 
 @pytest.mark.parametrize("name", NAMES)
-def test_replay_reproduces_artwork(meshes, name):
-    m = meshes[name]
+def test_replay_reproduces_artwork(any_meshes, name):
+    m = any_meshes[name]
     v, t = m.rest_vertices, m.triangles
     assert len(m.paths) == len(SHAPES[name])
     for bp, loops in zip(m.paths, m.path_loops):
@@ -199,8 +215,8 @@ def test_replay_reproduces_artwork(meshes, name):
 
 
 @pytest.mark.parametrize("name", NAMES)
-def test_normalised_to_unit_square(meshes, name):
-    m = meshes[name]
+def test_normalised_to_unit_square(any_meshes, name):
+    m = any_meshes[name]
     pts = all_points(m)
     lo, hi = pts.min(axis=0), pts.max(axis=0)
     assert abs(np.max(hi - lo) - 1.0) < 1e-12
@@ -225,8 +241,8 @@ def test_two_parts_one_slice(meshes):
 
 
 @pytest.mark.parametrize("name", NAMES)
-def test_fill_is_planar_partition(meshes, name):
-    m = meshes[name]
+def test_fill_is_planar_partition(any_meshes, name):
+    m = any_meshes[name]
     f = m.fill
     pts = f.points.replay(m.rest_vertices, m.triangles)
     assert f.faces.dtype == np.int64 and f.faces.max() < len(pts)
@@ -261,8 +277,8 @@ def test_shear_edge_two_triangles():
 
 
 @pytest.mark.parametrize("name", NAMES)
-def test_spring_sets(meshes, name):
-    m = meshes[name]
+def test_spring_sets(any_meshes, name):
+    m = any_meshes[name]
     sets = [m.edges, m.shear_edges, m.negative_space_edges]
     for s in sets:
         assert s.dtype == np.int64 and s.ndim == 2 and s.shape[1] == 2
@@ -317,7 +333,7 @@ def test_counts_near_paper(meshes, capsys):
 
 
 def test_star_coverage_needs_larger_offset():
-    m = build_slice(element(SHAPES["star"], name="star"), outside_threshold=None)
+    m = build_slice(element(SHAPES["star"], name="star"), boundary_sampling="even", outside_threshold=None)
     # 14 samples on the 0.04 outline cut the tips: the effective offset grew, and the slice covers
     assert m.boundary_count == 14
     assert m.effective_offset > m.offset
@@ -385,8 +401,8 @@ def test_art_outside_share_of_a_mesh_with_a_known_smaller_boundary():
 
 
 @pytest.mark.parametrize("name", NAMES)
-def test_built_slices_leave_no_art_outside(meshes, name):
-    assert art_outside_share(meshes[name]) < 1e-9
+def test_built_slices_leave_no_art_outside(any_meshes, name):
+    assert art_outside_share(any_meshes[name]) < 1e-9
 
 
 def test_sample_ladder():
@@ -400,8 +416,8 @@ def test_sample_ladder():
 
 def test_spiky_star_gets_more_samples():
     e = element([spiky_star()], name="spiky")
-    fixed = build_slice(e, outside_threshold=None)
-    auto = build_slice(e)
+    fixed = build_slice(e, boundary_sampling="even", outside_threshold=None)
+    auto = build_slice(e, boundary_sampling="even")
     sil = art_region(fixed.path_loops)
     # 14 samples on the Δs outline cut the spikes: well above the threshold
     cut14 = sampling_outside_share(sil, fixed.offset, 14)
@@ -440,12 +456,13 @@ def test_round_and_square_art_keep_the_requested_count(meshes, name):
 
 
 def test_requested_count_is_the_minimum_and_the_cap_holds():
+    """The even samples' ladder (a fitted boundary takes its span limit from the same count)."""
     e = element([spiky_star()], name="spiky")
-    assert build_slice(e, boundary_samples=40).boundary_count == 40  # under the threshold at 40 already
-    assert build_slice(e, boundary_samples=60).boundary_count == 60  # above the cap: kept
-    capped = build_slice(e, max_boundary_samples=20)
+    assert build_slice(e, boundary_samples=40, boundary_sampling="even").boundary_count == 40  # under the threshold at 40 already
+    assert build_slice(e, boundary_samples=60, boundary_sampling="even").boundary_count == 60  # above the cap: kept
+    capped = build_slice(e, boundary_sampling="even", max_boundary_samples=20)
     assert capped.boundary_count == 20 and capped.sampling_outside_share > DEFAULT_OUTSIDE_THRESHOLD
-    assert build_slice(e, outside_threshold=0.5).boundary_count == 14
+    assert build_slice(e, boundary_sampling="even", outside_threshold=0.5).boundary_count == 14
     with pytest.raises(ValueError):
         build_slice(e, outside_threshold=1.5)
 
@@ -461,3 +478,79 @@ def test_every_slice_of_an_extruded_element_has_the_raised_count():
     assert len(st.envelope_faces) == 2 * nb * (n_s - 1)
     assert st.vertex_count == n_s * nv
     assert end_caps(st.mesh, n_s).shape == (2 * len(st.mesh.triangles), 3)
+
+
+# --------------------------------------------------------------------------------------------- fitted boundary
+
+
+def _chord_lengths(m: SliceMesh) -> np.ndarray:
+    b = m.rest_vertices[: m.boundary_count]
+    return np.linalg.norm(np.roll(b, -1, axis=0) - b, axis=1)
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_fitted_slice_is_never_larger_than_the_even_one(meshes, fitted_meshes, name):
+    assert fitted_meshes[name].slice_polygon().area <= meshes[name].slice_polygon().area + 1e-12
+
+
+@pytest.mark.parametrize("name", ["fish", "u", "thin", "square"])
+def test_fitted_vertices_lie_on_the_requested_outline_and_chords_keep_the_clearance(fitted_meshes, name):
+    m = fitted_meshes[name]
+    assert m.effective_offset == m.offset == 0.04  # the offset was not inflated
+    sil = silhouette_of(m)
+    b = m.rest_vertices[: m.boundary_count]
+    # on the Δs outline (a 32-segment buffer sampled at 512 positions: within round-off of it)
+    assert np.max(shapely.distance(LinearRing(m.offset_outline), shapely.points(b))) < 1e-9
+    assert np.all(np.abs(shapely.distance(sil, shapely.points(b)) - m.offset) < 2e-3)
+    # every chord keeps a quarter of Δs from the art, and spans at most 1 / 14 of the outline
+    assert m.boundary_clearance >= 0.25 * m.offset - 1e-12
+    assert Polygon(b).exterior.distance(sil) >= 0.25 * m.offset - 1e-12
+    perimeter = LinearRing(m.offset_outline).length
+    assert np.all(_chord_lengths(m) <= perimeter * (-(-512 // 14)) / 512 + 1e-9)
+
+
+def test_fitted_circle_hand_derived():
+    """A circle of diameter 1 (radius 0.5 in the unit square), Δs 0.04: the outline is the circle of
+    radius 0.54. A chord at distance h from the centre keeps h - 0.5 from the art, so the clearance
+    0.01 allows half-angles up to acos(0.51 / 0.54) = 19.2 degrees; the span limit (1 / 14 of the
+    outline, rounded up to 37 of 512 positions: 26.0 degrees) binds first. So 13 chords of 37
+    positions and one closing chord of 512 - 13 * 37 = 31, every vertex on the outline: 14 vertices
+    and area 0.5 * 0.54^2 * (13 sin(37/512 2 pi) + sin(31/512 2 pi)). The even 14 samples (area
+    0.5 * 0.54^2 * 14 sin(2 pi / 14)) are larger, so the fitted ones are kept."""
+    m = build_slice(element([circle(256, 0.5)], name="disc"), boundary_sampling="fitted")
+    assert m.boundary_count == 14 and m.effective_offset == 0.04
+    radii = np.linalg.norm(m.rest_vertices[:14], axis=1)
+    assert np.allclose(radii, 0.54, atol=2e-4)
+    fitted_area = 0.5 * 0.54**2 * (13 * np.sin(2 * np.pi * 37 / 512) + np.sin(2 * np.pi * 31 / 512))
+    even_area = 0.5 * 0.54**2 * 14 * np.sin(2 * np.pi / 14)
+    assert m.slice_polygon().area == pytest.approx(fitted_area, rel=1e-3)
+    assert fitted_area < even_area
+    even = build_slice(element([circle(256, 0.5)], name="disc"), boundary_sampling="even")
+    assert even.slice_polygon().area == pytest.approx(even_area, rel=1e-3)
+    chords = np.sort(_chord_lengths(m))
+    assert chords[0] == pytest.approx(2 * 0.54 * np.sin(np.pi * 31 / 512), rel=1e-3)
+    assert np.allclose(chords[1:], 2 * 0.54 * np.sin(np.pi * 37 / 512), rtol=1e-3)
+
+
+def test_fitted_fish_needs_no_inflation_and_covers_less_empty_space(meshes, fitted_meshes):
+    even, fitted = meshes["fish"], fitted_meshes["fish"]
+    art = art_region(fitted.path_loops).area
+    # the even 14 samples cut the tail's notch: the offset grew, the slice is over 10 % larger
+    assert even.effective_offset > even.offset
+    assert fitted.effective_offset == fitted.offset
+    assert fitted.slice_polygon().area < 0.9 * even.slice_polygon().area
+    # and within the Δs-offset silhouette's area (plus what 512 positions cut off)
+    assert fitted.slice_polygon().area <= art_region(fitted.path_loops).buffer(0.04, quad_segs=32).area + 1e-3
+    assert fitted.slice_polygon().area / art > 1.0
+
+
+def test_a_star_keeps_the_even_samples_when_they_are_tighter(meshes, fitted_meshes):
+    """On a five-pointed star, even samples cut across the concave corners' outline, and end up
+    tighter than vertices on it."""
+    even, fitted = meshes["star"], fitted_meshes["star"]
+    assert np.array_equal(fitted.rest_vertices, even.rest_vertices)
+
+
+def test_unknown_boundary_sampling_is_refused():
+    with pytest.raises(ValueError, match="even, fitted"):
+        build_slice(element([square()]), boundary_sampling="uniform")

@@ -17,6 +17,7 @@ from .attributes import MAX_COORDINATE
 from .container import ORIENTATION_FIELDS
 from .element import ELEMENT_ORIENTATIONS
 from .options import (
+    BOUNDARY_SAMPLINGS,
     MAX_ELEMENTS,
     MAX_FRAMES,
     MAX_SLICES,
@@ -47,6 +48,7 @@ __all__ = [
     "ELEMENT_ORIENTATIONS",
     "GUIDE_API",
     "MAX_COORDINATE",
+    "BOUNDARY_SAMPLINGS",
     "MAX_ELEMENTS",
     "MAX_FRAMES",
     "MAX_SLICES",

@@ -35,6 +35,8 @@ BYTES_PER_VERTEX = 256  # state, forces, ~7 springs and envelope share per verte
 
 # Allowed values of apak:option:mirror (as the schema's allowedTokens).
 MIRRORS = ("none", "x", "y")
+# Allowed values of apak:option:boundarySampling (solver.slice_mesh.BOUNDARY_SAMPLINGS).
+BOUNDARY_SAMPLINGS = ("even", "fitted")
 
 
 def option_attributes() -> dict[str, str]:
@@ -111,6 +113,8 @@ def check_options(o: Options, file: str = "", prim: str = "") -> None:
         raise bad("device", f"must be 'cpu', 'cuda' or 'cuda:N', got {o.device!r}")
     if o.mirror not in MIRRORS:
         raise bad("mirror", f"must be one of {', '.join(MIRRORS)}, got {o.mirror!r}")
+    if o.boundary_sampling not in BOUNDARY_SAMPLINGS:
+        raise bad("boundary_sampling", f"must be one of {', '.join(BOUNDARY_SAMPLINGS)}, got {o.boundary_sampling!r}")
 
 
 def read_settings(ctx: LoadContext, prims: list[Usd.Prim]) -> tuple[str, Options]:

@@ -49,9 +49,11 @@ def simulated_container(scene: Scene) -> Container:
 
 def _extrude(element, o: Options) -> SpacetimeElement:
     if not is_static(o):
-        return extrude(element, o.slices, o.boundary_samples, o.interior_spacing, o.auto_boundary_samples)
+        return extrude(element, o.slices, o.boundary_samples, o.interior_spacing, o.auto_boundary_samples,
+                       o.boundary_sampling)
     # A static packing: two copies of the t = 0 shape.
-    st = extrude(element, 2, o.boundary_samples, o.interior_spacing, o.auto_boundary_samples)
+    st = extrude(element, 2, o.boundary_samples, o.interior_spacing, o.auto_boundary_samples,
+                 o.boundary_sampling)
     st.rest_slices[1] = st.rest_slices[0]
     return st
 
