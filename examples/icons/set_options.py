@@ -4,7 +4,7 @@
 
 `apak import-svg` writes every option at its default and keeps the icons' SVG fill (black, as
 Material Design Icons ship). This sets the settings prim's attributes (10 slices of unanimated
-elements, 30 seeded elements, the gallery's boundary force and stall stop) and gives each
+elements, 30 seeded elements, the gallery's boundary force and stall stop, fitted slices) and gives each
 element's paths one colour of a fixed palette, so neighbours can be told apart in renders.
 """
 
@@ -21,6 +21,8 @@ OPTIONS = {
     "apak:option:elementCount": (Sdf.ValueTypeNames.Int, 30),
     "apak:option:stallWindow": (Sdf.ValueTypeNames.Int, 200),
     "apak:force:kBoundary": (Sdf.ValueTypeNames.Double, 40.0),
+    # Static icons, no guides: fitted slices pack 0.504 against the even samples' 0.451
+    "apak:option:boundarySampling": (Sdf.ValueTypeNames.Token, "fitted"),
 }
 
 PALETTE = [  # linear RGB
