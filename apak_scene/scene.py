@@ -189,6 +189,8 @@ class Container:
 # Options.coarse_slices: pick the coarse stage from the slice count (Options.coarse_stage_slices).
 AUTO_COARSE = -1
 AUTO_COARSE_SLICES = 10
+# Where a slice's boundary vertices go (apak:option:boundarySampling; solver.slice_mesh).
+BOUNDARY_SAMPLINGS = ("even", "fitted")
 
 
 @dataclass

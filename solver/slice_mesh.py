@@ -85,6 +85,7 @@ from shapely.geometry.polygon import orient
 from shapely.ops import polylabel
 
 from apak_scene.polygon import areal, even_odd_shape, polygon_parts, signed_area
+from apak_scene.scene import BOUNDARY_SAMPLINGS
 from solver.packing import BoundFill, BoundPath, BoundPoints
 
 if TYPE_CHECKING:  # only for annotations: importing apak_scene pulls in USD
@@ -93,7 +94,6 @@ if TYPE_CHECKING:  # only for annotations: importing apak_scene pulls in USD
 _AREA_TOL = 1e-10  # smallest triangle area accepted in a slice (unit-square units)
 DEFAULT_OUTSIDE_THRESHOLD = 0.01  # sampling outside share above which more boundary samples are used
 DEFAULT_MAX_BOUNDARY_SAMPLES = 56  # the automatic count's cap (the requested count wins if larger)
-BOUNDARY_SAMPLINGS = ("even", "fitted")  # apak:option:boundarySampling's tokens
 FITTED_RING_POINTS = 512  # positions on the Δs outline a fitted boundary vertex may take
 
 

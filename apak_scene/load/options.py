@@ -20,7 +20,7 @@ from dataclasses import fields
 from pxr import Usd
 
 from ..errors import SceneError
-from ..scene import AUTO_COARSE, Options, Scene
+from ..scene import AUTO_COARSE, BOUNDARY_SAMPLINGS, Options, Scene
 from .attributes import flag, number, typed_value
 from .schema import SCENE_API, camel_to_snake, schema_definition, snake_to_camel
 from .stage import LoadContext
@@ -35,8 +35,6 @@ BYTES_PER_VERTEX = 256  # state, forces, ~7 springs and envelope share per verte
 
 # Allowed values of apak:option:mirror (as the schema's allowedTokens).
 MIRRORS = ("none", "x", "y")
-# Allowed values of apak:option:boundarySampling (solver.slice_mesh.BOUNDARY_SAMPLINGS).
-BOUNDARY_SAMPLINGS = ("even", "fitted")
 
 
 def option_attributes() -> dict[str, str]:
