@@ -14,8 +14,8 @@ import warnings
 from contextlib import contextmanager
 
 from apak.cli_checks import (USD_EXTENSIONS, UsageError, check_check_request, check_device_available,
-                             check_device_flag, check_extension, check_pack_request, check_render_request,
-                             folder_can_be_made, mjcf_frame, output_folder_ok)
+                             check_device_flag, check_extension, check_pack_flags, check_pack_request,
+                             check_render_request, folder_can_be_made, mjcf_frame, output_folder_ok)
 
 EXIT_BAD_INPUT = 2
 EXIT_INTERRUPTED = 130
@@ -293,8 +293,9 @@ def cmd_demo(args) -> int:
     check_device_flag(args.device)  # before the folder and the scene are written
     out = os.path.abspath(args.out)
     stage = os.path.join(out, "demo_packed.usda")
-    pack_args = argparse.Namespace(device=args.device, seed=None, max_iterations=None, checkpoint=None,
+    pack_args = argparse.Namespace(device=args.device, seed=None, max_iterations=args.max_iterations, checkpoint=None,
                                    checkpoint_every=0, resume=None, quiet=args.quiet, size=args.size)
+    check_pack_flags(pack_args)  # before the folder is made
     os.makedirs(out, exist_ok=True)
     check_pack_request(stage, pack_args)
     scene = demo_scene()
@@ -433,6 +434,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="demo_out", metavar="DIR", help="where everything goes (default demo_out)")
     p.add_argument("--device", default=None, metavar="cpu|cuda|cuda:N", help="where the solver runs (default cpu)")
     p.add_argument("--size", type=int, default=384, metavar="PX", help="image size in pixels (default 384)")
+    p.add_argument("--max-iterations", type=int, default=None, metavar="N",
+                   help="stop the pack after N iterations at the latest, for a quick look (default: the demo's own)")
     p.add_argument("--quiet", action="store_true", help=quiet_help)
     return parser
 

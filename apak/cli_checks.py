@@ -69,6 +69,12 @@ def check_pack_request(out: str, args) -> None:
     output_folder_ok(out, "packed stage")
     if getattr(args, "render", None):
         folder_can_be_made(args.render, "--render")
+    check_pack_flags(args)
+    output_folder_ok(args.checkpoint or (out + ".checkpoint.npz"), "checkpoint")
+
+
+def check_pack_flags(args) -> None:
+    """pack's (and demo's) numbers and device, before any folder is made."""
     if getattr(args, "size", 1) < 1:
         raise UsageError(f"--size must be at least 1 pixel, got {args.size}")
     if args.seed is not None and args.seed < 0:
@@ -81,7 +87,6 @@ def check_pack_request(out: str, args) -> None:
     threads = getattr(args, "threads", None)
     if threads is not None and threads < 1:
         raise UsageError(f"--threads must be >= 1, got {threads}")
-    output_folder_ok(args.checkpoint or (out + ".checkpoint.npz"), "checkpoint")
 
 
 def check_device_flag(device: str | None, available: bool = True) -> None:

@@ -107,6 +107,21 @@ def test_demo_end_to_end(tmp_path):
     assert main(["check", str(tmp_path / "demo_packed.usda"), "--quiet", "--fail-on", bounds]) == 0
 
 
+def test_demo_max_iterations_stops_the_pack_early(tmp_path, capsys):
+    # A quick look: the pack stops at 30 iterations, and every output is still written.
+    assert main(["demo", "--out", str(tmp_path), "--size", "32", "--max-iterations", "30"]) == 0
+    printed = capsys.readouterr().out
+    assert "30 iterations, stopped by max-iterations" in printed
+    for name in ("demo_packed.usda", "demo.gif", "demo.mp4", "demo_strip.png"):
+        assert (tmp_path / name).exists()
+
+
+def test_demo_max_iterations_must_be_positive(tmp_path, capsys):
+    assert main(["demo", "--out", str(tmp_path / "d"), "--max-iterations", "0"]) == 2
+    assert "--max-iterations must be >= 1" in capsys.readouterr().err
+    assert not (tmp_path / "d").exists()
+
+
 def test_check_writes_json_plots_and_mjcf(packed_stage, capsys):
     import json
 
