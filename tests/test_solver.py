@@ -59,6 +59,43 @@ def worst_neighbour_drift(model, state):
     return float(np.linalg.norm(np.diff(drift, axis=0), axis=1)[same].max())
 
 
+def slice_rings(model, state, element: int) -> list[np.ndarray]:
+    """Element `element`'s slice outlines (x, y), one per slice."""
+    positions = state.positions.numpy()
+    first, boundary = model.slice_first_vertex.numpy(), model.slice_boundary_count.numpy()
+    slices = np.flatnonzero(model.slice_element.numpy() == element)
+    return [positions[first[s]:first[s] + boundary[s], :2] for s in slices]
+
+
+def worst_shared_area(model, state) -> float:
+    """The largest share of the smaller slice that elements 0 and 1 cover together, over the slices."""
+    pairs = zip(slice_rings(model, state, 0), slice_rings(model, state, 1))
+    return max(Polygon(a).intersection(Polygon(b)).area / min(Polygon(a).area, Polygon(b).area) for a, b in pairs)
+
+
+@pytest.mark.parametrize("shrink", [1.0, 0.4])
+def test_an_element_put_wholly_on_another_is_freed(shrink):
+    # Element 1's every slice moved onto element 0's (4 units off centre, of about 18; at 0.4 of its
+    # size it lies wholly inside): within 900 steps no slice of one covers any of the other. The
+    # penetration push does it, toward the nearest surface point (solver.collision): the overlap
+    # force of Eq. 3 only contracts a slice. At full size the two still share 0.97 after 300 steps.
+    scene = small_scene(count=2, slices=4, guided=False)
+    model, state, _ = build_model(scene)
+    positions = state.positions.numpy()
+    first, count = model.slice_first_vertex.numpy(), model.slice_vertex_count.numpy()
+    element = model.slice_element.numpy()
+    for a, b in zip(np.flatnonzero(element == 0), np.flatnonzero(element == 1)):
+        under, over = positions[first[a]:first[a] + count[a], :2], positions[first[b]:first[b] + count[b], :2]
+        positions[first[b]:first[b] + count[b], :2] = (under.mean(axis=0) + shrink * (over - over.mean(axis=0))
+                                                         + np.array([4.0, 0.0]))
+    state.positions.assign(positions)
+    assert worst_shared_area(model, state) > 0.95
+    solver = Solver(model)
+    for _ in range(900):
+        solver.step(state, scene.options.timestep)
+    assert worst_shared_area(model, state) < 0.01
+
+
 def test_the_drift_limit_holds_neighbouring_slices_together():
     worst = {}
     for limit in (0.0, 0.5):
