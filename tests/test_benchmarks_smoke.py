@@ -138,3 +138,31 @@ def test_stage_write_writes_the_same_stage_every_time(tmp_path, capsys):
     _, frames, _ = read_packed_stage(tmp_path / "stage.usda")
     assert len(frames) == data["frames"] > 1 and len(frames[0].elements) == data["elements"]
     assert "sha256" in capsys.readouterr().out
+
+
+def test_stage_digest_leaves_out_only_the_wall_time(tmp_path):
+    from benchmarks.user_pack import stage_digest
+
+    a, b, c = (tmp_path / n for n in ("a.usda", "b.usda", "c.usda"))
+    a.write_text('#usda 1.0\n    "wallTimeSeconds": 12.5,\n    double x = 1\n')
+    b.write_text('#usda 1.0\n    "wallTimeSeconds": 99.0,\n    double x = 1\n')
+    c.write_text('#usda 1.0\n    "wallTimeSeconds": 12.5,\n    double x = 2\n')
+    assert stage_digest(str(a)) == stage_digest(str(b)) != stage_digest(str(c))
+
+
+def test_user_pack_on_tiny_runs_each_thread_count_and_compares_the_stages(tmp_path, capsys):
+    from dataclasses import replace
+
+    from apak_scene.author import write_scene
+    from benchmarks import user_pack
+
+    scene = build_scene("tiny")
+    scene = replace(scene, options=replace(scene.options, max_iterations=20, coarse_slices=0))
+    write_scene(scene, str(tmp_path / "tiny.usda"))
+    out = tmp_path / "runs.json"
+    assert user_pack.main([str(tmp_path / "tiny.usda"), "--threads", "1,2", "--json", str(out)]) == 0
+    assert "every run wrote the same packed stage" in capsys.readouterr().out
+    data = json.loads(out.read_text())
+    assert [r["threads"] for r in data["runs"]] == [1, 2] and data["same_stage"]
+    assert [r["threads"] for r in data["medians"]] == [1, 2] and data["medians"][0]["speed"] == 1.0
+    assert all(r["peak_rss_mib"] > 10 and r["wall_s"] > 0 for r in data["runs"])
