@@ -1,9 +1,10 @@
 """One example scene packed with some options overridden, every output frame checked: the figures a
 gallery row has, for comparing settings on a full-resolution pack.
 
-    python -m benchmarks.pack_example aquatic growth_rate=0.1 [--reduced] [--threads 1] [--out DIR]
+    python -m benchmarks.pack_example aquatic growth_rate=0.1 [--reduced] [--offset DS] [--threads 1] [--out DIR]
 
-Overrides are Options fields (snake_case) with Python literal values. Prints a progress line every
+Overrides are Options fields (snake_case) with Python literal values; --offset sets every element's
+Δs (`apak:element:offset`, library and guided alike). Prints a progress line every
 200 iterations, then one JSON line (iterations, stop reason, seconds, coverage mean and min, the worst
 overlap and containment, crossing frames and the worst pair, size steadiness median / max / worst,
 the largest share of an element outside its frame's container, evenness mean and CV, secondaries),
@@ -37,6 +38,14 @@ def overrides(pairs: list[str]) -> dict:
     return values
 
 
+def set_offset(scene, offset: float) -> None:
+    """Every element's Δs, the library's and the guided ones', set to `offset` (the loader's range: >= 0)."""
+    if not offset >= 0.0:
+        raise SystemExit(f"pack_example: --offset must be >= 0, got {offset}")
+    for element in [*scene.library, *(guide.element for guide in scene.guides)]:
+        element.offset = offset
+
+
 def summary(result, seconds: float) -> dict:
     report, packing = result.report, result.packing
     crossing, size = report["crossing"], report["size_steadiness"]
@@ -54,10 +63,13 @@ def main(argv=None) -> int:
     parser.add_argument("scene", help="an example's name (apak_scene.examples)")
     parser.add_argument("overrides", nargs="*", help="NAME=VALUE Options overrides")
     parser.add_argument("--reduced", action="store_true", help="the reduced example, as the tests pack it")
+    parser.add_argument("--offset", type=float, help="every element's Δs, relative to its unit square")
     parser.add_argument("--threads", type=int, default=1)
     parser.add_argument("--out", help="folder for the stage, the strip and summary.json (default: a temporary one)")
     args = parser.parse_args(argv)
     scene = with_options(example_scenes(reduced=args.reduced)[args.scene], **overrides(args.overrides))
+    if args.offset is not None:
+        set_offset(scene, args.offset)
     last = [-1]
 
     def progress(p):

@@ -89,6 +89,18 @@ def test_pack_example_writes_the_stage_and_its_figures(tmp_path, capsys):
     assert (tmp_path / "demo.usda").stat().st_size > 0 and (tmp_path / "demo.png").stat().st_size > 0
 
 
+def test_pack_example_offset_reaches_every_element_guided_too():
+    from apak_scene.examples import example_scenes
+    from benchmarks import pack_example
+
+    scene = example_scenes(reduced=True)["aquatic"]
+    assert scene.guides and {e.offset for e in scene.library} == {0.04}
+    pack_example.set_offset(scene, 0.03)
+    assert {e.offset for e in [*scene.library, *(g.element for g in scene.guides)]} == {0.03}
+    with pytest.raises(SystemExit, match="--offset must be >= 0"):
+        pack_example.set_offset(scene, float("nan"))
+
+
 def test_growth_blocks_reports_every_200_iterations(capsys):
     from benchmarks import growth_blocks
 
