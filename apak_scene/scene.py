@@ -220,6 +220,7 @@ class Options:
     stall_window: int = 200  # > 0: stop a stage when mean g grew by less than stall_growth over this many iterations
     stall_growth: float = 0.0005  # relative growth of mean g over one stall window below which growth has stalled
     time_probes: int = 1  # collision probes on every time edge between two slices (0: slice vertices only, as the paper)
+    outline_probes: int = 0  # collision probes on every edge of a slice's outline (0: its vertices only, as the paper)
     secondary_elements: int = 0  # after the main pack, fill this many tubes of negative space; -1: every tube found; 0: off
     max_slice_drift: float = 0.0  # > 0: neighbouring slices' offsets from their scripted path differ by at most this (box units)
     growth_spread: float = 0.05  # a slice grows only while its g is within this fraction above its element's smallest g

@@ -1,6 +1,6 @@
 """Collision between elements (paper Sect. 5.1): repulsion from, and overlap with, other elements'
-envelopes, for slice-boundary vertices and for the probes on time edges, found through the
-collision grid (solver.spatial) or through a point's neighbour list of grid cells and elements,
+envelopes, for slice-boundary vertices and for the probes on time edges and outline edges, found
+through the collision grid (solver.spatial) or through a point's neighbour list of grid cells and elements,
 kept across iterations (solver.neighbours); and the gather that hands each probe's results to its
 vertices.
 Both write only their own point's (or vertex's) slots and read nothing their launch writes, so
@@ -96,8 +96,8 @@ def collision_point(
     probe_b: wp.array(dtype=wp.int32),
     probe_w: wp.array(dtype=wp.float32),
 ):
-    """Collision point i: a slice-boundary vertex for i < B, else probe i - B on a time edge
-    ((1 - w) x_a + w x_b). Returns its position and its element."""
+    """Collision point i: a slice-boundary vertex for i < B, else probe i - B on a time edge or an
+    outline edge ((1 - w) x_a + w x_b). Returns its position and its element."""
     count = boundary_vertices.shape[0]
     if i < count:
         v = boundary_vertices[i]
@@ -210,8 +210,9 @@ def collision_kernel(
 ):
     """Repulsion (Eq. 1) and overlap detection from other elements' envelopes (Sect. 5.1), for the
     slice-boundary vertices (repulsion acts on them; the interior follows through the springs)
-    and for the probes on time edges (collision between slices; `gather_probes_kernel` hands
-    their results to their end vertices).
+    and for the probes on time edges and outline edges (collision between slices, and across thin
+    slices that an outline edge spans; `gather_probes_kernel` hands their results to their end
+    vertices).
 
     Triangles whose centroid lies in the 3x3x3 cell block around the point count exactly
     (closest point on the triangle) and decide overlap; for a vertex, those in the outer shell of
@@ -323,7 +324,7 @@ def gather_probes_kernel(
     vertex_overlap: wp.array(dtype=wp.int32),
     vertex_outside: wp.array(dtype=wp.int32),
 ):
-    """Every probe on a vertex's time edges hands it its share of the push (by the probe's
+    """Every probe on a vertex's edges hands it its share of the push (by the probe's
     weight on it) and its overlap and outside flags: a tube crossing another between two slices
     pauses both slices' growth, as an overlap at a slice does."""
     v = wp.tid() + offset

@@ -416,7 +416,7 @@ def collision_arguments(model: Model, state: State, work: Workspace) -> tuple[li
 
 
 def eval_collision_forces(model: Model, state: State, work: Workspace) -> None:
-    """Repulsion, penetration and overlap flags for slice vertices and time-edge probes; run after
+    """Repulsion, penetration and overlap flags for slice vertices and probes; run after
     `eval_boundary_forces`, whose outside flags the probes' add to."""
     work.grid.build(state.positions, model.envelope, model.envelope_element)
     work.neighbours.update(model, state.positions, work.grid)

@@ -146,12 +146,13 @@ class Model:
     loop_b: wp.array = device_array(wp.int32)  # (L): its partner on a t = 0 slice
     loop_slice_a: wp.array = device_array(wp.int32)  # (P): a t = 1 slice under the loop constraint
     loop_slice_b: wp.array = device_array(wp.int32)  # (P): the t = 0 slice it meets (one frame: they grow as one)
-    # Collision probes between slices: probe j sits at (1 - probe_w[j]) x_a + probe_w[j] x_b on the
-    # time edge from boundary vertex a to its copy b on the next slice (apak:option:timeProbes per edge).
+    # Collision probes: probe j sits at (1 - probe_w[j]) x_a + probe_w[j] x_b, on the time edge from
+    # boundary vertex a to its copy b on the next slice (apak:option:timeProbes per edge), or on the
+    # outline edge from boundary vertex a to the next one, b, of its slice (apak:option:outlineProbes).
     probe_a: wp.array = device_array(wp.int32)  # (Q)
     probe_b: wp.array = device_array(wp.int32)  # (Q)
     probe_w: wp.array = device_array(wp.float32)  # (Q)
-    vertex_probe_offsets: wp.array = device_array(wp.int32)  # (V+1): CSR of the probes on each vertex's time edges
+    vertex_probe_offsets: wp.array = device_array(wp.int32)  # (V+1): CSR of the probes on each vertex's edges
     vertex_probes: wp.array = device_array(wp.int32)  # (2Q)
     slice_element: wp.array = device_array(wp.int32)  # (S)
     element_first_slice: wp.array = device_array(wp.int32)  # (E)

@@ -559,6 +559,17 @@ def test_fast_elements_get_more_probes_per_time_edge():
     np.testing.assert_allclose(w, [0.25, 0.5, 0.75] * 4)
 
 
+def test_outline_probes_lie_on_every_edge_of_every_slice_outline():
+    from solver.model_build.probes import outline_edge_probes
+
+    # 3 boundary vertices of 5, 2 slices, 2 probes per edge: edges 0-1, 1-2 and 2-0 of each slice.
+    a, b, w = outline_edge_probes(100, 2, 5, 3, 2)
+    assert list(a) == [100, 100, 101, 101, 102, 102, 105, 105, 106, 106, 107, 107]
+    assert list(b) == [101, 101, 102, 102, 100, 100, 106, 106, 107, 107, 105, 105]
+    np.testing.assert_allclose(w, [1 / 3, 2 / 3] * 6)
+    assert [len(x) for x in outline_edge_probes(0, 4, 9, 6, 0)] == [0, 0, 0]
+
+
 def test_grid_segments_are_runs_of_one_cell_and_element_in_key_order():
     # Cell 20, one time cell of 20. Five triangles (centroids given): element 1 twice in cell (1, 1, 1)
     # and once in (2, 1, 1); element 0 once in (1, 1, 1) and once in (2, 1, 1). Sorted by (cell, element):

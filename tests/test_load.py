@@ -196,6 +196,22 @@ def test_write_rejects_bad_extension_and_folder(tmp_path):
         write_scene(rich_scene(), tmp_path / "missing" / "s.usda")
 
 
+def test_outline_probes_out_of_range_name_the_attribute(tmp_path):
+    path = tmp_path / "s.usda"
+    write_scene(rich_scene(), path)
+    stage = Usd.Stage.Open(str(path))
+    attribute = stage.GetPrimAtPath("/Scene").CreateAttribute("apak:option:outlineProbes", Sdf.ValueTypeNames.Int)
+    for value in (-1, 4):
+        attribute.Set(value)
+        stage.Save()
+        with pytest.raises(SceneError) as e:
+            load(path)
+        assert "apak:option:outlineProbes" in str(e.value) and "from 0 (outline vertices only) to 3" in str(e.value)
+    attribute.Set(2)
+    stage.Save()
+    assert load(path).options.outline_probes == 2
+
+
 def test_builder(tmp_path):
     c = artwork.circle_container(100.0)
     b = SceneBuilder(c.outer[::-1])  # clockwise on purpose: the builder orients it

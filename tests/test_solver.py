@@ -96,6 +96,62 @@ def test_an_element_put_wholly_on_another_is_freed(shrink):
     assert worst_shared_area(model, state) < 0.01
 
 
+def crossed_bars(outline_probes: int):
+    """Two thin bars (8 x 0.6, two slices each) laid across each other as an X, shifted along their
+    length so that no outline vertex of either lies inside the other: the model, its state, and each
+    bar's outline vertices (global indices)."""
+    from dataclasses import replace
+
+    from scenes import element
+
+    bar = np.array([[-4.0, -0.3], [4.0, -0.3], [4.0, 0.3], [-4.0, 0.3]])
+    scene = small_scene(count=2, slices=2, guided=False, outline_probes=outline_probes)
+    scene = replace(scene, library=[element("bar", bar)])
+    model, state, _ = build_model(scene)
+    positions = state.positions.numpy()
+    first, count = model.slice_first_vertex.numpy(), model.slice_vertex_count.numpy()
+    boundary = model.slice_boundary_count.numpy()
+    element_of = model.slice_element.numpy()
+    quarter = np.array([[0.0, -1.0], [1.0, 0.0]])
+    for a, b in zip(np.flatnonzero(element_of == 0), np.flatnonzero(element_of == 1)):
+        under = positions[first[a]:first[a] + count[a], :2]
+        centre = under.mean(axis=0)
+        crossed = (under - centre) @ quarter.T + centre
+        ring_a, ring_b = under[:boundary[a]], crossed[:boundary[b]]
+        along = ring_a[1] - ring_a[0]  # one outline edge of bar a, along its length
+        # Slide the bars along each other until no outline vertex of either lies inside the other.
+        shifts = [u * along + v * (quarter @ along) for u in np.linspace(0, 1, 21) for v in np.linspace(0, 1, 21)]
+        for shift in shifts:
+            moved = ring_b + shift
+            if not any(Polygon(ring_a).contains(shapely.Point(q)) for q in moved) and \
+                    not any(Polygon(moved).contains(shapely.Point(q)) for q in ring_a):
+                break
+        else:
+            raise AssertionError("no shift leaves every vertex outside")
+        positions[first[b]:first[b] + count[b], :2] = crossed + shift
+    state.positions.assign(positions)
+    rings = [np.concatenate([np.arange(first[s], first[s] + boundary[s]) for s in np.flatnonzero(element_of == e)])
+             for e in (0, 1)]
+    return model, state, rings
+
+
+def test_outline_probes_see_two_thin_bars_crossed_with_every_vertex_outside():
+    # The X of two thin slices (the reduced snake_bird's crossing, benchmarks/README.md): an outline
+    # edge lies across the other bar with both ends outside it, so the vertices alone flag nothing.
+    # With a probe on every outline edge both bars are flagged (growth pauses) and pushed.
+    from solver import forces as F
+
+    flagged = {}
+    for outline_probes in (0, 1):
+        model, state, rings = crossed_bars(outline_probes)
+        work = Solver(model).work
+        F.eval_forces(model, state, work)
+        overlap = work.vertex_overlap.numpy()
+        flagged[outline_probes] = [int(overlap[ring].sum()) for ring in rings]
+    assert flagged[0] == [0, 0]
+    assert min(flagged[1]) > 0, flagged
+
+
 def test_the_drift_limit_holds_neighbouring_slices_together():
     worst = {}
     for limit in (0.0, 0.5):

@@ -31,6 +31,7 @@ MAX_SLICES = 10_000
 MAX_FRAMES = 100_000
 MAX_ELEMENTS = 100_000
 MAX_TIME_PROBES = 3
+MAX_OUTLINE_PROBES = 3
 BYTES_PER_VERTEX = 256  # state, forces, ~7 springs and envelope share per vertex
 
 # Allowed values of apak:option:mirror (as the schema's allowedTokens).
@@ -79,6 +80,9 @@ def check_options(o: Options, file: str = "", prim: str = "") -> None:
         raise bad("secondary_elements", f"must be -1 (every tube found), 0 (off) or a count, got {o.secondary_elements}")
     if not 0 <= o.time_probes <= MAX_TIME_PROBES:
         raise bad("time_probes", f"must be from 0 (slice vertices only) to {MAX_TIME_PROBES}, got {o.time_probes}")
+    if not 0 <= o.outline_probes <= MAX_OUTLINE_PROBES:
+        raise bad("outline_probes", f"must be from 0 (outline vertices only) to {MAX_OUTLINE_PROBES}, "
+                                    f"got {o.outline_probes}")
     if o.refine_iterations < 1:
         raise bad("refine_iterations", f"must be >= 1, got {o.refine_iterations}")
     if o.seed < 0:

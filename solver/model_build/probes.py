@@ -1,4 +1,5 @@
-"""Collision probes on the time edges between slices, with each vertex's probes as CSR."""
+"""Collision probes on the time edges between slices and on the edges of each slice's outline, with
+each vertex's probes as CSR."""
 
 from __future__ import annotations
 
@@ -34,15 +35,31 @@ def time_edge_probes(base: int, n_s: int, nv: int, nb: int, per_edge: int) -> tu
     return np.repeat(a, per_edge), np.repeat(a + nv, per_edge), np.tile(weights, len(a))
 
 
+def outline_edge_probes(base: int, n_s: int, nv: int, nb: int, per_edge: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """`per_edge` evenly spaced probes on each edge of every slice outline of one element (boundary
+    vertex i of slice j to vertex i + 1, the last to the first): their two end vertices (global
+    indices) and the weight of the second. A thin slice (a snake, a fitted fish) is narrower than
+    its neighbour's outline edges are long, so an edge can lie across it with both ends outside,
+    where no vertex is inside anything; a probe on the edge is."""
+    first = base + np.arange(n_s)[:, None] * nv
+    a = (first + np.arange(nb)[None, :]).reshape(-1)
+    b = (first + (np.arange(nb)[None, :] + 1) % nb).reshape(-1)
+    weights = np.arange(1, per_edge + 1) / (per_edge + 1)
+    return np.repeat(a, per_edge), np.repeat(b, per_edge), np.tile(weights, len(a))
+
+
 def probe_arrays(layout: Layout, options: Options) -> dict[str, np.ndarray]:
     probe_a, probe_b, probe_w = [], [], []
     for p, vertex_base, _ in instances(layout):
         st = p.spacetime
         per_edge = probes_per_edge(p.positions, options.time_probes)
-        a, b, w = time_edge_probes(vertex_base, st.slices, st.vertices_per_slice, st.boundary_count, per_edge)
-        probe_a.append(a)
-        probe_b.append(b)
-        probe_w.append(w)
+        time_edges = time_edge_probes(vertex_base, st.slices, st.vertices_per_slice, st.boundary_count, per_edge)
+        outline = outline_edge_probes(vertex_base, st.slices, st.vertices_per_slice, st.boundary_count,
+                                      options.outline_probes)
+        for probes in (time_edges, outline):
+            probe_a.append(probes[0])
+            probe_b.append(probes[1])
+            probe_w.append(probes[2])
     probes_a = np.concatenate(probe_a).astype(np.int64)
     probes_b = np.concatenate(probe_b).astype(np.int64)
     # Each probe is listed at both its end vertices: row j < Q at its a end, row Q + j at its b end.
