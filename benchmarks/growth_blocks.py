@@ -6,8 +6,11 @@ Steps the example directly (no coarse stage) at `--slices` and, every 200 iterat
 smallest g; how many slices have a vertex overlapping another element, outside the container, or a
 neighbour within the growth threshold; how many sit at their steady-size cap; for each element's
 smallest slice (the one that holds the element back) which of those it is; how many time-edge
-probes overlap; and the median and largest distance between the centroids of two neighbouring slices
-of an element, box units. README "Gallery" quotes it on time_springs_low against aquatic.
+probes overlap; the median and largest distance between the centroids of two neighbouring slices
+of an element, box units; and for the guided elements together, their median g and how many of their
+slices overlap, and how many of those only through a time or outline probe (no vertex of the slice
+inside anything: a tube passing through another between slices). benchmarks/README, "Guided
+elements stay small", quotes it on aquatic.
 """
 
 from __future__ import annotations
@@ -31,6 +34,35 @@ from solver.step import Solver  # noqa: E402
 
 def per_slice_any(values: np.ndarray, first: np.ndarray, count: np.ndarray) -> np.ndarray:
     return np.array([values[f: f + c].any() for f, c in zip(first, count)])
+
+
+def probe_only_overlap(model, work) -> np.ndarray:
+    """Per vertex: overlapping by a probe's hand-over alone, not by its own position.
+
+    The collision kernel sets a vertex's own flag; the probe gather ORs in its probes' flags. A
+    vertex none of whose probes overlaps holds its own flag; one flagged while a probe overlaps may
+    be either, so it counts as probe-only when the vertex itself lies outside (its gap > 0)."""
+    flagged = work.vertex_overlap.numpy() != 0
+    overlapping_probes = work.probe_overlap.numpy() != 0
+    from_probe = np.zeros(len(flagged), dtype=bool)
+    from_probe[model.probe_a.numpy()[overlapping_probes]] = True
+    from_probe[model.probe_b.numpy()[overlapping_probes]] = True
+    return flagged & from_probe & (work.vertex_gap.numpy() > 0.0)
+
+
+def guided_report(model, state, work, guided_elements: list[int]) -> str:
+    if not guided_elements:
+        return ""
+    first, count = model.slice_first_vertex.numpy(), model.slice_vertex_count.numpy()
+    element = model.slice_element.numpy()
+    slices = np.flatnonzero(np.isin(element, guided_elements))
+    flagged = work.vertex_overlap.numpy() != 0
+    own = flagged & ~probe_only_overlap(model, work)
+    overlapping = [s for s in slices if flagged[first[s]: first[s] + count[s]].any()]
+    by_probe_only = [s for s in overlapping if not own[first[s]: first[s] + count[s]].any()]
+    g = state.slice_scale.numpy()
+    return (f"  guided: g median {np.median(g[slices]):.3f}, slices overlapping {len(overlapping)} of {len(slices)}, "
+            f"{len(by_probe_only)} of them by probes only")
 
 
 def report(model, state, work, options) -> str:
@@ -70,13 +102,15 @@ def main(argv=None) -> int:
     scene = with_options(example_scenes(reduced=args.reduced)[args.scene], slices=args.slices, coarse_slices=0,
                          **overrides(args.overrides))
     wp.init()
-    model, state, _ = build_model(scene)
+    model, state, layout = build_model(scene)
+    guided_elements = [k for k, placed in enumerate(layout.placed) if placed.guide is not None]
     with Launcher(1) as launcher:
         solver = Solver(model, launcher=launcher)
         for iteration in range(1, args.iterations + 1):
             solver.step(state, scene.options.timestep)
             if iteration % 200 == 0 or iteration == args.iterations:
-                print(f"iteration {iteration}: {report(model, state, solver.work, scene.options)}", flush=True)
+                print(f"iteration {iteration}: {report(model, state, solver.work, scene.options)}"
+                      f"{guided_report(model, state, solver.work, guided_elements)}", flush=True)
     return 0
 
 

@@ -107,6 +107,25 @@ def test_growth_blocks_reports_every_200_iterations(capsys):
     assert growth_blocks.main(["demo", "--slices", "4", "--iterations", "200", "--reduced"]) == 0
     line = capsys.readouterr().out.strip().splitlines()[-1]
     assert line.startswith("iteration 200: g ") and "smallest slice held by" in line and "step median" in line
+    assert "guided: g median" in line and "by probes only" in line  # the demo has two guided penguins
+
+
+def test_growth_blocks_tells_a_probe_only_overlap_from_a_vertex_inside():
+    from types import SimpleNamespace
+
+    import numpy as np
+
+    from benchmarks.growth_blocks import probe_only_overlap
+
+    def arrays(**values):
+        return SimpleNamespace(**{k: SimpleNamespace(numpy=lambda v=v: np.asarray(v)) for k, v in values.items()})
+
+    # Vertex 0: flagged by the overlapping probe on its time edge to vertex 1, itself outside (gap 2).
+    # Vertex 1: the same probe's other end, but inside something itself (gap 0). Vertex 2: flagged
+    # with no probe. Vertices 3 and 4: an overlapping probe between them; only 4 is flagged.
+    model = arrays(probe_a=[0, 3], probe_b=[1, 4])
+    work = arrays(vertex_overlap=[1, 1, 1, 0, 1], probe_overlap=[1, 1], vertex_gap=[2.0, 0.0, 0.5, 1.0, 1.0])
+    assert probe_only_overlap(model, work).tolist() == [True, False, False, False, True]
 
 
 def test_slice_drift_times_the_limit_only_where_it_is_on(tmp_path):
