@@ -1,10 +1,12 @@
 """One example scene packed with some options overridden, every output frame checked: the figures a
 gallery row has, for comparing settings on a full-resolution pack.
 
-    python -m benchmarks.pack_example aquatic growth_rate=0.1 [--reduced] [--offset DS] [--threads 1] [--out DIR]
+    python -m benchmarks.pack_example aquatic growth_rate=0.1 [--reduced] [--offset DS] [--guide-scale S]
+        [--threads 1] [--out DIR]
 
 Overrides are Options fields (snake_case) with Python literal values; --offset sets every element's
-Δs (`apak:element:offset`, library and guided alike). Prints a progress line every
+Δs (`apak:element:offset`, library and guided alike); --guide-scale multiplies every guided
+element's scale at its targets (`apak:guide:scales`, 1 where the guide sets none). Prints a progress line every
 200 iterations, then one JSON line (iterations, stop reason, seconds, coverage mean and min, the worst
 overlap and containment, crossing frames and the worst pair, size steadiness median / max / worst,
 the largest share of an element outside its frame's container, evenness mean and CV, secondaries),
@@ -20,6 +22,8 @@ import os
 import sys
 import tempfile
 import time
+
+import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
@@ -46,6 +50,15 @@ def set_offset(scene, offset: float) -> None:
         element.offset = offset
 
 
+def scale_guides(scene, factor: float) -> None:
+    """Every guided element's scale at each of its targets multiplied by `factor` (> 0)."""
+    if not (factor > 0.0 and np.isfinite(factor)):
+        raise SystemExit(f"pack_example: --guide-scale must be a positive number, got {factor}")
+    for guide in scene.guides:
+        scales = np.ones(len(guide.targets)) if guide.scales is None else np.asarray(guide.scales, dtype=np.float64)
+        guide.scales = scales * factor
+
+
 def summary(result, seconds: float) -> dict:
     report, packing = result.report, result.packing
     crossing, size = report["crossing"], report["size_steadiness"]
@@ -64,12 +77,15 @@ def main(argv=None) -> int:
     parser.add_argument("overrides", nargs="*", help="NAME=VALUE Options overrides")
     parser.add_argument("--reduced", action="store_true", help="the reduced example, as the tests pack it")
     parser.add_argument("--offset", type=float, help="every element's Δs, relative to its unit square")
+    parser.add_argument("--guide-scale", type=float, help="a factor on every guided element's target scales")
     parser.add_argument("--threads", type=int, default=1)
     parser.add_argument("--out", help="folder for the stage, the strip and summary.json (default: a temporary one)")
     args = parser.parse_args(argv)
     scene = with_options(example_scenes(reduced=args.reduced)[args.scene], **overrides(args.overrides))
     if args.offset is not None:
         set_offset(scene, args.offset)
+    if args.guide_scale is not None:
+        scale_guides(scene, args.guide_scale)
     last = [-1]
 
     def progress(p):

@@ -101,6 +101,24 @@ def test_pack_example_offset_reaches_every_element_guided_too():
         pack_example.set_offset(scene, float("nan"))
 
 
+def test_pack_example_guide_scale_multiplies_the_targets_scales():
+    import numpy as np
+
+    from apak_scene.examples import example_scenes
+    from benchmarks import pack_example
+
+    scene = example_scenes(reduced=True)["aquatic"]
+    assert [g.scales for g in scene.guides] == [None, None]
+    pack_example.scale_guides(scene, 2.0)
+    assert all(np.array_equal(g.scales, np.full(len(g.targets), 2.0)) for g in scene.guides)
+    scene.guides[0].scales = np.linspace(1.0, 1.5, len(scene.guides[0].targets))
+    pack_example.scale_guides(scene, 0.5)
+    np.testing.assert_allclose(scene.guides[0].scales, np.linspace(0.5, 0.75, len(scene.guides[0].targets)))
+    for bad in (0.0, -1.0, float("nan"), float("inf")):
+        with pytest.raises(SystemExit, match="--guide-scale must be a positive number"):
+            pack_example.scale_guides(scene, bad)
+
+
 def test_growth_blocks_reports_every_200_iterations(capsys):
     from benchmarks import growth_blocks
 
