@@ -14,8 +14,9 @@ import warnings
 from contextlib import contextmanager
 
 from apak.cli_checks import (USD_EXTENSIONS, UsageError, check_check_request, check_device_available,
-                             check_device_flag, check_extension, check_pack_flags, check_pack_request,
-                             check_render_request, folder_can_be_made, mjcf_frame, output_folder_ok)
+                             check_device_flag, check_extension, check_pack_flags, check_pack_outputs,
+                             check_pack_request, check_render_request, folder_can_be_made, mjcf_frame,
+                             output_folder_ok)
 
 EXIT_BAD_INPUT = 2
 EXIT_INTERRUPTED = 130
@@ -297,7 +298,7 @@ def cmd_demo(args) -> int:
                                    checkpoint_every=0, resume=None, quiet=args.quiet, size=args.size)
     check_pack_flags(pack_args)  # before the folder is made
     os.makedirs(out, exist_ok=True)
-    check_pack_request(stage, pack_args)
+    check_pack_outputs(stage, pack_args)
     scene = demo_scene()
     scene_path = os.path.join(out, "demo_scene.usda")
     write_scene(scene, scene_path)

@@ -64,12 +64,17 @@ def folder_can_be_made(folder: str, flag: str, output: str | None = None) -> Non
 
 
 def check_pack_request(out: str, args) -> None:
-    """pack's (and demo's) flags and outputs, before the scene is read."""
+    """pack's flags and outputs, before the scene is read."""
+    check_pack_flags(args)
+    check_pack_outputs(out, args)
+
+
+def check_pack_outputs(out: str, args) -> None:
+    """pack's (and demo's) output files: demo checks its flags before it makes its folder, and these after."""
     check_extension(out, "-o", USD_EXTENSIONS)
     output_folder_ok(out, "packed stage")
     if getattr(args, "render", None):
         folder_can_be_made(args.render, "--render")
-    check_pack_flags(args)
     output_folder_ok(args.checkpoint or (out + ".checkpoint.npz"), "checkpoint")
 
 

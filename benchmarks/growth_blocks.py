@@ -54,15 +54,13 @@ def guided_report(model, state, work, guided_elements: list[int]) -> str:
     if not guided_elements:
         return ""
     first, count = model.slice_first_vertex.numpy(), model.slice_vertex_count.numpy()
-    element = model.slice_element.numpy()
-    slices = np.flatnonzero(np.isin(element, guided_elements))
+    slices = np.isin(model.slice_element.numpy(), guided_elements)
     flagged = work.vertex_overlap.numpy() != 0
-    own = flagged & ~probe_only_overlap(model, work)
-    overlapping = [s for s in slices if flagged[first[s]: first[s] + count[s]].any()]
-    by_probe_only = [s for s in overlapping if not own[first[s]: first[s] + count[s]].any()]
+    overlapping = per_slice_any(flagged, first, count) & slices
+    by_probe_only = overlapping & ~per_slice_any(flagged & ~probe_only_overlap(model, work), first, count)
     g = state.slice_scale.numpy()
-    return (f"  guided: g median {np.median(g[slices]):.3f}, slices overlapping {len(overlapping)} of {len(slices)}, "
-            f"{len(by_probe_only)} of them by probes only")
+    return (f"  guided: g median {np.median(g[slices]):.3f}, slices overlapping {overlapping.sum()} of {slices.sum()}, "
+            f"{by_probe_only.sum()} of them by probes only")
 
 
 def report(model, state, work, options) -> str:

@@ -27,12 +27,18 @@ def probes_per_edge(positions: np.ndarray, requested: int) -> int:
     return int(min(max(requested, np.ceil(steps.max() / PROBE_SPACING) - 1), MAX_PROBES_PER_EDGE))
 
 
+def probes_on_edges(a: np.ndarray, b: np.ndarray, per_edge: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """`per_edge` evenly spaced probes on each edge a[k] -> b[k]: their two end vertices and the
+    weight of the second."""
+    weights = np.arange(1, per_edge + 1) / (per_edge + 1)
+    return np.repeat(a, per_edge), np.repeat(b, per_edge), np.tile(weights, len(a))
+
+
 def time_edge_probes(base: int, n_s: int, nv: int, nb: int, per_edge: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """`per_edge` evenly spaced probes on each time edge of one element (boundary vertex i of slice j
     to vertex i of slice j + 1): their two end vertices (global indices) and the weight of the second."""
     a = (base + np.arange(n_s - 1)[:, None] * nv + np.arange(nb)[None, :]).reshape(-1)
-    weights = np.arange(1, per_edge + 1) / (per_edge + 1)
-    return np.repeat(a, per_edge), np.repeat(a + nv, per_edge), np.tile(weights, len(a))
+    return probes_on_edges(a, a + nv, per_edge)
 
 
 def outline_edge_probes(base: int, n_s: int, nv: int, nb: int, per_edge: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -44,8 +50,7 @@ def outline_edge_probes(base: int, n_s: int, nv: int, nb: int, per_edge: int) ->
     first = base + np.arange(n_s)[:, None] * nv
     a = (first + np.arange(nb)[None, :]).reshape(-1)
     b = (first + (np.arange(nb)[None, :] + 1) % nb).reshape(-1)
-    weights = np.arange(1, per_edge + 1) / (per_edge + 1)
-    return np.repeat(a, per_edge), np.repeat(b, per_edge), np.tile(weights, len(a))
+    return probes_on_edges(a, b, per_edge)
 
 
 def probe_arrays(layout: Layout, options: Options) -> dict[str, np.ndarray]:
@@ -53,13 +58,11 @@ def probe_arrays(layout: Layout, options: Options) -> dict[str, np.ndarray]:
     for p, vertex_base, _ in instances(layout):
         st = p.spacetime
         per_edge = probes_per_edge(p.positions, options.time_probes)
-        time_edges = time_edge_probes(vertex_base, st.slices, st.vertices_per_slice, st.boundary_count, per_edge)
-        outline = outline_edge_probes(vertex_base, st.slices, st.vertices_per_slice, st.boundary_count,
-                                      options.outline_probes)
-        for probes in (time_edges, outline):
-            probe_a.append(probes[0])
-            probe_b.append(probes[1])
-            probe_w.append(probes[2])
+        shape = (vertex_base, st.slices, st.vertices_per_slice, st.boundary_count)
+        for a, b, w in (time_edge_probes(*shape, per_edge), outline_edge_probes(*shape, options.outline_probes)):
+            probe_a.append(a)
+            probe_b.append(b)
+            probe_w.append(w)
     probes_a = np.concatenate(probe_a).astype(np.int64)
     probes_b = np.concatenate(probe_b).astype(np.int64)
     # Each probe is listed at both its end vertices: row j < Q at its a end, row Q + j at its b end.
