@@ -226,20 +226,26 @@ def escape_kernel(
     # Out:
     forces: wp.array(dtype=wp.vec3),
 ):
-    """A slice deep in another element is pushed out whole, away from that element's slice of
-    the same index, by k_penetration x its mean radius x the share of its outline inside. The
-    per-vertex pushes toward the nearest surface point (solver.collision) cancel for a slice
-    inside a larger one, and even hold it at the larger one's middle.
+    """A guided slice deep in another element is pushed out whole, away from that element's
+    slice of the same index, by k_penetration x its mean radius x the share of its outline
+    inside. The per-vertex pushes toward the nearest surface point (solver.collision) cancel for a
+    slice inside a larger one, and even hold it at the larger one's middle, while the guide pulls
+    it on. And a guided slice has right of way: a slice that a guided element's slice of the same
+    index lies in by `min_share` or more is pushed away from it, so the crowd makes way along the
+    guide's path rather than letting the guide drag its element through a neighbour.
 
-    A guided slice has right of way: a slice that a guided element's slice of the same index
-    lies in by `min_share` or more is pushed away from it too, so the crowd makes way along the
-    guide's path rather than letting the guide drag its element through a neighbour. Each slice
-    writes only its own vertices."""
+    Unguided pairs get neither: pushed whole, the slices of a full packing press each other out of
+    their places (heart_stars stalled at coverage 0.433 against 0.455, the icon heart let a rabbit
+    0.76 % out of the container). Each slice writes only its own vertices."""
     s = wp.tid() + offset
     first = slice_first_vertex[s]
     outline = slice_boundary_count[s]
     own = slice_element[s]
     index = s - element_first_slice[own]  # every element has the same slice times
+    guided = int(0)
+    for g in range(guided_elements.shape[0]):
+        if guided_elements[g] == own:
+            guided = 1
     # The element its first inside outline vertex is in; a slice deep in one element is mostly there.
     other = int(-1)
     for k in range(outline):
@@ -247,7 +253,7 @@ def escape_kernel(
             other = vertex_inside_element[first + k]
     push = wp.vec2(0.0)
     centre = slice_xy_centroid(positions, first, slice_vertex_count[s])
-    if other >= 0 and index < element_slice_count[other]:
+    if guided == 1 and other >= 0 and index < element_slice_count[other]:
         share = share_inside(vertex_inside_element, first, outline, other)
         if share >= min_share:
             o = element_first_slice[other] + index

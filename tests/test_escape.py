@@ -67,32 +67,36 @@ def slice_forces(model, forces, s: int) -> np.ndarray:
     return forces[first[s]:first[s] + count[s]]
 
 
-def test_a_slice_inside_another_is_pushed_out_whole_and_the_other_is_not():
+def test_an_unguided_slice_inside_another_gets_no_push():
+    # Wholly inside (every outline vertex flagged), but neither element is guided: the per-vertex
+    # pushes of the collision pass are all it gets.
     model, state, _ = build_model(small_scene(count=2, slices=4, guided=False))
     nest(model, state, inner=1, outer=0, shrink=0.4, shift=(4.0, 1.0))
     forces, inside = escape_forces(model, state)
-    positions = state.positions.numpy()
-    for a, b in zip(slices_of(model, 0), slices_of(model, 1)):
-        push, share = expected_push(model, positions, inside, b, a, b, element=0)
-        assert share == 1.0  # wholly inside
-        got = slice_forces(model, forces, b)
-        # The same push on every vertex of the slice, interior ones too: it moves the slice whole.
-        np.testing.assert_allclose(got[:, :2], np.broadcast_to(push, got[:, :2].shape), rtol=1e-4, atol=1e-4)
-        assert np.all(got[:, 2] == 0.0)
-        # The larger element is not inside the smaller one, and it is not guided: nothing on it.
-        assert np.all(slice_forces(model, forces, a) == 0.0)
+    first, outline = model.slice_first_vertex.numpy(), model.slice_boundary_count.numpy()
+    for b in slices_of(model, 1):
+        assert np.all(inside[first[b]:first[b] + outline[b]] == 0)
+    assert np.all(forces == 0.0)
+
+
+def guided_and_unguided(scene):
+    model, state, _ = build_model(scene)
+    guided = model.guided_elements.numpy()
+    unguided = sorted(set(range(model.element_count)) - set(guided.tolist()))
+    return model, state, int(guided[0]), unguided[0]
 
 
 def test_the_push_waits_for_its_share_of_the_outline():
-    # Element 1 at full size, slid toward element 0 until some of its outline vertices lie inside
-    # (a grazing overlap): no push below the share threshold, the push from the threshold on.
-    scene = small_scene(count=2, slices=4, guided=False)
+    # The guided element at full size, slid toward the unguided one until some of its outline
+    # vertices lie inside (a grazing overlap): no push below the share threshold; from it on, the
+    # guided slice is pushed out and the unguided one away.
+    scene = small_scene(count=1, slices=4, guided=True)
     for distance in np.arange(30.0, 5.0, -0.25):  # box units between the centroids
-        model, state, _ = build_model(scene)
-        nest(model, state, inner=1, outer=0, shrink=1.0, shift=(distance, 0.0))
+        model, state, g, u = guided_and_unguided(scene)
+        nest(model, state, inner=g, outer=u, shrink=1.0, shift=(distance, 0.0))
         _, inside = escape_forces(model, state)
         first, outline = model.slice_first_vertex.numpy(), model.slice_boundary_count.numpy()
-        shares = np.array([np.mean(inside[first[b]:first[b] + outline[b]] == 0) for b in slices_of(model, 1)])
+        shares = np.array([np.mean(inside[first[b]:first[b] + outline[b]] == u) for b in slices_of(model, g)])
         if shares.max() > 0.0:
             break
     assert 0.0 < shares.max() <= 0.25, shares
@@ -100,21 +104,19 @@ def test_the_push_waits_for_its_share_of_the_outline():
     assert np.all(forces == 0.0)
     forces, _ = escape_forces(model, state, min_share=shares.max())
     positions = state.positions.numpy()
-    for a, b, share in zip(slices_of(model, 0), slices_of(model, 1), shares):
-        got = slice_forces(model, forces, b)
-        if share < shares.max():
-            assert np.all(got == 0.0)
-            continue
-        push, _ = expected_push(model, positions, inside, b, a, b, element=0)
-        np.testing.assert_allclose(got[:, :2], np.broadcast_to(push, got[:, :2].shape), rtol=1e-4, atol=1e-4)
+    for a, b, share in zip(slices_of(model, u), slices_of(model, g), shares):
+        for s, away_from in ((b, a), (a, b)):
+            got = slice_forces(model, forces, s)
+            if share < shares.max():
+                assert np.all(got == 0.0)
+                continue
+            push, _ = expected_push(model, positions, inside, s, away_from, b, element=u)
+            np.testing.assert_allclose(got[:, :2], np.broadcast_to(push, got[:, :2].shape), rtol=1e-4, atol=1e-4)
 
 
 def test_a_slice_a_guided_one_lies_in_makes_way():
-    model, state, _ = build_model(small_scene(count=1, slices=4, guided=True))
-    guided = model.guided_elements.numpy()
-    unguided = sorted(set(range(model.element_count)) - set(guided.tolist()))
-    assert len(guided) == 2 and len(unguided) == 1
-    g, u = int(guided[0]), unguided[0]
+    model, state, g, u = guided_and_unguided(small_scene(count=1, slices=4, guided=True))
+    assert len(model.guided_elements.numpy()) == 2 and model.element_count == 3
     nest(model, state, inner=g, outer=u, shrink=0.4, shift=(-3.0, 2.0))
     forces, inside = escape_forces(model, state)
     positions = state.positions.numpy()
