@@ -181,9 +181,9 @@ def slice_centroid_kernel(
 
 # The whole-slice push (`escape_kernel`) acts on a slice once this share of its outline vertices
 # lies inside one other element: past the grazing contacts of a tight packing (a vertex or two), at
-# about the crossing the frame checks call a failure (10 % of the smaller element's area). At 0.2
-# a guided penguin of the shipped aquatic still lay 10.6 % under a fish in one frame; at 0.1 none
-# went past 1.9 % (README, "Fuller packings").
+# about the crossing the frame checks call a failure (10 % of the smaller element's area). With the
+# push then on every slice, at 0.2 a guided penguin of the shipped aquatic still lay 10.6 % under a
+# fish in one frame; at 0.1 none went past 1.9 % (benchmarks/README.md, "Out of another element whole").
 ESCAPE_SHARE = 0.1
 
 
