@@ -70,17 +70,11 @@ def library_elements() -> list[Element]:
             artwork.penguin_giraffe(), artwork.mane_lock()]
 
 
-AQUATIC_OFFSET = 0.03
-
-
 def aquatic_scene() -> Scene:
     b = SceneBuilder.from_container(artwork.circle_container(250.0))
     for e in aquatic_library():
-        e.offset = AQUATIC_OFFSET
         b.add_element(e)
-    for guide in penguin_swap():
-        guide.element.offset = AQUATIC_OFFSET
-        b.guides.append(guide)
+    b.guides.extend(penguin_swap())
     # The drift limit (half a grid cell between neighbouring slices): at full resolution it packed
     # fuller (coverage 0.447 against 0.427) in fewer iterations (16,800 against 24,600), every frame
     # bound kept; its penguins cross the container once a loop, slowly enough to be stepped round.
@@ -88,7 +82,7 @@ def aquatic_scene() -> Scene:
     # 150 iterations that settles the slices between the coarse ones and stops (refineUntilStalled
     # off; growth there adds a fraction of a percent per 200 iterations at 0.4 s an iteration).
     b.set_options(element_count=35, k_boundary=40.0, max_slice_drift=10.0, growth_rate=0.1, refine_iterations=150,
-                  refine_until_stalled=False, boundary_sampling="fitted", outline_probes=2)
+                  refine_until_stalled=False)
     return b.build(validate=False)
 
 

@@ -107,9 +107,7 @@ class Variant:
         launch = launcher.launch
         names = [a.label for a in today.adj.args]
         wanted = [a.label for a in before.adj.args]
-        # Its outputs start at `forces` (an older kernel writes no vertex_inside_element: the
-        # whole-slice push then sees no slice inside another, as that revision had no such push).
-        outputs_from = wanted.index("forces")
+        outputs_from = len(wanted) - 5  # forces, vertex_gap, vertex_overlap, probe_force, probe_overlap
 
         def swapped(kernel, dim, inputs, outputs, device, **kw):
             if kernel is not today:

@@ -94,9 +94,9 @@ def test_pack_example_offset_reaches_every_element_guided_too():
     from benchmarks import pack_example
 
     scene = example_scenes(reduced=True)["aquatic"]
-    assert scene.guides and {e.offset for e in scene.library} == {0.03}
-    pack_example.set_offset(scene, 0.045)
-    assert {e.offset for e in [*scene.library, *(g.element for g in scene.guides)]} == {0.045}
+    assert scene.guides and {e.offset for e in scene.library} == {0.04}
+    pack_example.set_offset(scene, 0.03)
+    assert {e.offset for e in [*scene.library, *(g.element for g in scene.guides)]} == {0.03}
     with pytest.raises(SystemExit, match="--offset must be >= 0"):
         pack_example.set_offset(scene, float("nan"))
 
