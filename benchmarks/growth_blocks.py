@@ -50,20 +50,21 @@ def probe_only_overlap(model, work) -> np.ndarray:
     return flagged & from_probe & (work.vertex_gap.numpy() > 0.0)
 
 
-def guided_report(model, state, work, guided_elements: list[int]) -> str:
+def guided_figures(model, work, g: np.ndarray, slice_overlap: np.ndarray, guided_elements: list[int]) -> str:
+    """The guided elements' median g and overlapping slices (and those by probes only), from the
+    per-slice figures `report` has already read back."""
     if not guided_elements:
         return ""
     first, count = model.slice_first_vertex.numpy(), model.slice_vertex_count.numpy()
     slices = np.isin(model.slice_element.numpy(), guided_elements)
-    flagged = work.vertex_overlap.numpy() != 0
-    overlapping = per_slice_any(flagged, first, count) & slices
-    by_probe_only = overlapping & ~per_slice_any(flagged & ~probe_only_overlap(model, work), first, count)
-    g = state.slice_scale.numpy()
+    overlapping = slice_overlap & slices
+    by_vertex = work.vertex_overlap.numpy().astype(bool) & ~probe_only_overlap(model, work)
+    by_probe_only = overlapping & ~per_slice_any(by_vertex, first, count)
     return (f"  guided: g median {np.median(g[slices]):.3f}, slices overlapping {overlapping.sum()} of {slices.sum()}, "
             f"{by_probe_only.sum()} of them by probes only")
 
 
-def report(model, state, work, options) -> str:
+def report(model, state, work, options, guided_elements: list[int]) -> str:
     first, count = model.slice_first_vertex.numpy(), model.slice_vertex_count.numpy()
     element = model.slice_element.numpy()
     overlap = per_slice_any(work.vertex_overlap.numpy(), first, count)
@@ -86,7 +87,8 @@ def report(model, state, work, options) -> str:
     return (f"g {g.mean():.3f}/{g.min():.3f}  slices overlapping {overlap.sum()} outside {outside.sum()} "
             f"close {close.sum()} capped {capped.sum()} of {len(g)}  smallest slice held by {held}  "
             f"probes overlapping {probes}/{len(work.probe_overlap)}  "
-            f"slice-to-slice step median {np.median(steps):.2f} max {steps.max():.2f}")
+            f"slice-to-slice step median {np.median(steps):.2f} max {steps.max():.2f}"
+            f"{guided_figures(model, work, g, overlap, guided_elements)}")
 
 
 def main(argv=None) -> int:
@@ -107,8 +109,8 @@ def main(argv=None) -> int:
         for iteration in range(1, args.iterations + 1):
             solver.step(state, scene.options.timestep)
             if iteration % 200 == 0 or iteration == args.iterations:
-                print(f"iteration {iteration}: {report(model, state, solver.work, scene.options)}"
-                      f"{guided_report(model, state, solver.work, guided_elements)}", flush=True)
+                print(f"iteration {iteration}: {report(model, state, solver.work, scene.options, guided_elements)}",
+                      flush=True)
     return 0
 
 
