@@ -70,19 +70,31 @@ def library_elements() -> list[Element]:
             artwork.penguin_giraffe(), artwork.mane_lock()]
 
 
+# Δs of aquatic's fitted slices (issue 18): at 0.02 the file packed to coverage 0.557 (0.45 with
+# even slices at 0.04), every frame clean; at 0.03 and 0.04 a guided penguin slid under a fish in
+# more of the runs (README, "Fuller packings").
+AQUATIC_OFFSET = 0.02
+
+
 def aquatic_scene() -> Scene:
     b = SceneBuilder.from_container(artwork.circle_container(250.0))
     for e in aquatic_library():
+        e.offset = AQUATIC_OFFSET
         b.add_element(e)
-    b.guides.extend(penguin_swap())
+    for guide in penguin_swap():
+        guide.element.offset = AQUATIC_OFFSET
+        b.guides.append(guide)
     # The drift limit (half a grid cell between neighbouring slices): at full resolution it packed
     # fuller (coverage 0.447 against 0.427) in fewer iterations (16,800 against 24,600), every frame
     # bound kept; its penguins cross the container once a loop, slowly enough to be stepped round.
-    # The quick route (issue 17): growth ten times the default rate, and a full-resolution stage of
-    # 150 iterations that settles the slices between the coarse ones and stops (refineUntilStalled
-    # off; growth there adds a fraction of a percent per 200 iterations at 0.4 s an iteration).
-    b.set_options(element_count=35, k_boundary=40.0, max_slice_drift=10.0, growth_rate=0.1, refine_iterations=150,
-                  refine_until_stalled=False)
+    # The quick route (issue 17): growth ten times the default rate, six coarse slices, and a
+    # full-resolution stage of 100 iterations that settles the slices between the coarse ones and
+    # stops (refineUntilStalled off). Fitted slices need two probes per outline edge (a thin slice
+    # across a neighbour's edge), which cost twice the collision work: with 10 coarse slices and 150
+    # settle iterations the pack took 5 min 04 s, with these 1 min 58 s (2 threads) for coverage
+    # 0.557 against 0.583 (benchmarks/README.md, "Fitted aquatic on the quick route").
+    b.set_options(element_count=35, k_boundary=40.0, max_slice_drift=10.0, growth_rate=0.1, coarse_slices=6,
+                  refine_iterations=100, refine_until_stalled=False, boundary_sampling="fitted", outline_probes=2)
     return b.build(validate=False)
 
 

@@ -107,7 +107,9 @@ class Variant:
         launch = launcher.launch
         names = [a.label for a in today.adj.args]
         wanted = [a.label for a in before.adj.args]
-        outputs_from = len(wanted) - 5  # forces, vertex_gap, vertex_overlap, probe_force, probe_overlap
+        # Its outputs start at `forces` (an older kernel writes no vertex_inside_element: the
+        # whole-slice push then sees no slice inside another, as that revision had no such push).
+        outputs_from = wanted.index("forces")
 
         def swapped(kernel, dim, inputs, outputs, device, **kw):
             if kernel is not today:

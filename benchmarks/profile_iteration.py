@@ -191,13 +191,13 @@ def grown_start(scene, coarse_slices: int, device: str = "cpu", max_iterations: 
     from dataclasses import replace
 
     from solver.checkpoint import load_checkpoint, save_checkpoint
-    from solver.coarse_to_fine import coarse_layout, coarse_slice_indices
+    from solver.coarse_to_fine import coarse_layout, coarse_options, coarse_slice_indices
     from solver.model_build import layout_scene
     from solver.run import pack
 
     indices = coarse_slice_indices(scene.options.slices, int(coarse_slices))
     layout = coarse_layout(layout_scene(scene), indices)
-    coarse = replace(scene, options=replace(scene.options, slices=int(coarse_slices), coarse_slices=0))
+    coarse = replace(scene, options=replace(coarse_options(scene.options), slices=int(coarse_slices), coarse_slices=0))
     if cache and os.path.exists(cache) and os.path.exists(cache + ".json"):
         with open(cache + ".json") as f:
             meta = json.load(f)

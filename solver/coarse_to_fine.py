@@ -14,9 +14,21 @@ from dataclasses import replace
 import numpy as np
 import warp as wp
 
+from apak_scene.scene import Options
 from solver.model import Layout, State
 from solver.model_build import layout_from_placed
 from solver.spacetime import subsample
+
+
+def coarse_options(options: Options) -> Options:
+    """The options the coarse stage simulates with: the scene's, without outline probes.
+
+    Outline probes catch the X of two thin slices. At the coarse stage two per outline edge are
+    twice the slice vertices again as collision points, and an iteration cost 1.6 times as much
+    (aquatic's fitted slices at 10 coarse slices: 17.5 ms against 11.2 ms); the Xs they would
+    catch there are pushed apart in the full stage's settle iterations, where they act. Aquatic
+    packs clean so, at every frame (benchmarks/README.md, "Fitted aquatic on the quick route")."""
+    return replace(options, outline_probes=0)
 
 
 def coarse_slice_indices(slices: int, coarse_slices: int) -> np.ndarray:

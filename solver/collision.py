@@ -120,15 +120,18 @@ def segment_contact(
     segment_weight: wp.array(dtype=wp.float32),
     segment_lo: wp.array(dtype=wp.vec3),
     segment_hi: wp.array(dtype=wp.vec3),
+    segment_element: wp.array(dtype=wp.int32),
     cell_width: float,
     softness: float,
     push: wp.vec3,
     nearest: float,
     nearest_side: float,
     nearest_point: wp.vec3,
+    nearest_element: int,
 ):
     """Segment s (another element's triangles in one cell) seen from p, added to the running push
-    and nearest surface point. `near`: the cell is in the inner 3x3x3 block around p's cell.
+    and nearest surface point (and that point's element). `near`: the cell is in the inner 3x3x3
+    block around p's cell.
 
     A probe needs only the nearest triangle, so it skips a segment whose box is farther than the
     nearest found so far: none of its triangles could pass the tie test below (d < nearest + 1e-6),
@@ -143,9 +146,9 @@ def segment_contact(
     if not exact:
         if is_vertex:
             push += segment_weight[s] * repulsion_term(p - segment_point[s], softness)
-        return push, nearest, nearest_side, nearest_point
+        return push, nearest, nearest_side, nearest_point, nearest_element
     if not is_vertex and box > nearest + PROBE_PRUNE_MARGIN:
-        return push, nearest, nearest_side, nearest_point
+        return push, nearest, nearest_side, nearest_point, nearest_element
     for k in range(segment_start[s], segment_end[s]):
         a = sorted_corners[3 * k]
         b = sorted_corners[3 * k + 1]
@@ -165,7 +168,8 @@ def segment_contact(
                 nearest = wp.min(d, nearest)
                 nearest_side = side
                 nearest_point = q
-    return push, nearest, nearest_side, nearest_point
+                nearest_element = segment_element[s]
+    return push, nearest, nearest_side, nearest_point, nearest_element
 
 
 @wp.kernel
@@ -207,6 +211,7 @@ def collision_kernel(
     vertex_overlap: wp.array(dtype=wp.int32),
     probe_force: wp.array(dtype=wp.vec3),
     probe_overlap: wp.array(dtype=wp.int32),
+    vertex_inside_element: wp.array(dtype=wp.int32),
 ):
     """Repulsion (Eq. 1) and overlap detection from other elements' envelopes (Sect. 5.1), for the
     slice-boundary vertices (repulsion acts on them; the interior follows through the springs)
@@ -218,7 +223,9 @@ def collision_kernel(
     (closest point on the triangle) and decide overlap; for a vertex, those in the outer shell of
     the 5x5x5 block count through their cell's weighted mean centroid (see solver.spatial).
     A point inside another envelope gets no repulsion: it is pushed toward the nearest point of
-    that envelope's surface (in x and y), and a vertex also gets the overlap force of Eq. 3.
+    that envelope's surface (in x and y), and a vertex also gets the overlap force of Eq. 3; a
+    vertex also says which element it is inside (`vertex_inside_element`, -1 for none), for the
+    whole-slice push of solver.forces.escape_kernel.
     Probes only detect and push out: their repulsion would double the vertices', and their
     closest gaps are no growth pause (slices would stop growing wherever a neighbour's tube passes
     near between slices: 0.04 less coverage on the demo); an overlap between slices is.
@@ -239,6 +246,7 @@ def collision_kernel(
     nearest = float(NO_NEIGHBOUR)
     nearest_side = float(0.0)
     nearest_point = p
+    nearest_element = int(-1)
     # The list of the point's cell (for vertices, then for probes), if the cell kept one at the last rebuild.
     part = int(-1)
     begin = int(-1)
@@ -253,10 +261,10 @@ def collision_kernel(
             entry = resolved[k]  # ((segment << element_bits) | element) * 2 + inner-block bit
             if ((entry >> 1) & element_mask) == own:
                 continue
-            push, nearest, nearest_side, nearest_point = segment_contact(
+            push, nearest, nearest_side, nearest_point, nearest_element = segment_contact(
                 entry >> (element_bits + 1), (entry & 1) == 1, p, is_vertex, sorted_corners, segment_start,
-                segment_end, segment_point, segment_weight, segment_lo, segment_hi, cell_width, softness, push,
-                nearest, nearest_side, nearest_point)
+                segment_end, segment_point, segment_weight, segment_lo, segment_hi, segment_element, cell_width,
+                softness, push, nearest, nearest_side, nearest_point, nearest_element)
     else:
         # A row of the block along x is one run of segments, in the order of a cell-by-cell walk
         # (cell, then element), so the sums keep their bits; its inner 3 cells are a run inside it.
@@ -280,10 +288,10 @@ def collision_kernel(
                 for s in range(cell_start[row + x_first], row_end):
                     if segment_element[s] == own:
                         continue
-                    push, nearest, nearest_side, nearest_point = segment_contact(
+                    push, nearest, nearest_side, nearest_point, nearest_element = segment_contact(
                         s, s >= near_first and s < near_end, p, is_vertex, sorted_corners, segment_start,
-                        segment_end, segment_point, segment_weight, segment_lo, segment_hi, cell_width, softness,
-                        push, nearest, nearest_side, nearest_point)
+                        segment_end, segment_point, segment_weight, segment_lo, segment_hi, segment_element,
+                        cell_width, softness, push, nearest, nearest_side, nearest_point, nearest_element)
     inside = int(0)
     if nearest < NO_NEIGHBOUR and nearest_side < 0.0:
         inside = 1
@@ -292,8 +300,10 @@ def collision_kernel(
     if is_vertex:
         v = boundary_vertices[i]
         vertex_overlap[v] = inside
+        vertex_inside_element[v] = -1
         # An overlapping vertex is touching: its gap is zero, whatever the distance to the surface.
         if inside == 1:
+            vertex_inside_element[v] = nearest_element
             vertex_gap[v] = 0.0
             forces[v] = forces[v] + out
         else:

@@ -179,6 +179,106 @@ def slice_centroid_kernel(
     centroids[s] = slice_xy_centroid(positions, slice_first_vertex[s], slice_vertex_count[s])
 
 
+# The whole-slice push (`escape_kernel`) acts on a slice once this share of its outline vertices
+# lies inside one other element: past the grazing contacts of a tight packing (a vertex or two), at
+# about the crossing the frame checks call a failure (10 % of the smaller element's area). At 0.2
+# a guided penguin of the shipped aquatic still lay 10.6 % under a fish in one frame; at 0.1 none
+# went past 1.9 % (README, "Fuller packings").
+ESCAPE_SHARE = 0.1
+
+
+@wp.func
+def direction_away(centre: wp.vec2, other: wp.vec2) -> wp.vec2:
+    """The unit vector from `other` to `centre` (+x where they coincide)."""
+    away = centre - other
+    length = wp.length(away)
+    if length < 1.0e-6:
+        return wp.vec2(1.0, 0.0)
+    return away / length
+
+
+@wp.func
+def share_inside(vertex_inside_element: wp.array(dtype=wp.int32), first: int, count: int, element: int) -> float:
+    """The share of the `count` outline vertices from `first` on that lie inside `element`."""
+    inside = int(0)
+    for k in range(count):
+        if vertex_inside_element[first + k] == element:
+            inside += 1
+    return float(inside) / float(count)
+
+
+@wp.kernel
+def escape_kernel(
+    offset: int,  # first index of this part of a split launch (solver.launch)
+    # State in:
+    positions: wp.array(dtype=wp.vec3),
+    vertex_inside_element: wp.array(dtype=wp.int32),
+    # Model:
+    slice_first_vertex: wp.array(dtype=wp.int32),
+    slice_vertex_count: wp.array(dtype=wp.int32),
+    slice_boundary_count: wp.array(dtype=wp.int32),
+    slice_element: wp.array(dtype=wp.int32),
+    element_first_slice: wp.array(dtype=wp.int32),
+    element_slice_count: wp.array(dtype=wp.int32),
+    guided_elements: wp.array(dtype=wp.int32),
+    k_penetration: float,
+    min_share: float,
+    # Out:
+    forces: wp.array(dtype=wp.vec3),
+):
+    """A guided slice deep in another element is pushed out whole, away from that element's
+    slice of the same index, by k_penetration x its mean radius x the share of its outline
+    inside. The per-vertex pushes toward the nearest surface point (solver.collision) cancel for a
+    slice inside a larger one, and even hold it at the larger one's middle, while the guide pulls
+    it on. And a guided slice has right of way: a slice that a guided element's slice of the same
+    index lies in by `min_share` or more is pushed away from it, so the crowd makes way along the
+    guide's path rather than letting the guide drag its element through a neighbour.
+
+    Unguided pairs get neither: pushed whole, the slices of a full packing press each other out of
+    their places (heart_stars stalled at coverage 0.433 against 0.455, the icon heart let a rabbit
+    0.76 % out of the container). Each slice writes only its own vertices."""
+    s = wp.tid() + offset
+    first = slice_first_vertex[s]
+    outline = slice_boundary_count[s]
+    own = slice_element[s]
+    index = s - element_first_slice[own]  # every element has the same slice times
+    guided = int(0)
+    for g in range(guided_elements.shape[0]):
+        if guided_elements[g] == own:
+            guided = 1
+    # The element its first inside outline vertex is in; a slice deep in one element is mostly there.
+    other = int(-1)
+    for k in range(outline):
+        if other < 0:
+            other = vertex_inside_element[first + k]
+    push = wp.vec2(0.0)
+    centre = slice_xy_centroid(positions, first, slice_vertex_count[s])
+    if guided == 1 and other >= 0 and index < element_slice_count[other]:
+        share = share_inside(vertex_inside_element, first, outline, other)
+        if share >= min_share:
+            o = element_first_slice[other] + index
+            push += share * direction_away(centre, slice_xy_centroid(positions, slice_first_vertex[o],
+                                                                     slice_vertex_count[o]))
+    for g in range(guided_elements.shape[0]):
+        guide = guided_elements[g]
+        if guide == own or index >= element_slice_count[guide]:
+            continue
+        o = element_first_slice[guide] + index
+        share = share_inside(vertex_inside_element, slice_first_vertex[o], slice_boundary_count[o], own)
+        if share >= min_share:
+            push += share * direction_away(centre, slice_xy_centroid(positions, slice_first_vertex[o],
+                                                                     slice_vertex_count[o]))
+    if push[0] == 0.0 and push[1] == 0.0:
+        return
+    radius = float(0.0)
+    for k in range(outline):
+        x = positions[first + k]
+        radius += wp.length(wp.vec2(x[0], x[1]) - centre)
+    push = (k_penetration * radius / float(outline)) * push
+    for k in range(slice_vertex_count[s]):
+        forces[first + k] = forces[first + k] + wp.vec3(push[0], push[1], 0.0)
+
+
 @wp.func
 def field_at(p: wp.vec2, grid: wp.array2d(dtype=wp.vec2), lo: wp.vec2, span: wp.vec2) -> wp.vec2:
     """The orientation field at p, bilinear in the grid over [lo, lo + span] (row 0 at the bottom),
@@ -377,6 +477,7 @@ class Workspace:
         # Interior vertices never get a gap or an overlap: they keep these values.
         self.vertex_gap = wp.full(V, NO_NEIGHBOUR, dtype=wp.float32, device=device)
         self.vertex_overlap = wp.zeros(V, dtype=wp.int32, device=device)
+        self.vertex_inside_element = wp.full(V, -1, dtype=wp.int32, device=device)  # interior vertices keep -1
         self.vertex_outside = wp.zeros(V, dtype=wp.int32, device=device)
         # An animated container's corners push on element edges (solver.boundary.contain); interior
         # vertices never get a push: they keep zero.
@@ -411,7 +512,8 @@ def collision_arguments(model: Model, state: State, work: Workspace) -> tuple[li
               grid.segment_weight, grid.segment_element, grid.segment_lo, grid.segment_hi, grid.cell_start,
               lists.list_begin, lists.resolved, lists.resolved_count, grid.origin, grid.inv_cell,
               grid.dims, lists.element_bits, o.k_repulsion, o.repulsion_softness, o.k_penetration]
-    outputs = [work.forces, work.vertex_gap, work.vertex_overlap, work.probe_force, work.probe_overlap]
+    outputs = [work.forces, work.vertex_gap, work.vertex_overlap, work.probe_force, work.probe_overlap,
+               work.vertex_inside_element]
     return inputs, outputs
 
 
@@ -435,6 +537,20 @@ def eval_collision_forces(model: Model, state: State, work: Workspace) -> None:
         inputs=[model.probe_a, model.probe_w, model.vertex_probe_offsets, model.vertex_probes, work.probe_force,
                 work.probe_overlap, work.probe_outside],
         outputs=[work.forces, work.vertex_overlap, work.vertex_outside],
+        device=model.device,
+    )
+
+
+def eval_escape_forces(model: Model, state: State, work: Workspace) -> None:
+    """The whole-slice push out of another element (`escape_kernel`); after the collision pass,
+    whose inside flags it reads."""
+    work.launcher.launch(
+        escape_kernel,
+        model.slice_count,
+        inputs=[state.positions, work.vertex_inside_element, model.slice_first_vertex, model.slice_vertex_count,
+                model.slice_boundary_count, model.slice_element, model.element_first_slice,
+                model.element_slice_count, model.guided_elements, model.options.k_penetration, ESCAPE_SHARE],
+        outputs=[work.forces],
         device=model.device,
     )
 
@@ -565,6 +681,7 @@ def eval_forces(model: Model, state: State, work: Workspace) -> None:
     work.forces.zero_()
     eval_boundary_forces(model, state, work)  # first: the collision probes add their outside flags to it
     eval_collision_forces(model, state, work)
+    eval_escape_forces(model, state, work)
     eval_overlap_forces(model, state, work)
     eval_spring_forces(model, state, work)
     eval_target_forces(model, state, work)

@@ -24,7 +24,7 @@ import warp as wp
 from apak_scene.scene import Scene
 from solver.baselines import METHODS
 from solver.checkpoint import CheckpointError, load_checkpoint, restore, save_checkpoint, scene_digest, snapshot
-from solver.coarse_to_fine import coarse_layout, coarse_slice_indices, lift_into
+from solver.coarse_to_fine import coarse_layout, coarse_options, coarse_slice_indices, lift_into
 from solver.launch import Launcher
 from solver.mirror import MirrorError, half_scene, mirror_packing
 from solver.model import Layout, Model, State
@@ -315,7 +315,8 @@ def pack(
         previous = None  # (stage, its final state), to carry onto the next stage
         for k, stage in enumerate(stages):
             setup_started = time.perf_counter()
-            model, state, _ = build_model(scene, device=device, layout=stage.layout)
+            stage_scene = replace(scene, options=coarse_options(scene.options)) if stage.name == "coarse" else scene
+            model, state, _ = build_model(stage_scene, device=device, layout=stage.layout)
             solver = Solver(model, projection=chosen.projection, launcher=launcher)
             final = k == len(stages) - 1
             if cp is not None and k == 0:

@@ -10,7 +10,8 @@ import pytest
 from apak_scene.errors import SceneError
 from apak_scene.load import check_options
 from scenes import small_scene
-from solver.coarse_to_fine import coarse_layout, coarse_slice_indices, lift_positions
+from apak_scene.scene import Options
+from solver.coarse_to_fine import coarse_layout, coarse_options, coarse_slice_indices, lift_positions
 from solver.model_build import build_model, layout_scene, time_extent
 from solver.run import FINISHED, pack, plan_stages
 from solver.spacetime import envelope_faces, time_edges
@@ -148,6 +149,25 @@ def test_without_refine_until_stalled_the_full_stage_ends_after_its_settle_perio
     assert not plan_stages(on, layout_scene(on))[1].ends_settled
 
 
+def test_the_coarse_stage_runs_without_outline_probes():
+    """Outline probes act at full resolution only: a scene with them steps its coarse stage exactly
+    as the same scene without them (the same progress figures, bit for bit), and its full stage
+    differs (the probes push and pause growth there)."""
+    assert coarse_options(replace(Options(), outline_probes=2)) == Options()
+
+    def run(outline_probes):
+        scene = small_scene(count=3, slices=9, coarse_slices=3, refine_iterations=40, max_iterations=300,
+                            stall_window=0, refine_until_stalled=False, outline_probes=outline_probes)
+        figures = []
+        pack(scene, progress=lambda p: figures.append((p.stage, p.iteration, p.mean_scale, p.closest_gap)))
+        return ([f for f in figures if f[0] == "coarse"], [f for f in figures if f[0] == "full"])
+
+    coarse_without, full_without = run(0)
+    coarse_with, full_with = run(2)
+    assert len(coarse_with) > 10 and coarse_with == coarse_without
+    assert full_with != full_without
+
+
 def test_an_automatic_coarse_stage_has_ten_slices_from_twenty_slices_up():
     """coarseSlices -1 (the default): 10 coarse slices where there are at least 20, else none; a
     set value is kept where it fits and 0 is off."""
@@ -172,7 +192,10 @@ def test_coarse_slices_out_of_range_is_a_clear_error():
 
 @pytest.mark.slow
 def test_coarse_to_fine_pack_meets_the_bounds():
-    scene = small_scene(count=6, slices=16, k_boundary=40.0, coarse_slices=6, refine_iterations=200)
+    # As in test_solver's small-scene pack: with the crowd making way for the guided discs, growth
+    # stalls at about 3,400 iterations, past small_scene's 3,000.
+    scene = small_scene(count=6, slices=16, k_boundary=40.0, coarse_slices=6, refine_iterations=200,
+                        max_iterations=5000)
     packing = pack(scene)
     assert packing.stop_reason in FINISHED
     assert packing.iterations >= 200

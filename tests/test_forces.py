@@ -33,9 +33,10 @@ NO_LISTS = tuple(wp.zeros(0, dtype=wp.int32) for _ in range(3))
 
 
 def launch_collision(positions, vertex_element, boundary, envelope, grid, k=10.0, softness=1.0, k_penetration=0.0,
-                     probes=((), (), ())):
+                     probes=((), (), ()), with_inside=False):
     """The collision kernel over `boundary` vertices and `probes` (a, b, w); returns the per-vertex
-    forces, gaps and overlap flags and the per-probe forces and overlap flags."""
+    forces, gaps and overlap flags and the per-probe forces and overlap flags (and, `with_inside`,
+    the element each vertex is inside: -1 for none, -2 where the kernel wrote nothing)."""
     n = positions.shape[0]
     forces = wp.zeros(n, dtype=wp.vec3)
     gap = wp.zeros(n, dtype=wp.float32)
@@ -45,6 +46,7 @@ def launch_collision(positions, vertex_element, boundary, envelope, grid, k=10.0
     count = len(probes[0])
     probe_force = wp.zeros(count, dtype=wp.vec3)
     probe_overlap = wp.zeros(count, dtype=wp.int32)
+    inside_element = wp.full(n, -2, dtype=wp.int32)  # -2: never written
     wp.launch(
         F.collision_kernel,
         len(boundary) + count,
@@ -52,9 +54,10 @@ def launch_collision(positions, vertex_element, boundary, envelope, grid, k=10.0
                 grid.segment_start, grid.segment_end, grid.segment_point, grid.segment_weight, grid.segment_element,
                 grid.segment_lo, grid.segment_hi, grid.cell_start, *NO_LISTS, grid.origin,
                 grid.inv_cell, grid.dims, 1, k, softness, k_penetration],
-        outputs=[forces, gap, overlap, probe_force, probe_overlap],
+        outputs=[forces, gap, overlap, probe_force, probe_overlap, inside_element],
     )
-    return (forces.numpy(), gap.numpy(), overlap.numpy()), (probe_force.numpy(), probe_overlap.numpy())
+    out = (forces.numpy(), gap.numpy(), overlap.numpy()), (probe_force.numpy(), probe_overlap.numpy())
+    return (*out, inside_element.numpy()) if with_inside else out
 
 
 def run_collision(points, triangle, k=10.0, softness=1.0, cell=20.0, k_penetration=0.0):
@@ -600,3 +603,16 @@ def test_grid_segments_are_runs_of_one_cell_and_element_in_key_order():
         assert (start[cell], start[cell + 1]) == (a, b)
     # Every cell before the first holds nothing and starts at 0, every cell after the last at 4.
     assert (np.diff(start) > 0).sum() == 2 and start[0] == 0 and start[-1] == 4
+
+
+def test_the_collision_pass_says_which_element_a_vertex_is_inside():
+    # Vertex 0 (element 0) behind the face of element 1's triangle (reversed winding: inside),
+    # then in front of it (outside); interior vertices are never written.
+    for triangle, expected in (([1, 3, 2], 1), ([1, 2, 3], -1)):
+        positions = vec3s(FACING_VERTEX)
+        envelope = wp.array(np.array([triangle], dtype=np.int32), dtype=wp.vec3i)
+        grid = CollisionGrid(1, 2, 20.0, 500.0, 500.0, "cpu")
+        grid.build(positions, envelope, ints([1]))
+        _, _, inside = launch_collision(positions, [0, 1, 1, 1], [0], envelope, grid, k_penetration=5.0,
+                                        with_inside=True)
+        assert list(inside) == [expected, -2, -2, -2]

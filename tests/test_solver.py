@@ -208,7 +208,9 @@ def assert_packing_bounds(scene, packing):
 
 @pytest.mark.slow
 def test_small_scene_packs_within_bounds():
-    scene = small_scene(count=6, slices=16, k_boundary=40.0)
+    # The whole-slice push lets the crowd make room for the guided discs: growth stalls at about
+    # 3,400 iterations (mean g 3.8), past small_scene's 3,000.
+    scene = small_scene(count=6, slices=16, k_boundary=40.0, max_iterations=5000)
     packing = pack(scene, check_every=10)
     assert packing.stop_reason in FINISHED
     assert_packing_bounds(scene, packing)
