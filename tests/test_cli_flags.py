@@ -121,10 +121,11 @@ def test_export_mjcf_frame_is_checked_before_measuring(packed, tmp_path, capfd):
 
 
 def test_an_automatic_coarse_stage_fits_any_slice_count(capfd):
-    """The examples leave coarseSlices automatic: --slices 8 packs directly, with nothing to note."""
-    options = apak.load(AQUATIC).options
+    """An example that leaves coarseSlices automatic: --slices 8 packs directly, with nothing to note."""
+    heart_stars = ROOT / "examples" / "heart_stars.usda"
+    options = apak.load(heart_stars).options
     assert (options.coarse_slices, options.coarse_stage_slices()) == (-1, 10)
-    code, out, err = run_main(["stats", AQUATIC, "--slices", "8", "--json"], capfd)
+    code, out, err = run_main(["stats", heart_stars, "--slices", "8", "--json"], capfd)
     assert code == 0 and not [line for line in err.splitlines() if line.strip()], err
     assert '"slices"' in out
 

@@ -2,12 +2,16 @@
 
 import json
 import os
+from dataclasses import replace
 
 import numpy as np
 import pytest
 import trimesh
 
 from apak.cli import main
+from apak_scene.author import write_scene
+from apak_scene.load import load
+from apak_scene.scene import Element
 from scenes import circle, element, rotating_star, star
 from solver.spacetime import end_caps, extrude, slice_times
 
@@ -52,11 +56,28 @@ def test_stats_json_keys_and_totals(capsys):
     assert total["springs"]["target_point"] == 2 * 16  # two guided elements, one spring per slice
 
 
-def test_aquatic_totals_near_the_papers_row(capsys):
-    """37 elements at the default settings against Table 1's Aquatic row (within 25%)."""
-    assert main(["stats", os.path.join(EXAMPLES, "aquatic.usda"), "--json"]) == 0
-    total = json.loads(capsys.readouterr().out)["total"]
+def stats_total(path, capsys) -> dict:
+    assert main(["stats", str(path), "--json"]) == 0
+    return json.loads(capsys.readouterr().out)["total"]
+
+
+def test_aquatic_totals_near_the_papers_row(capsys, tmp_path):
+    """37 elements with the paper's even boundary samples at the default Δs against Table 1's Aquatic
+    row (within 25%); the shipped file's slices, fitted to their art at a smaller Δs, have more
+    outline vertices and envelope triangles for fewer vertices in all."""
+    shipped = os.path.join(EXAMPLES, "aquatic.usda")
+    scene = load(shipped)
+    assert scene.options.boundary_sampling == "fitted"
+    paper = replace(scene, options=replace(scene.options, boundary_sampling="even", outline_probes=0))
+    for e in [*paper.library, *(g.element for g in paper.guides)]:
+        e.offset = Element.offset  # the default Δs
+    write_scene(paper, tmp_path / "paper.usda")
+    total = stats_total(tmp_path / "paper.usda", capsys)
     assert total["slices"] == 37 * 100
     assert abs(total["vertices"] - 97_800) / 97_800 < 0.25
     assert abs(total["springs_total"] - 623_634) / 623_634 < 0.25
     assert abs(total["envelope_triangles"] - 106_000) / 106_000 < 0.25
+    fitted = stats_total(shipped, capsys)
+    assert fitted["slices"] == total["slices"]
+    assert fitted["boundary_vertices"] > total["boundary_vertices"]
+    assert fitted["envelope_triangles"] > total["envelope_triangles"]
