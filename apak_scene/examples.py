@@ -90,7 +90,7 @@ def aquatic_scene() -> Scene:
     # The quick route (issue 17): growth ten times the default rate, six coarse slices, and a
     # full-resolution stage of 100 iterations that settles the slices between the coarse ones and
     # stops (refineUntilStalled off). Fitted slices need two probes per outline edge (a thin slice
-    # across a neighbour's edge), which cost twice the collision work: with 10 coarse slices and 150
+    # across a neighbour's edge), which double the collision points: with 10 coarse slices and 150
     # settle iterations the pack took 5 min 04 s, with these 1 min 58 s (2 threads) for coverage
     # 0.557 against 0.583 (benchmarks/README.md, "Fitted aquatic on the quick route").
     b.set_options(element_count=35, k_boundary=40.0, max_slice_drift=10.0, growth_rate=0.1, coarse_slices=6,

@@ -213,6 +213,7 @@ def escape_kernel(
     # State in:
     positions: wp.array(dtype=wp.vec3),
     vertex_inside_element: wp.array(dtype=wp.int32),
+    slice_centroid: wp.array(dtype=wp.vec2),
     # Model:
     slice_first_vertex: wp.array(dtype=wp.int32),
     slice_vertex_count: wp.array(dtype=wp.int32),
@@ -246,19 +247,18 @@ def escape_kernel(
     for g in range(guided_elements.shape[0]):
         if guided_elements[g] == own:
             guided = 1
-    # The element its first inside outline vertex is in; a slice deep in one element is mostly there.
-    other = int(-1)
-    for k in range(outline):
-        if other < 0:
-            other = vertex_inside_element[first + k]
     push = wp.vec2(0.0)
-    centre = slice_xy_centroid(positions, first, slice_vertex_count[s])
-    if guided == 1 and other >= 0 and index < element_slice_count[other]:
-        share = share_inside(vertex_inside_element, first, outline, other)
-        if share >= min_share:
-            o = element_first_slice[other] + index
-            push += share * direction_away(centre, slice_xy_centroid(positions, slice_first_vertex[o],
-                                                                     slice_vertex_count[o]))
+    centre = slice_centroid[s]
+    if guided == 1:
+        # The element its first inside outline vertex is in; a slice deep in one element is mostly there.
+        other = int(-1)
+        for k in range(outline):
+            if other < 0:
+                other = vertex_inside_element[first + k]
+        if other >= 0 and index < element_slice_count[other]:
+            share = share_inside(vertex_inside_element, first, outline, other)
+            if share >= min_share:
+                push += share * direction_away(centre, slice_centroid[element_first_slice[other] + index])
     for g in range(guided_elements.shape[0]):
         guide = guided_elements[g]
         if guide == own or index >= element_slice_count[guide]:
@@ -266,8 +266,7 @@ def escape_kernel(
         o = element_first_slice[guide] + index
         share = share_inside(vertex_inside_element, slice_first_vertex[o], slice_boundary_count[o], own)
         if share >= min_share:
-            push += share * direction_away(centre, slice_xy_centroid(positions, slice_first_vertex[o],
-                                                                     slice_vertex_count[o]))
+            push += share * direction_away(centre, slice_centroid[o])
     if push[0] == 0.0 and push[1] == 0.0:
         return
     radius = float(0.0)
@@ -541,13 +540,30 @@ def eval_collision_forces(model: Model, state: State, work: Workspace) -> None:
     )
 
 
+def eval_slice_centroids(model: Model, state: State, work: Workspace) -> None:
+    """Every slice's centroid into work.slice_centroid, for the whole-slice push and the torsion
+    forces (positions do not change while the forces are summed)."""
+    work.launcher.launch(
+        slice_centroid_kernel,
+        model.slice_count,
+        inputs=[state.positions, model.slice_first_vertex, model.slice_vertex_count],
+        outputs=[work.slice_centroid],
+        device=model.device,
+        min_split_dim=SplitFrom.MEDIUM,
+    )
+
+
 def eval_escape_forces(model: Model, state: State, work: Workspace) -> None:
     """The whole-slice push out of another element (`escape_kernel`); after the collision pass,
-    whose inside flags it reads."""
+    whose inside flags it reads, and `eval_slice_centroids`. Nothing to push without guided
+    elements."""
+    if model.guided_elements.shape[0] == 0:
+        return
     work.launcher.launch(
         escape_kernel,
         model.slice_count,
-        inputs=[state.positions, work.vertex_inside_element, model.slice_first_vertex, model.slice_vertex_count,
+        inputs=[state.positions, work.vertex_inside_element, work.slice_centroid, model.slice_first_vertex,
+                model.slice_vertex_count,
                 model.slice_boundary_count, model.slice_element, model.element_first_slice,
                 model.element_slice_count, model.guided_elements, model.options.k_penetration, ESCAPE_SHARE],
         outputs=[work.forces],
@@ -612,14 +628,7 @@ def eval_target_forces(model: Model, state: State, work: Workspace) -> None:
 
 
 def eval_torsion_forces(model: Model, state: State, work: Workspace) -> None:
-    work.launcher.launch(
-        slice_centroid_kernel,
-        model.slice_count,
-        inputs=[state.positions, model.slice_first_vertex, model.slice_vertex_count],
-        outputs=[work.slice_centroid],
-        device=model.device,
-        min_split_dim=SplitFrom.MEDIUM,
-    )
+    """Run after `eval_slice_centroids`, whose centroids it reads."""
     work.launcher.launch(
         torsion_kernel,
         model.vertex_count,
@@ -643,7 +652,7 @@ def eval_torsion_forces(model: Model, state: State, work: Workspace) -> None:
 
 
 def eval_time_torsion_forces(model: Model, state: State, work: Workspace) -> None:
-    """Run after `eval_torsion_forces`, which leaves the slice centroids in work.slice_centroid."""
+    """Run after `eval_slice_centroids`, whose centroids it reads."""
     if model.options.k_time_torsion == 0.0:
         return
     work.launcher.launch(
@@ -681,6 +690,7 @@ def eval_forces(model: Model, state: State, work: Workspace) -> None:
     work.forces.zero_()
     eval_boundary_forces(model, state, work)  # first: the collision probes add their outside flags to it
     eval_collision_forces(model, state, work)
+    eval_slice_centroids(model, state, work)
     eval_escape_forces(model, state, work)
     eval_overlap_forces(model, state, work)
     eval_spring_forces(model, state, work)

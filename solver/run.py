@@ -21,7 +21,7 @@ from typing import Callable
 import numpy as np
 import warp as wp
 
-from apak_scene.scene import Scene
+from apak_scene.scene import Options, Scene
 from solver.baselines import METHODS
 from solver.checkpoint import CheckpointError, load_checkpoint, restore, save_checkpoint, scene_digest, snapshot
 from solver.coarse_to_fine import coarse_layout, coarse_options, coarse_slice_indices, lift_into
@@ -100,6 +100,7 @@ class Stage:
     # True: the stage ends once settled, stop reason "refined" (a full stage after a coarse one with
     # refineUntilStalled off).
     ends_settled: bool = False
+    options: Options | None = None  # what the stage simulates with, if not the scene's options
 
 
 def plan_stages(scene: Scene, layout: Layout) -> list[Stage]:
@@ -110,7 +111,8 @@ def plan_stages(scene: Scene, layout: Layout) -> list[Stage]:
         return [Stage("full", layout, 0, o.max_iterations)]
     indices = coarse_slice_indices(o.slices, coarse_slices)
     settle = min(o.refine_iterations, o.max_iterations - 1)
-    return [Stage("coarse", coarse_layout(layout, indices), 0, o.max_iterations - settle, indices),
+    return [Stage("coarse", coarse_layout(layout, indices), 0, o.max_iterations - settle, indices,
+                  options=coarse_options(o)),
             Stage("full", layout, settle, o.max_iterations, ends_settled=not o.refine_until_stalled)]
 
 
@@ -315,7 +317,7 @@ def pack(
         previous = None  # (stage, its final state), to carry onto the next stage
         for k, stage in enumerate(stages):
             setup_started = time.perf_counter()
-            stage_scene = replace(scene, options=coarse_options(scene.options)) if stage.name == "coarse" else scene
+            stage_scene = scene if stage.options is None else replace(scene, options=stage.options)
             model, state, _ = build_model(stage_scene, device=device, layout=stage.layout)
             solver = Solver(model, projection=chosen.projection, launcher=launcher)
             final = k == len(stages) - 1

@@ -6,7 +6,8 @@ import warp as wp
 
 from scenes import small_scene
 from solver.boundary import eval_boundary_forces
-from solver.forces import ESCAPE_SHARE, Workspace, escape_kernel, eval_collision_forces, eval_escape_forces
+from solver.forces import (ESCAPE_SHARE, Workspace, escape_kernel, eval_collision_forces, eval_escape_forces,
+                           eval_slice_centroids)
 from solver.model_build import build_model
 
 wp.init()
@@ -34,12 +35,14 @@ def escape_forces(model, state, min_share: float = ESCAPE_SHARE) -> tuple[np.nda
     work = Workspace(model)
     eval_boundary_forces(model, state, work)
     eval_collision_forces(model, state, work)
+    eval_slice_centroids(model, state, work)
     work.forces.zero_()
     if min_share == ESCAPE_SHARE:
         eval_escape_forces(model, state, work)
     else:
         wp.launch(escape_kernel, dim=model.slice_count, device=model.device, inputs=[
-            0, state.positions, work.vertex_inside_element, model.slice_first_vertex, model.slice_vertex_count,
+            0, state.positions, work.vertex_inside_element, work.slice_centroid, model.slice_first_vertex,
+            model.slice_vertex_count,
             model.slice_boundary_count, model.slice_element, model.element_first_slice, model.element_slice_count,
             model.guided_elements, model.options.k_penetration, min_share], outputs=[work.forces])
     return work.forces.numpy(), work.vertex_inside_element.numpy()

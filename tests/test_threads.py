@@ -17,8 +17,8 @@ from scenes import small_scene  # noqa: E402
 from solver import launch as launch_module  # noqa: E402
 from solver.constraints import apply_slice_constraints, grow, integrate, mirror_kernel  # noqa: E402
 from solver.forces import (Workspace, eval_boundary_forces, eval_collision_forces, eval_overlap_forces,  # noqa: E402
-                           eval_spring_forces, eval_target_forces, eval_temporal_forces, eval_time_torsion_forces,
-                           eval_torsion_forces)
+                           eval_slice_centroids, eval_spring_forces, eval_target_forces, eval_temporal_forces,
+                           eval_time_torsion_forces, eval_torsion_forces)
 from solver.launch import Launcher, SplitFrom, part_bounds  # noqa: E402
 from solver.model_build import build_model  # noqa: E402
 from solver.run import SolverError, pack  # noqa: E402
@@ -145,8 +145,9 @@ STAGES = {
     "overlap_kernel": _collision_then(eval_overlap_forces),
     "spring_kernel": eval_spring_forces,
     "target_kernel": eval_target_forces,
-    "slice_centroid_kernel+torsion_kernel": eval_torsion_forces,
-    "slice_turn_kernel+time_torsion_kernel": lambda model, state, work: (eval_torsion_forces(model, state, work),
+    "slice_centroid_kernel+torsion_kernel": lambda model, state, work: (eval_slice_centroids(model, state, work),
+                                                                        eval_torsion_forces(model, state, work)),
+    "slice_turn_kernel+time_torsion_kernel": lambda model, state, work: (eval_slice_centroids(model, state, work),
                                                                          eval_time_torsion_forces(model, state, work)),
     "temporal_kernel": eval_temporal_forces,
     "integrate_kernel": lambda model, state, work: (eval_spring_forces(model, state, work),
