@@ -17,6 +17,7 @@ from apak.cli_checks import (USD_EXTENSIONS, UsageError, check_check_request, ch
                              check_device_flag, check_extension, check_pack_flags, check_pack_outputs,
                              check_pack_request, check_render_request, folder_can_be_made, mjcf_frame,
                              output_folder_ok)
+from apak.option_sets import PRESETS
 
 EXIT_BAD_INPUT = 2
 EXIT_INTERRUPTED = 130
@@ -81,11 +82,16 @@ def cmd_stats(args) -> int:
 
 
 def _apply_overrides(scene, args):
-    """The scene with --slices and --frames applied, checked as a file's options are; where
+    """The scene with --preset, --set, --slices and --frames applied, checked as a file's options are; where
     --slices leaves no room for the scene's coarse stage, that stage is turned off, with a note."""
     from apak.api import OptionAdjusted, with_options
 
-    changes = {name: getattr(args, name) for name in ("slices", "frames") if getattr(args, name, None) is not None}
+    from apak.option_sets import parse_overrides, preset_overrides
+
+    # Weakest first: the preset, then --set, then --slices and --frames.
+    changes = preset_overrides(getattr(args, "preset", "final"), scene.options)
+    changes.update(parse_overrides(getattr(args, "sets", None)))
+    changes.update({name: getattr(args, name) for name in ("slices", "frames") if getattr(args, name, None) is not None})
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", OptionAdjusted)
         scene = with_options(scene, **changes)
@@ -270,8 +276,12 @@ def cmd_import_svg(args) -> int:
     from apak_scene.scene import Options, Scene
     from apak_scene.svg import read_svg_container, read_svg_element
 
+    from apak.api import with_options
+    from apak.option_sets import parse_overrides
+
     check_extension(args.output, "-o", USD_EXTENSIONS)
     output_folder_ok(args.output, "scene")
+    overrides = parse_overrides(args.sets)  # before any file is read
     elements = [read_svg_element(p) for p in args.elements]
     names = [e.name for e in elements]
     if len(set(names)) != len(names):
@@ -281,7 +291,7 @@ def cmd_import_svg(args) -> int:
     else:
         container = read_mask_container(args.container)
     scene = Scene(path="", container=container, library=elements, guides=[], options=Options())
-    write_scene(scene, args.output)
+    write_scene(with_options(scene, **overrides), args.output)
     print(f"{args.output}: {len(elements)} elements, container from {args.container}")
     return 0
 
@@ -341,6 +351,8 @@ def build_parser() -> argparse.ArgumentParser:
         return p
 
     quiet_help = "no progress line and no notes on stderr"
+    set_help = ("set one scene option for this run (its schema name: growthRate=0.2, kBoundary=40, "
+                "apak:option:slices=16); repeatable; the scene file is not changed")
     slices_help = "override the scene's apak:option:slices (a coarse stage that no longer fits is turned off)"
     frames_help = "override the scene's apak:option:frames (output frames)"
 
@@ -351,6 +363,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("scene", metavar="SCENE.usda", help="the scene file")
     p.add_argument("--slices", type=int, default=None, metavar="N", help=slices_help)
     p.add_argument("--frames", type=int, default=None, metavar="N", help=frames_help)
+    p.add_argument("--set", dest="sets", action="append", default=[], metavar="NAME=VALUE", help=set_help)
     p.add_argument("--json", action="store_true", help="print JSON")
 
     def pack_options(p):
@@ -380,6 +393,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--size", type=int, default=512, metavar="PX", help="size of the --render frames (default 512)")
     p.add_argument("--method", default="animationpak", choices=["animationpak", "static", "rigid", "cavd"],
                    help="the paper's method, or a baseline it compares with")
+    p.add_argument("--set", dest="sets", action="append", default=[], metavar="NAME=VALUE", help=set_help)
+    p.add_argument("--preset", default="final", choices=list(PRESETS),
+                   help="final (default): the scene as authored; draft: a first look in seconds (8 slices, fast "
+                        "growth, a short run), every output still written; --set and --slices win over it")
     pack_options(p)
 
     p = command("render", "images, video and SVG from a packed stage", cmd_render)
@@ -430,6 +447,9 @@ def build_parser() -> argparse.ArgumentParser:
                         "brightness, is at least 0.5)")
     p.add_argument("-o", "--output", required=True, metavar="SCENE.usda",
                    help="the scene to write (.usda, .usdc or .usd)")
+    p.add_argument("--set", dest="sets", action="append", default=[], metavar="NAME=VALUE",
+                   help="author one scene option on the written scene (its schema name: elementCount=30, "
+                        "slices=50); repeatable; every other option keeps the schema default")
 
     p = command("demo", "the built-in example, packed and rendered end to end", cmd_demo)
     p.add_argument("--out", default="demo_out", metavar="DIR", help="where everything goes (default demo_out)")

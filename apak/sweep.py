@@ -42,7 +42,6 @@ from __future__ import annotations
 
 import contextlib
 import csv
-import difflib
 import io
 import itertools
 import json
@@ -54,7 +53,7 @@ import time
 
 from apak_scene.atomic import write_text_atomic
 from apak_scene.errors import SceneError
-from apak_scene.scene import Options
+from apak.option_sets import attribute_name, parse_set
 
 # The summary table's columns, after `variant` and one column per swept option (see SUMMARY_PATHS).
 METRIC_COLUMNS = ("coverage", "overlap", "containment", "temporal")
@@ -68,80 +67,6 @@ THUMBNAIL = "thumbnail.png"
 THUMBNAIL_SIZE = 160  # pixels per frame of the four-frame strip
 
 _SAFE = re.compile(r"[^A-Za-z0-9.+-]")
-_TRUE = {"1", "true", "yes", "on"}
-_FALSE = {"0", "false", "no", "off"}
-
-
-# --------------------------------------------------------------------------------------------
-# parsing --set and --seeds
-
-
-def _attribute_names() -> dict[str, str]:
-    """Attribute name without namespace (`kTime`) -> Options field (`k_time`)."""
-    from apak_scene.load import option_attributes
-
-    return {full.split(":")[-1]: fname for full, fname in option_attributes().items()}
-
-
-def attribute_name(field_name: str) -> str:
-    """Options field (`k_time`) -> the schema's attribute name without namespace (`kTime`)."""
-    for name, fname in _attribute_names().items():
-        if fname == field_name:
-            return name
-    raise SceneError(f"{field_name} is not a scene option")
-
-
-def _parse_value(text: str, kind: type, name: str):
-    t = text.strip()
-    if not t:
-        raise SceneError(f"--set {name}: empty value")
-    if kind is bool:
-        if t.lower() in _TRUE:
-            return True
-        if t.lower() in _FALSE:
-            return False
-        raise SceneError(f"--set {name}: {t!r} is not a bool (true or false)")
-    if kind is int:
-        try:
-            return int(t)
-        except ValueError:
-            raise SceneError(f"--set {name}: {t!r} is not an integer") from None
-    if kind is float:
-        try:
-            v = float(t)
-        except ValueError:
-            raise SceneError(f"--set {name}: {t!r} is not a number") from None
-        if not math.isfinite(v):
-            raise SceneError(f"--set {name}: {t!r} is not finite")
-        return v
-    return t
-
-
-def parse_set(text: str) -> tuple[str, list]:
-    """`"kTime=0.002,0.00002"` -> `("k_time", [0.002, 2e-05])`.
-
-    NAME is a scene option's attribute name without its namespace, as the schema spells it
-    (`kTime`, `growthRate`, `slices`, `elementCount`, `seed`, ...); `apak:force:kTime` is
-    accepted too. Values are parsed with the option's type; repeated values are dropped.
-    An unknown name or a value of the wrong type raises SceneError.
-    """
-    if "=" not in text:
-        raise SceneError(f"--set {text}: expected NAME=V1,V2,...")
-    name, _, values = text.partition("=")
-    name = name.strip().split(":")[-1]
-    names = _attribute_names()
-    if name not in names:
-        close = difflib.get_close_matches(name, list(names), n=1)
-        hint = f" (did you mean {close[0]}?)" if close else ""
-        raise SceneError(f"--set {name}: not a scene option{hint}; options are " + ", ".join(sorted(names)))
-    field_name = names[name]
-    kind = type(getattr(Options(), field_name))
-    parsed: list = []
-    for v in values.split(","):
-        value = _parse_value(v, kind, name)
-        if value not in parsed:
-            parsed.append(value)
-    return field_name, parsed
 
 
 def parse_seeds(text: str) -> list[int]:

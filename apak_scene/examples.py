@@ -70,43 +70,19 @@ def library_elements() -> list[Element]:
             artwork.penguin_giraffe(), artwork.mane_lock()]
 
 
-# Δs of aquatic's fitted slices (issue 18): at 0.02 the file packed to coverage 0.557 (0.45 with
-# even slices at 0.04), every frame clean; at 0.03 and 0.04 a guided penguin slid under a fish in
-# more of the runs (README, "Fuller packings").
-AQUATIC_OFFSET = 0.02
-
-
 def aquatic_scene() -> Scene:
     b = SceneBuilder.from_container(artwork.circle_container(250.0))
     for e in aquatic_library():
-        e.offset = AQUATIC_OFFSET
         b.add_element(e)
-    for guide in penguin_swap():
-        guide.element.offset = AQUATIC_OFFSET
-        b.guides.append(guide)
-    # The drift limit (half a grid cell between neighbouring slices): at full resolution it packed
-    # fuller (coverage 0.447 against 0.427) in fewer iterations (16,800 against 24,600), every frame
-    # bound kept; its penguins cross the container once a loop, slowly enough to be stepped round.
-    # The quick route (issue 17): growth ten times the default rate, six coarse slices, and a
-    # full-resolution stage of 100 iterations that settles the slices between the coarse ones and
-    # stops (refineUntilStalled off). Fitted slices need two probes per outline edge (a thin slice
-    # across a neighbour's edge), which double the collision points: with 10 coarse slices and 150
-    # settle iterations the pack took 5 min 04 s, with these 1 min 58 s (2 threads) for coverage
-    # 0.557 against 0.583 (benchmarks/README.md, "Fitted aquatic on the quick route").
-    b.set_options(element_count=35, k_boundary=40.0, max_slice_drift=10.0, growth_rate=0.1, coarse_slices=6,
-                  refine_iterations=100, refine_until_stalled=False, boundary_sampling="fitted", outline_probes=2)
+    b.guides.extend(penguin_swap())
+    b.set_options(element_count=35)
     return b.build(validate=False)
 
 
 def time_springs_low_scene() -> Scene:
     """Fig. 16b: the aquatic scene with time springs 1 % as stiff: tighter, but the animals jitter."""
     s = aquatic_scene()
-    # Slices this loosely tied jump far between two slices: three probes per time edge, not one,
-    # keep their tubes from crossing in between (one let a pair cross by 61 % at 16 slices); and the
-    # drift limit keeps neighbouring slices within half a grid cell of each other, where the probes
-    # see the other tubes exactly (without it, 217 of 500 frames crossed and growth stalled at
-    # coverage 0.150 at full resolution).
-    s.options = replace(s.options, k_time=Options().k_time * 0.01, time_probes=3, max_slice_drift=10.0)
+    s.options = replace(s.options, k_time=Options().k_time * 0.01)
     return s
 
 
@@ -120,15 +96,7 @@ def snake_bird_scene() -> Scene:
     for element, start, name in ((artwork.snake(), 0.0, "snake_lead"), (artwork.bird(), 180.0, "bird_lead")):
         targets = _arc_targets(170.0, start, -360.0, 13)
         b.add_guide(element, targets, name=name, orientations=start - 90.0 - 360.0 * targets[:, 2], torsion=True)
-    # At full resolution (README, "snake_bird"): 20 coarse slices, not 10, halve how far the guided
-    # pair moves between two coarse slices; 24 boundary samples put a vertex inside wherever a thin
-    # snake tail sweeps across a thin bird tail between slices (with 14, 2 to 3 of 500 frames
-    # crossed); 1,500 refine iterations let the full resolution push apart what the coarse stage
-    # left crossed; growthRate 0.3 stalls at 12,800 iterations with coverage 0.355, every frame
-    # bound kept (0.285 at the defaults, 34,400 iterations). The drift limit stays off: its guided
-    # snake and bird sweep past the others faster than they could step aside.
-    b.set_options(element_count=35, k_boundary=40.0, max_iterations=40000, coarse_slices=20, refine_iterations=1500,
-                  growth_rate=0.3, boundary_samples=24)
+    b.set_options(element_count=35)
     return b.build(validate=False)
 
 
@@ -143,11 +111,7 @@ def heart_stars_scene() -> Scene:
     b.add_element(artwork.star(6, +1, name="star6_ccw", pulsate=True, color=(0.95, 0.35, 0.45)), **upright)
     b.add_element(artwork.star(4, -1, name="star4_cw", pulsate=True, pulse_phase=0.5,
                                color=(0.85, 0.2, 0.3)), **upright)
-    # The drift limit (as aquatic): at full resolution coverage 0.407 against 0.380, growth stalled
-    # at 9,400 iterations instead of running to the 30,000 limit, every frame bound kept. Fitted
-    # slices (the six- and four-pointed stars' 1.50 and 1.41 times their art's area, not 1.80 and
-    # 1.70): 0.455, growth stalled at 14,200 iterations, every frame bound kept.
-    b.set_options(element_count=26, k_boundary=40.0, max_slice_drift=10.0, boundary_sampling="fitted")
+    b.set_options(element_count=26)
     return b.build(validate=False)
 
 
@@ -156,12 +120,9 @@ def penguins_giraffes_scene() -> Scene:
     torsional forces keep every slice at its scripted orientation."""
     b = SceneBuilder.from_container(artwork.rectangle_container(500.0, 400.0))
     b.add_element(artwork.penguin_giraffe(), orientation="preferred", preferred_angle=0.0, torsion=True)
-    # A quarter of the default torsion: at 0.2 the turning penguins hold their angles so firmly that
-    # neighbours cannot turn out of each other's way (0.56 % of the container overlapped, reduced test).
-    # Grown a hundred times as fast as the authors' rate: with steady sizes every frame waits on the one
-    # where the penguins lie sideways, and slow growth creeps there until the stall stop (coverage 0.374
-    # at 0.01, 0.406 at 0.1, 0.432 at 1.0, every frame bound kept: benchmarks/README.md, "Growth rate").
-    b.set_options(element_count=24, k_boundary=40.0, k_torsion=0.05, growth_rate=1.0)
+    # The figure's one parameter: a quarter of the default torsion, so that turning neighbours can
+    # still turn out of each other's way.
+    b.set_options(element_count=24, k_torsion=0.05)
     return b.build(validate=False)
 
 
@@ -174,7 +135,7 @@ def lion_mane_scene() -> Scene:
     b.add_element(artwork.mane_lock(), weight=2.0, **field)
     b.add_element(artwork.mane_lock("mane_lock_dark", color=(0.55, 0.27, 0.08), highlight_color=(0.8, 0.45, 0.15),
                                     curl_deg=-80.0, sway_deg=16.0), **field)
-    b.set_options(element_count=16, mirror="x", k_boundary=40.0)
+    b.set_options(element_count=16, mirror="x")
     return b.build(validate=False)
 
 
@@ -186,8 +147,7 @@ def blender_scene() -> Scene:
     centre = [(0.0, 0.0, 0.0), (0.0, 0.0, 0.5), (0.0, 0.0, 1.0)]
     b.add_guide(artwork.beam(direction=-1), centre, name="beam", scales=[3.5, 3.5, 3.5],
                 orientation="preferred", preferred_angle=0.0, torsion=True)
-    # Direct, not coarse to fine: ten slices cannot follow the beam (coverage 0.07 lower in benchmarks/coarse_to_fine).
-    b.set_options(element_count=12, k_boundary=40.0, coarse_slices=0)
+    b.set_options(element_count=12)
     return b.build(validate=False)
 
 
@@ -198,7 +158,7 @@ def animals_scene() -> Scene:
               artwork.snake(), artwork.star(5, +1, name="star")):
         b.add_element(e)
     b.guides.extend(trading_places(artwork.pacman_fish(), "pacman"))
-    b.set_options(element_count=32, k_boundary=40.0)
+    b.set_options(element_count=32)
     return b.build(validate=False)
 
 
@@ -224,7 +184,7 @@ def fish_school_scene() -> Scene:
     b = SceneBuilder.from_container(artwork.swimming_fish_container(250.0, keys=16, swings=1))
     b.add_element(artwork.fish(), weight=2.0)
     b.add_element(artwork.pacman_fish())
-    b.set_options(element_count=24, k_boundary=40.0)
+    b.set_options(element_count=24)
     return b.build(validate=False)
 
 
@@ -235,7 +195,7 @@ def demo_scene() -> Scene:
     b.add_element(artwork.star(5, +1, name="star"))
     b.add_element(artwork.pacman_fish())
     b.guides.extend(penguin_swap())
-    b.set_options(element_count=10, slices=16, frames=60, growth_rate=0.2, k_boundary=40.0)
+    b.set_options(element_count=10, slices=16, frames=60)
     return b.build(validate=False)
 
 

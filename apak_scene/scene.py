@@ -67,7 +67,7 @@ class Element:
     prim_path: str
     paths: list[VectorPath]
     transform: TransformKeys = field(default_factory=TransformKeys)
-    offset: float = 0.04  # Δs, relative to the element's unit square
+    offset: float = 0.02  # Δs, relative to the element's unit square
     weight: float = 1.0  # relative frequency when drawing library elements for seeds
     orientation: str = "random"  # "random" | "preferred" | "field" (the container's orientation field)
     preferred_angle: float = 0.0  # degrees CCW; with "field", added to the field's direction
@@ -188,14 +188,17 @@ class Container:
 
 # Options.coarse_slices: pick the coarse stage from the slice count (Options.coarse_stage_slices).
 AUTO_COARSE = -1
-AUTO_COARSE_SLICES = 10
+AUTO_COARSE_SLICES = 6
 # Where a slice's boundary vertices go (apak:option:boundarySampling; solver.slice_mesh).
 BOUNDARY_SAMPLINGS = ("even", "fitted")
 
 
 @dataclass
 class Options:
-    """`apak:option:*` and `apak:force:*`, with the authors' defaults.
+    """`apak:option:*` and `apak:force:*`: the authors' defaults, but for the route that packs every
+    scene fast and full (README, "Defaults": growth rate, coarse stage and its refine length, fitted
+    slices with outline probes, the drift limit, the boundary force; `apak pack --preset paper` gives
+    the paper's own values).
 
     Lengths, time steps and force constants are in the authors' simulation box:
     the container's larger side spans 500 units and t runs from 0 to 500
@@ -210,19 +213,19 @@ class Options:
     velocity_cap: float = 10.0
     initial_scale: float = 0.07  # element size relative to the container at the start
     max_scale: float = 15.0  # growth stops at this multiple of the initial scale
-    growth_rate: float = 0.01  # growth per iteration, times the time step, in multiples of the initial scale
+    growth_rate: float = 0.1  # growth per iteration, times the time step, in multiples of the initial scale
     growth_threshold: float = 3.0  # a slice grows only while its closest gap exceeds this
     stop_distance: float = 3.0  # stop when the largest per-slice closest gap falls below this
     max_iterations: int = 30000
     coarse_slices: int = -1  # > 0: pack with this many of the slices first, then refine; 0: off; -1: automatic (coarse_stage_slices)
-    refine_iterations: int = 300  # iterations at full resolution after a coarse stage before the stop test
-    refine_until_stalled: bool = True  # False: the full stage after a coarse stage ends after refine_iterations
+    refine_iterations: int = 100  # iterations at full resolution after a coarse stage before the stop test
+    refine_until_stalled: bool = False  # True: the full stage after a coarse stage runs to a stop criterion
     stall_window: int = 200  # > 0: stop a stage when mean g grew by less than stall_growth over this many iterations
     stall_growth: float = 0.0005  # relative growth of mean g over one stall window below which growth has stalled
     time_probes: int = 1  # collision probes on every time edge between two slices (0: slice vertices only, as the paper)
-    outline_probes: int = 0  # collision probes on every edge of a slice's outline (0: its vertices only, as the paper)
+    outline_probes: int = 2  # collision probes on every edge of a slice's outline (0: its vertices only, as the paper)
     secondary_elements: int = 0  # after the main pack, fill this many tubes of negative space; -1: every tube found; 0: off
-    max_slice_drift: float = 0.0  # > 0: neighbouring slices' offsets from their scripted path differ by at most this (box units)
+    max_slice_drift: float = 10.0  # > 0: neighbouring slices' offsets from their scripted path differ by at most this (box units)
     growth_spread: float = 0.05  # a slice grows only while its g is within this fraction above its element's smallest g
     seed: int = 0
     loop: bool = True
@@ -232,7 +235,7 @@ class Options:
     mirror: str = "none"  # "none" | "x" (reflect across the vertical line through the container's centre) | "y"
     boundary_samples: int = 14  # boundary vertices per slice (the minimum, with auto_boundary_samples)
     auto_boundary_samples: bool = True  # spiky art whose samples would cut into it gets more (up to 56)
-    boundary_sampling: str = "even"  # "even" (the paper's) | "fitted" (chords fitted to the art on the Δs outline)
+    boundary_sampling: str = "fitted"  # "even" (the paper's) | "fitted" (chords fitted to the art on the Δs outline)
     interior_spacing: float = 0.2  # interior sample spacing, relative to the element's unit square
     device: str = "cpu"
     # apak:force:*
@@ -246,7 +249,7 @@ class Options:
     k_target: float = 0.1
     k_overlap: float = 5.0
     k_penetration: float = 5.0  # a point inside another element's envelope is pushed toward its nearest surface point
-    k_boundary: float = 10.0
+    k_boundary: float = 40.0
     k_torsion: float = 0.2
     k_time_torsion: float = 1.0  # a slice turns toward its neighbours in time (steady sizes between slices)
     k_temporal: float = 1.0

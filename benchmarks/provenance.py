@@ -50,6 +50,8 @@ def machine(device: str) -> dict:
     except OSError:
         pass
     info["git_head"] = _git("rev-parse", "--short", "HEAD")
-    info["solver_modified"] = bool(_git("status", "--porcelain", "--", "solver"))
+    info["git_commit"] = _git("rev-parse", "HEAD")
+    # Whether what packs differs from the commit named: the solver and the scene reader.
+    info["solver_modified"] = bool(_git("status", "--porcelain", "--", "solver", "apak_scene"))
     info["solver_digest"] = solver_digest()
     return info
