@@ -3,7 +3,7 @@ PYTHON ?= python3.11
 VENV := .venv
 STAMP := $(VENV)/.installed
 
-.PHONY: install demo test test-dcc clean
+.PHONY: install demo test test-dcc gallery clean
 
 install: $(STAMP)
 
@@ -20,6 +20,11 @@ demo: install
 test: install
 	$(VENV)/bin/lint-imports --no-cache
 	$(VENV)/bin/python -m pytest -q
+
+# Every example packed at full resolution on the committed code, alone, one at a time: the README's
+# gallery table, docs/gallery_full.json (each row with its commit and machine) and the strips.
+gallery: install
+	$(VENV)/bin/python examples/make_gallery.py --full
 
 # A real DCC client: Blender as a Python module (bpy 4.2, Python 3.11 only; a 500 MB wheel, 1.6 GB
 # installed) in its own venv, importing a small packed stage with its own USD importer (tests/dcc/).

@@ -255,12 +255,12 @@ class Options:
     k_temporal: float = 1.0
 
     def coarse_stage_slices(self) -> int:
-        """Slices of the coarse stage, 0 for none.
+        """Slices of the coarse stage as far as the options alone tell, 0 for none.
 
         coarse_slices as set, or for AUTO_COARSE (the default) AUTO_COARSE_SLICES where the scene has
-        at least twice as many slices: the quick route for a scene that sets nothing, several
-        times faster at the gallery's frame bounds (README, "Coarse to fine"). Fewer slices than
-        that pack directly: the coarse stage would save little."""
+        at least twice as many slices; fewer slices than that pack directly, the coarse stage would
+        save little. For AUTO_COARSE the solver takes more where the scene's guides move fast
+        (solver.coarse_to_fine.auto_coarse_slices); this is the least it takes."""
         if self.coarse_slices != AUTO_COARSE:
             return self.coarse_slices if 2 <= self.coarse_slices < self.slices else 0
         return AUTO_COARSE_SLICES if self.slices >= 2 * AUTO_COARSE_SLICES else 0

@@ -85,13 +85,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--threads", type=int, default=None, help="CPU threads per pack (default: every core)")
     args = parser.parse_args(argv)
     rows = load_rows(args.json)
-    about = machine("cpu")
     with tempfile.TemporaryDirectory() as folder:
         for scene_name in args.scene:
             scene_file = build(scene_name, folder)
             for candidate in args.candidate:
                 work = os.path.join(folder, f"{scene_name}-{candidate}")
                 os.makedirs(work)
+                about = machine("cpu")  # per row: the tree may change between two packs of a long run
                 row = pack_and_check(scene_file, work, sets=CANDIDATES[candidate], threads=args.threads)
                 row.update(scene_name=scene_name, candidate=candidate, scene=f"default_set:{scene_name}",
                            commit=about["git_commit"], solver_modified=about["solver_modified"],

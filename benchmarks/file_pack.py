@@ -29,9 +29,9 @@ from exporters.metrics import broken_bounds, parse_bounds
 BOUNDS = "crossing=0.1,overlap=0.005,size=1.15,size_max=1.5,outside=0.005"
 
 
-def _child(command: list[str]) -> tuple[float, object, int]:
+def _child(command: list[str], quiet: bool = False) -> tuple[float, object, int]:
     start = time.perf_counter()
-    child = subprocess.Popen(command, cwd=REPO)
+    child = subprocess.Popen(command, cwd=REPO, stdout=subprocess.DEVNULL if quiet else None)
     _, status, usage = os.wait4(child.pid, 0)
     return time.perf_counter() - start, usage, os.waitstatus_to_exitcode(status)
 
@@ -66,12 +66,12 @@ def pack_and_check(scene: str, folder: str, *, sets: list[str] = (), preset: str
     wall, usage, code = _child(command)
     if code != 0:
         return {"scene": scene, "sets": list(sets), "status": f"pack exited {code}", "wall_s": round(wall, 1)}
-    _, _, check_code = _child(_apak("check", out, "--json", report_path, "--fail-on", bounds, "--quiet"))
+    _, _, check_code = _child(_apak("check", out, "--json", report_path, "--fail-on", bounds, "--quiet"), quiet=True)
     with open(report_path) as f:
         report = json.load(f)
     broken = broken_bounds(report, parse_bounds(bounds))
     if strip:
-        _child(_apak("render", out, "--strip", strip, "--size", "200", "--quiet"))
+        _child(_apak("render", out, "--strip", strip, "--size", "200", "--quiet"), quiet=True)
     crossing, size = report["crossing"], report["size_steadiness"]
     facts = packed_stage_facts(out)
     return {

@@ -14,10 +14,16 @@ from dataclasses import replace
 import numpy as np
 import warp as wp
 
-from apak_scene.scene import Options
+from shapely.geometry import MultiPoint
+
+from apak_scene.scene import AUTO_COARSE, AUTO_COARSE_SLICES, Options
 from solver.model import Layout, State
 from solver.model_build import layout_from_placed
 from solver.spacetime import subsample
+
+# The share of the container the elements are expected to cover when grown, for the growth estimate
+# of `expected_growth` (the gallery's packings cover 0.36 to 0.56).
+EXPECTED_COVERAGE = 0.5
 
 
 def coarse_options(options: Options) -> Options:
@@ -29,6 +35,64 @@ def coarse_options(options: Options) -> Options:
     catch there are pushed apart in the full stage's settle iterations, where they act. Aquatic
     packs clean so, at every frame (benchmarks/README.md, "Fitted aquatic on the quick route")."""
     return replace(options, outline_probes=0)
+
+
+def chord_error(path: np.ndarray, indices: np.ndarray) -> float:
+    """How far `path` ((n_s, ..., 2) points on every slice) strays from the straight line in time
+    between its positions at the slices `indices` (sorted, first and last slice included): the
+    largest distance over the slices in between and over the points."""
+    full = np.arange(len(path))
+    upper = np.clip(np.searchsorted(indices, full, side="left"), 1, len(indices) - 1)
+    a, b = indices[upper - 1], indices[upper]
+    w = ((full - a) / (b - a)).reshape((-1,) + (1,) * (path.ndim - 1))
+    straight = (1.0 - w) * path[a] + w * path[b]
+    return float(np.max(np.linalg.norm(path - straight, axis=-1)))
+
+
+def expected_growth(layout: Layout, container_area: float) -> float:
+    """About the scale g the elements grow to: the factor that makes their slice-0 areas at the
+    initial scale (convex hulls) cover EXPECTED_COVERAGE of the container."""
+    placed_area = sum(MultiPoint(p.positions[0]).convex_hull.area for p in layout.placed)
+    return float(np.sqrt(EXPECTED_COVERAGE * container_area / placed_area)) if placed_area > 0 else 1.0
+
+
+def guided_chord_error(layout: Layout, indices: np.ndarray, growth: float) -> float:
+    """The largest `chord_error` of a guided element between the coarse slices `indices`: its
+    anchor's path, plus its scripted shape (turns, keyframes) about the anchor at `growth`."""
+    error = 0.0
+    for p in layout.placed:
+        if p.guide is None:
+            continue
+        anchor = p.positions[:, p.anchor]
+        shape = p.positions - anchor[:, None, :]
+        error = max(error, chord_error(anchor, indices) + growth * chord_error(shape, indices))
+    return error
+
+
+def auto_coarse_slices(layout: Layout, options: Options, container_area: float) -> int:
+    """The coarse stage's slice count for coarseSlices -1 (automatic): AUTO_COARSE_SLICES, or more
+    where a guided element would stray further than half a grid cell (cellSize / 2, box units) from
+    the straight line between two coarse slices. Between coarse slices a tube is straight, and the
+    coarse stage sees a guided element only there: a guide that sweeps faster (snake_bird's once
+    round a ring against aquatic's half way) would cross its neighbours between the coarse slices,
+    where nothing pushes them apart. None (0) below 2 * AUTO_COARSE_SLICES slices, or where even
+    half the slices cannot follow the guides (a coarse stage would then save little)."""
+    slices = options.slices
+    if slices < 2 * AUTO_COARSE_SLICES:
+        return 0
+    tolerance = options.cell_size / 2.0
+    growth = expected_growth(layout, container_area)
+    for count in range(AUTO_COARSE_SLICES, slices // 2 + 1):
+        if guided_chord_error(layout, coarse_slice_indices(slices, count), growth) <= tolerance:
+            return count
+    return 0
+
+
+def coarse_stage_slices(layout: Layout, options: Options, container_area: float) -> int:
+    """Slices of the coarse stage, 0 for none: coarseSlices as set, or `auto_coarse_slices`."""
+    if options.coarse_slices == AUTO_COARSE:
+        return auto_coarse_slices(layout, options, container_area)
+    return options.coarse_stage_slices()
 
 
 def coarse_slice_indices(slices: int, coarse_slices: int) -> np.ndarray:

@@ -24,12 +24,13 @@ import warp as wp
 from apak_scene.scene import Options, Scene
 from solver.baselines import METHODS
 from solver.checkpoint import CheckpointError, load_checkpoint, restore, save_checkpoint, scene_digest, snapshot
-from solver.coarse_to_fine import coarse_layout, coarse_options, coarse_slice_indices, lift_into
+from solver.coarse_to_fine import coarse_layout, coarse_options, coarse_slice_indices, coarse_stage_slices, lift_into
 from solver.launch import Launcher
 from solver.mirror import MirrorError, half_scene, mirror_packing
 from solver.model import Layout, Model, State
 from solver.model_build import build_model, is_static, layout_scene
 from solver.packing import Packing
+from solver.placement import container_polygon
 from solver.result import packing_from_state
 from solver.secondary import place_secondaries
 from solver.step import Solver
@@ -106,8 +107,10 @@ class Stage:
 def plan_stages(scene: Scene, layout: Layout) -> list[Stage]:
     """The full-resolution stage, preceded by a coarse one when `coarseSlices` asks for it."""
     o = scene.options
-    coarse_slices = o.coarse_stage_slices()
-    if not coarse_slices or is_static(o):
+    if is_static(o):
+        return [Stage("full", layout, 0, o.max_iterations)]
+    coarse_slices = coarse_stage_slices(layout, o, container_polygon(scene.container, layout.frame).area)
+    if not coarse_slices:
         return [Stage("full", layout, 0, o.max_iterations)]
     indices = coarse_slice_indices(o.slices, coarse_slices)
     settle = min(o.refine_iterations, o.max_iterations - 1)

@@ -90,11 +90,12 @@ def test_pack_example_writes_the_stage_and_its_figures(tmp_path, capsys):
 
 
 def test_pack_example_offset_reaches_every_element_guided_too():
-    from apak_scene.examples import AQUATIC_OFFSET, example_scenes
+    from apak_scene.examples import example_scenes
+    from apak_scene.scene import Element
     from benchmarks import pack_example
 
     scene = example_scenes(reduced=True)["aquatic"]
-    assert scene.guides and {e.offset for e in scene.library} == {AQUATIC_OFFSET} != {0.045}
+    assert scene.guides and {e.offset for e in scene.library} == {Element.offset} != {0.045}
     pack_example.set_offset(scene, 0.045)
     assert {e.offset for e in [*scene.library, *(g.element for g in scene.guides)]} == {0.045}
     with pytest.raises(SystemExit, match="--offset must be >= 0"):

@@ -124,7 +124,7 @@ def test_token_attributes_list_their_allowed_values():
     d = definition("ApakSceneAPI")
     sampling = list(d.GetPropertyMetadata("apak:option:boundarySampling", "allowedTokens"))
     assert sampling == list(BOUNDARY_SAMPLINGS) == list(slice_mesh.BOUNDARY_SAMPLINGS) == ["even", "fitted"]
-    assert d.GetAttributeFallbackValue("apak:option:boundarySampling") == Options().boundary_sampling == "even"
+    assert d.GetAttributeFallbackValue("apak:option:boundarySampling") == Options().boundary_sampling == "fitted"
     assert list(d.GetPropertyMetadata("apak:option:mirror", "allowedTokens")) == list(MIRRORS) == ["none", "x", "y"]
     assert d.GetAttributeFallbackValue("apak:option:mirror") == Options().mirror == "none"
     e = definition("ApakElementAPI")
@@ -141,7 +141,7 @@ def test_registered_in_a_fresh_process():
         "from pxr import Usd\n"
         "s = Usd.Stage.CreateInMemory(); p = s.DefinePrim('/e', 'Xform')\n"
         "assert p.ApplyAPI('ApakElementAPI') and p.HasAPI('ApakElementAPI')\n"
-        "assert p.GetAttribute('apak:element:offset').Get() == 0.04\n"
+        "assert p.GetAttribute('apak:element:offset').Get() == 0.02\n"
         "print('ok')\n"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
