@@ -56,12 +56,17 @@ def expected_growth(layout: Layout, container_area: float) -> float:
     return float(np.sqrt(EXPECTED_COVERAGE * container_area / placed_area)) if placed_area > 0 else 1.0
 
 
-def guided_chord_error(layout: Layout, indices: np.ndarray, growth: float) -> float:
-    """The largest `chord_error` of a guided element between the coarse slices `indices`: its
-    anchor's path, plus its scripted shape (turns, keyframes) about the anchor at `growth`."""
-    error = 0.0
+def scripted_chord_error(layout: Layout, indices: np.ndarray, growth: float,
+                         container_path: np.ndarray | None = None) -> float:
+    """The largest `chord_error` between the coarse slices `indices` of what the script moves: a
+    guided element's anchor path, every element's scripted shape (turns, pulses, keyframes) about
+    its anchor (a guided one's) or centroid at `growth`, and an animated container's outline
+    (`container_path`, (n_s, N, 2) box units on every slice)."""
+    error = 0.0 if container_path is None else chord_error(container_path, indices)
     for p in layout.placed:
         if p.guide is None:
+            shape = p.positions - p.positions.mean(axis=1, keepdims=True)
+            error = max(error, growth * chord_error(shape, indices))
             continue
         anchor = p.positions[:, p.anchor]
         shape = p.positions - anchor[:, None, :]
@@ -69,29 +74,33 @@ def guided_chord_error(layout: Layout, indices: np.ndarray, growth: float) -> fl
     return error
 
 
-def auto_coarse_slices(layout: Layout, options: Options, container_area: float) -> int:
+def auto_coarse_slices(layout: Layout, options: Options, container_area: float,
+                       container_path: np.ndarray | None = None) -> int:
     """The coarse stage's slice count for coarseSlices -1 (automatic): AUTO_COARSE_SLICES, or more
-    where a guided element would stray further than half a grid cell (cellSize / 2, box units) from
-    the straight line between two coarse slices. Between coarse slices a tube is straight, and the
-    coarse stage sees a guided element only there: a guide that sweeps faster (snake_bird's once
-    round a ring against aquatic's half way) would cross its neighbours between the coarse slices,
-    where nothing pushes them apart. None (0) below 2 * AUTO_COARSE_SLICES slices, or where even
-    half the slices cannot follow the guides (a coarse stage would then save little)."""
+    where the script would stray further than half a grid cell (cellSize / 2, box units) from the
+    straight line between two coarse slices (`scripted_chord_error`). Between coarse slices a tube
+    is straight and the container's wall moves in a straight line, and the coarse stage sees the
+    script only at its slices: a guide that sweeps faster (snake_bird's once round a ring against
+    aquatic's half way) or a container that beats would cross or squeeze the elements between the
+    coarse slices, where nothing pushes them apart. None (0) below 2 * AUTO_COARSE_SLICES slices,
+    or where even half the slices cannot follow the script (a coarse stage would then save little)."""
     slices = options.slices
     if slices < 2 * AUTO_COARSE_SLICES:
         return 0
     tolerance = options.cell_size / 2.0
     growth = expected_growth(layout, container_area)
     for count in range(AUTO_COARSE_SLICES, slices // 2 + 1):
-        if guided_chord_error(layout, coarse_slice_indices(slices, count), growth) <= tolerance:
+        indices = coarse_slice_indices(slices, count)
+        if scripted_chord_error(layout, indices, growth, container_path) <= tolerance:
             return count
     return 0
 
 
-def coarse_stage_slices(layout: Layout, options: Options, container_area: float) -> int:
+def coarse_stage_slices(layout: Layout, options: Options, container_area: float,
+                        container_path: np.ndarray | None = None) -> int:
     """Slices of the coarse stage, 0 for none: coarseSlices as set, or `auto_coarse_slices`."""
     if options.coarse_slices == AUTO_COARSE:
-        return auto_coarse_slices(layout, options, container_area)
+        return auto_coarse_slices(layout, options, container_area, container_path)
     return options.coarse_stage_slices()
 
 

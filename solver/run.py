@@ -104,12 +104,22 @@ class Stage:
     options: Options | None = None  # what the stage simulates with, if not the scene's options
 
 
+def container_path(container, layout: Layout) -> np.ndarray | None:
+    """An animated container's loops on every slice, (n_s, N, 2) box units; None for a static one."""
+    if not container.animated:
+        return None
+    times = layout.placed[0].spacetime.slice_times
+    return np.stack([layout.frame.to_box(np.concatenate([outer, *holes])) for outer, holes
+                     in (container.at(float(t)) for t in times)])
+
+
 def plan_stages(scene: Scene, layout: Layout) -> list[Stage]:
     """The full-resolution stage, preceded by a coarse one when `coarseSlices` asks for it."""
     o = scene.options
     if is_static(o):
         return [Stage("full", layout, 0, o.max_iterations)]
-    coarse_slices = coarse_stage_slices(layout, o, container_polygon(scene.container, layout.frame).area)
+    coarse_slices = coarse_stage_slices(layout, o, container_polygon(scene.container, layout.frame).area,
+                                        container_path(scene.container, layout))
     if not coarse_slices:
         return [Stage("full", layout, 0, o.max_iterations)]
     indices = coarse_slice_indices(o.slices, coarse_slices)

@@ -55,3 +55,31 @@ def test_unguided_scenes_few_slices_and_set_counts_keep_the_options_count():
 def test_a_guide_too_fast_for_half_the_slices_packs_directly():
     # Ten turns on 100 slices: even 50 coarse slices leave each interval a fifth of a turn.
     assert auto_coarse_slices(circling_guide(170.0, 10.0), Options(slices=100), 1e5) == 0
+
+
+def beating_container(beats: float, amplitude: float, slices: int = 100) -> np.ndarray:
+    """A circle of radius 200 whose radius swings by `amplitude` `beats` times a loop, on every slice."""
+    t = np.arange(slices) / (slices - 1)
+    radius = 200.0 + amplitude * np.sin(2.0 * np.pi * beats * t)
+    a = np.linspace(0.0, 2.0 * np.pi, 32, endpoint=False)
+    return radius[:, None, None] * np.stack([np.cos(a), np.sin(a)], axis=1)[None] + 250.0
+
+
+def test_a_beating_container_and_a_turning_element_get_the_fewest_coarse_slices_that_follow_them():
+    from solver.coarse_to_fine import scripted_chord_error
+
+    options = Options(slices=100, cell_size=20.0)
+    still = SimpleNamespace(placed=[SimpleNamespace(guide=None, anchor=-1, positions=np.zeros((100, 3, 2)))])
+    container = beating_container(beats=2.0, amplitude=30.0)
+    count = auto_coarse_slices(still, options, 1e5, container)
+    assert count > AUTO_COARSE_SLICES
+    assert scripted_chord_error(still, coarse_slice_indices(100, count), 1.0, container) <= 10.0
+    assert scripted_chord_error(still, coarse_slice_indices(100, count - 1), 1.0, container) > 10.0
+    assert auto_coarse_slices(still, options, 1e5, beating_container(beats=2.0, amplitude=1.0)) == AUTO_COARSE_SLICES
+    # An unguided bar 60 long turning once about its centre: its ends stray 30 (1 - cos(π / (c - 1)))
+    # at growth 1; the growth estimate (0.5 of a 1e5 container over the bar's hull) scales that.
+    angles = 2.0 * np.pi * np.arange(100) / 99
+    ends = 30.0 * np.stack([np.cos(angles), np.sin(angles)], axis=1)
+    bar = np.stack([ends, -ends, 0.5 * ends + [[0.0, 1.0]]], axis=1)
+    turning = SimpleNamespace(placed=[SimpleNamespace(guide=None, anchor=-1, positions=bar)])
+    assert auto_coarse_slices(turning, options, 1e5) > AUTO_COARSE_SLICES
