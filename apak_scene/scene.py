@@ -189,6 +189,8 @@ class Container:
 # Options.coarse_slices: pick the coarse stage from the slice count (Options.coarse_stage_slices).
 AUTO_COARSE = -1
 AUTO_COARSE_SLICES = 6
+# ... from this many slices on; fewer pack directly (a coarse stage would save little).
+AUTO_COARSE_MIN_SLICES = 20
 # Where a slice's boundary vertices go (apak:option:boundarySampling; solver.slice_mesh).
 BOUNDARY_SAMPLINGS = ("even", "fitted")
 
@@ -258,12 +260,11 @@ class Options:
         """Slices of the coarse stage as far as the options alone tell, 0 for none.
 
         coarse_slices as set, or for AUTO_COARSE (the default) AUTO_COARSE_SLICES where the scene has
-        at least twice as many slices; fewer slices than that pack directly, the coarse stage would
-        save little. For AUTO_COARSE the solver takes more where the scene's guides move fast
-        (solver.coarse_to_fine.auto_coarse_slices); this is the least it takes."""
+        AUTO_COARSE_MIN_SLICES or more. For AUTO_COARSE the solver takes more where the script moves
+        fast (solver.coarse_to_fine.auto_coarse_slices); this is the least it takes."""
         if self.coarse_slices != AUTO_COARSE:
             return self.coarse_slices if 2 <= self.coarse_slices < self.slices else 0
-        return AUTO_COARSE_SLICES if self.slices >= 2 * AUTO_COARSE_SLICES else 0
+        return AUTO_COARSE_SLICES if self.slices >= AUTO_COARSE_MIN_SLICES else 0
 
 
 @dataclass

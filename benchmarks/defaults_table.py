@@ -24,6 +24,7 @@ from apak_scene.atomic import write_text_atomic
 from benchmarks.default_set import SCENES, build
 from benchmarks.file_pack import BOUNDS, pack_and_check
 from benchmarks.provenance import REPO, machine
+from benchmarks.readme_tables import write_table
 
 # The paper's route is `--preset paper` (apak.option_sets.PRESETS); these are lists of --set values.
 CANDIDATES: dict[str, list[str]] = {
@@ -83,10 +84,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--scene", nargs="+", choices=list(SCENES), default=list(SCENES))
     parser.add_argument("--json", default=DEFAULT_JSON, help=f"the rows (default {DEFAULT_JSON})")
     parser.add_argument("--threads", type=int, default=None, help="CPU threads per pack (default: every core)")
+    parser.add_argument("--table-only", action="store_true", help="rewrite the tables from the JSON rows, packing nothing")
     args = parser.parse_args(argv)
     rows = load_rows(args.json)
     with tempfile.TemporaryDirectory() as folder:
-        for scene_name in args.scene:
+        for scene_name in [] if args.table_only else args.scene:
             scene_file = build(scene_name, folder)
             for candidate in args.candidate:
                 work = os.path.join(folder, f"{scene_name}-{candidate}")
@@ -102,6 +104,9 @@ def main(argv: list[str] | None = None) -> int:
                                                           "coverage", "crossing_max", "broken")}), flush=True)
                 write_text_atomic(args.json, json.dumps(rows, indent=1))
                 write_text_atomic(os.path.splitext(args.json)[0] + ".md", markdown(rows))
+    write_text_atomic(os.path.splitext(args.json)[0] + ".md", markdown(rows))
+    if args.json == DEFAULT_JSON:
+        write_table("default set", markdown(rows))
     return 0
 
 

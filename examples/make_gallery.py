@@ -21,7 +21,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import re
 import subprocess
 import sys
 import tempfile
@@ -39,9 +38,6 @@ HEADER = ("| example | frames 0, 1/4, 1/2, 3/4 | elements | vertices | springs |
           "| coverage | overlap max | crossing frames (worst) | size steadiness median / max | acceleration (L/s²) "
           "| loop error |")
 COLUMNS = 13
-README = os.path.join(REPO, "README.md")
-# The README's gallery table sits between these two lines, rewritten by --full and --table-only.
-TABLE_START, TABLE_END = "<!-- gallery-table: examples/make_gallery.py writes it -->", "<!-- gallery-table end -->"
 # What a gallery figure depends on: a row packed at a commit where these differ from HEAD's is stale.
 PACKED_CODE = ("solver", "apak_scene", "examples")
 
@@ -127,13 +123,9 @@ def provenance_line(rows: dict) -> str:
 
 
 def write_readme_table(rows: dict) -> None:
-    with open(README, encoding="utf-8") as f:
-        text = f.read()
-    if TABLE_START not in text or TABLE_END not in text:
-        raise SystemExit(f"make_gallery: README.md has no gallery markers ({TABLE_START} ... {TABLE_END})")
-    body = f"{TABLE_START}\n{provenance_line(rows)}\n\n{table(rows, 'docs/')}\n{TABLE_END}"
-    text = re.sub(re.escape(TABLE_START) + ".*?" + re.escape(TABLE_END), lambda _: body, text, flags=re.S)
-    write_text_atomic(README, text)
+    from benchmarks.readme_tables import write_table
+
+    write_table("gallery", f"{provenance_line(rows)}\n\n{table(rows, 'docs/')}")
 
 
 def reduced_scenes() -> dict:

@@ -16,7 +16,7 @@ import warp as wp
 
 from shapely.geometry import MultiPoint
 
-from apak_scene.scene import AUTO_COARSE, AUTO_COARSE_SLICES, Options
+from apak_scene.scene import AUTO_COARSE, AUTO_COARSE_MIN_SLICES, AUTO_COARSE_SLICES, Options
 from solver.model import Layout, State
 from solver.model_build import layout_from_placed
 from solver.spacetime import subsample
@@ -82,10 +82,10 @@ def auto_coarse_slices(layout: Layout, options: Options, container_area: float,
     is straight and the container's wall moves in a straight line, and the coarse stage sees the
     script only at its slices: a guide that sweeps faster (snake_bird's once round a ring against
     aquatic's half way) or a container that beats would cross or squeeze the elements between the
-    coarse slices, where nothing pushes them apart. None (0) below 2 * AUTO_COARSE_SLICES slices,
+    coarse slices, where nothing pushes them apart. None (0) below AUTO_COARSE_MIN_SLICES slices,
     or where even half the slices cannot follow the script (a coarse stage would then save little)."""
     slices = options.slices
-    if slices < 2 * AUTO_COARSE_SLICES:
+    if slices < AUTO_COARSE_MIN_SLICES:
         return 0
     tolerance = options.cell_size / 2.0
     growth = expected_growth(layout, container_area)

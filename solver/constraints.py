@@ -358,16 +358,16 @@ def apply_slice_constraints(model: Model, state: State, work: Workspace) -> None
 
 
 def limit_slice_drift(model: Model, state: State, work: Workspace) -> None:
-    """The drift limit between neighbouring slices in time (max_slice_drift > 0), before the loop
-    constraint. Split by element: an element writes only its own slices and then its own vertices."""
-    if model.options.max_slice_drift <= 0.0:
+    """The drift limit between neighbouring slices in time (model.slice_drift_limit > 0), before the
+    loop constraint. Split by element: an element writes only its own slices and then its own vertices."""
+    if model.slice_drift_limit <= 0.0:
         return
     work.launcher.launch(slice_centroid_kernel, model.slice_count,
                          inputs=[state.positions, model.slice_first_vertex, model.slice_vertex_count],
                          outputs=[work.slice_centroid], device=model.device, min_split_dim=SplitFrom.MEDIUM)
     work.launcher.launch(slice_drift_kernel, model.element_count,
                          inputs=[model.element_first_slice, model.element_slice_count, model.slice_reference_centroid,
-                                 model.options.max_slice_drift, work.slice_centroid],
+                                 model.slice_drift_limit, work.slice_centroid],
                          outputs=[work.slice_drift, work.slice_shift], device=model.device,
                          min_split_dim=SplitFrom.MEDIUM)
     work.launcher.launch(slice_shift_kernel, model.vertex_count, inputs=[model.vertex_slice, work.slice_shift],

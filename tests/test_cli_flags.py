@@ -124,7 +124,7 @@ def test_an_automatic_coarse_stage_fits_any_slice_count(capfd):
     """An example that leaves coarseSlices automatic: --slices 8 packs directly, with nothing to note."""
     heart_stars = ROOT / "examples" / "heart_stars.usda"
     options = apak.load(heart_stars).options
-    assert (options.coarse_slices, options.coarse_stage_slices()) == (-1, 10)
+    assert (options.coarse_slices, options.coarse_stage_slices()) == (-1, 6)
     code, out, err = run_main(["stats", heart_stars, "--slices", "8", "--json"], capfd)
     assert code == 0 and not [line for line in err.splitlines() if line.strip()], err
     assert '"slices"' in out

@@ -153,11 +153,12 @@ def test_the_coarse_stage_runs_without_outline_probes():
     """Outline probes act at full resolution only: a scene with them steps its coarse stage exactly
     as the same scene without them (the same progress figures, bit for bit), and its full stage
     differs (the probes push and pause growth there)."""
-    assert coarse_options(replace(Options(), outline_probes=2)) == Options()
+    assert coarse_options(replace(Options(), outline_probes=2)) == replace(Options(), outline_probes=0)
 
     def run(outline_probes):
         scene = small_scene(count=3, slices=9, coarse_slices=3, refine_iterations=40, max_iterations=300,
                             stall_window=0, refine_until_stalled=False, outline_probes=outline_probes)
+        scene = replace(scene, library=[e for e in scene.library if e.name == "star"])  # thin points: probed
         figures = []
         pack(scene, progress=lambda p: figures.append((p.stage, p.iteration, p.mean_scale, p.closest_gap)))
         return ([f for f in figures if f[0] == "coarse"], [f for f in figures if f[0] == "full"])
@@ -168,18 +169,19 @@ def test_the_coarse_stage_runs_without_outline_probes():
     assert full_with != full_without
 
 
-def test_an_automatic_coarse_stage_has_ten_slices_from_twenty_slices_up():
-    """coarseSlices -1 (the default): 10 coarse slices where there are at least 20, else none; a
+def test_an_automatic_coarse_stage_has_six_slices_from_twenty_slices_up():
+    """coarseSlices -1 (the default): at least 6 coarse slices where there are at least 20, else none; a
     set value is kept where it fits and 0 is off."""
     def stage(slices, coarse=-1):
         return replace(small_scene(slices=slices).options, coarse_slices=coarse).coarse_stage_slices()
 
     assert small_scene(slices=16).options.coarse_slices == -1
-    assert [stage(n) for n in (1, 16, 19, 20, 100)] == [0, 0, 0, 10, 10]
+    assert [stage(n) for n in (1, 16, 19, 20, 100)] == [0, 0, 0, 6, 6]
     assert (stage(16, 6), stage(100, 25), stage(100, 0)) == (6, 25, 0)
     scene = small_scene(count=2, slices=20)
     coarse, full = plan_stages(scene, layout_scene(scene))
-    assert (coarse.name, coarse.layout.placed[0].spacetime.slices, full.name) == ("coarse", 10, "full")
+    # Two guided discs swapping places across a disc of radius 10: more than 6 coarse slices follow them.
+    assert (coarse.name, full.name) == ("coarse", "full") and coarse.layout.placed[0].spacetime.slices >= 6
 
 
 def test_coarse_slices_out_of_range_is_a_clear_error():

@@ -74,12 +74,14 @@ def worst_shared_area(model, state) -> float:
 
 
 @pytest.mark.parametrize("shrink", [1.0, 0.4])
-def test_an_element_put_wholly_on_another_is_freed(shrink):
-    # Element 1's every slice moved onto element 0's (4 units off centre, of about 18; at 0.4 of its
-    # size it lies wholly inside): within 900 steps no slice of one covers any of the other. The
-    # penetration push does it, toward the nearest surface point (solver.collision): the overlap
-    # force of Eq. 3 only contracts a slice. At full size the two still share 0.97 after 300 steps.
-    scene = small_scene(count=2, slices=4, guided=False)
+@pytest.mark.parametrize("outline_probes", [0, pytest.param(2, marks=pytest.mark.xfail(
+    strict=True, reason="outline probes hold a thin slice lying wholly on another in place (a known defect)"))])
+def test_an_element_put_wholly_on_another_is_freed(shrink, outline_probes):
+    # Element 1 (the star)'s every slice moved onto element 0's (the disc; 4 units off centre, of about
+    # 18; at 0.4 of its size it lies wholly inside): within 900 steps no slice of one covers any of the
+    # other. The penetration push does it, toward the nearest surface point (solver.collision): the
+    # overlap force of Eq. 3 only contracts a slice. With outline probes on the thin star it does not.
+    scene = small_scene(count=2, slices=4, guided=False, outline_probes=outline_probes)
     model, state, _ = build_model(scene)
     positions = state.positions.numpy()
     first, count = model.slice_first_vertex.numpy(), model.slice_vertex_count.numpy()
@@ -89,7 +91,7 @@ def test_an_element_put_wholly_on_another_is_freed(shrink):
         positions[first[b]:first[b] + count[b], :2] = (under.mean(axis=0) + shrink * (over - over.mean(axis=0))
                                                          + np.array([4.0, 0.0]))
     state.positions.assign(positions)
-    assert worst_shared_area(model, state) > 0.95
+    assert worst_shared_area(model, state) > 0.9
     solver = Solver(model)
     for _ in range(900):
         solver.step(state, scene.options.timestep)
@@ -105,8 +107,8 @@ def crossed_bars(outline_probes: int):
     from scenes import element
 
     bar = np.array([[-4.0, -0.3], [4.0, -0.3], [4.0, 0.3], [-4.0, 0.3]])
-    scene = small_scene(count=2, slices=2, guided=False, outline_probes=outline_probes)
-    scene = replace(scene, library=[element("bar", bar)])
+    scene = small_scene(count=2, slices=2, guided=False, outline_probes=outline_probes, boundary_sampling="even")
+    scene = replace(scene, library=[element("bar", bar, offset=0.04)])
     model, state, _ = build_model(scene)
     positions = state.positions.numpy()
     first, count = model.slice_first_vertex.numpy(), model.slice_vertex_count.numpy()
@@ -157,6 +159,7 @@ def test_the_drift_limit_holds_neighbouring_slices_together():
     for limit in (0.0, 0.5):
         scene = small_scene(count=4, slices=8, max_slice_drift=limit)
         model, state, _ = build_model(scene)
+        model.slice_drift_limit = limit  # the mechanism at this limit; its floor from the guides is tested below
         solver = Solver(model)
         for _ in range(200):
             solver.step(state, scene.options.timestep)
@@ -165,6 +168,23 @@ def test_the_drift_limit_holds_neighbouring_slices_together():
     # limit, averages each element's first and last slices: constraints.DRIFT_SWEEPS).
     assert worst[0.0] > 10.0
     assert worst[0.5] < 2 * 0.5
+
+
+def test_the_drift_limit_lets_slices_step_aside_as_fast_as_a_guide_moves():
+    from types import SimpleNamespace
+
+    from solver.model_build.slices import DRIFT_PER_GUIDE_STEP, slice_drift_limit
+
+    # A guided anchor stepping 3, then 7, then 4 box units from slice to slice; an unguided instance
+    # sweeping faster still does not count (nothing drags it).
+    anchor = np.cumsum([[0.0, 0.0], [3.0, 0.0], [0.0, 7.0], [4.0, 0.0]], axis=0)
+    guided = SimpleNamespace(guide=object(), anchor=0, positions=anchor[:, None, :])
+    free = SimpleNamespace(guide=None, anchor=-1, positions=100.0 * anchor[:, None, :])
+    layout = SimpleNamespace(placed=[guided, free])
+    assert slice_drift_limit(layout, 10.0) == DRIFT_PER_GUIDE_STEP * 7.0 == 14.0
+    assert slice_drift_limit(layout, 20.0) == 20.0
+    assert slice_drift_limit(layout, 0.0) == 0.0  # off stays off
+    assert slice_drift_limit(SimpleNamespace(placed=[free]), 10.0) == 10.0
 
 
 def test_initial_configuration_of_37_elements_has_no_overlap():

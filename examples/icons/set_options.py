@@ -3,8 +3,8 @@
     .venv/bin/python examples/icons/set_options.py examples/icons/icon_heart.usda
 
 `apak import-svg` writes every option at its default and keeps the icons' SVG fill (black, as
-Material Design Icons ship). This sets the settings prim's attributes (10 slices of unanimated
-elements, 30 seeded elements, the gallery's boundary force and stall stop, fitted slices) and gives each
+Material Design Icons ship). This sets the settings prim's content (10 slices of unanimated
+elements, 30 frames, 30 seeded elements; every other option at its default) and gives each
 element's paths one colour of a fixed palette, so neighbours can be told apart in renders.
 """
 
@@ -19,10 +19,6 @@ OPTIONS = {
     "apak:option:slices": (Sdf.ValueTypeNames.Int, 10),
     "apak:option:frames": (Sdf.ValueTypeNames.Int, 30),
     "apak:option:elementCount": (Sdf.ValueTypeNames.Int, 30),
-    "apak:option:stallWindow": (Sdf.ValueTypeNames.Int, 200),
-    "apak:force:kBoundary": (Sdf.ValueTypeNames.Double, 40.0),
-    # Static icons, no guides: fitted slices pack 0.504 against the even samples' 0.451
-    "apak:option:boundarySampling": (Sdf.ValueTypeNames.Token, "fitted"),
 }
 
 PALETTE = [  # linear RGB

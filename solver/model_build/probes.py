@@ -4,6 +4,7 @@ each vertex's probes as CSR."""
 from __future__ import annotations
 
 import numpy as np
+from shapely.geometry import Polygon
 
 from apak_scene.scene import Options
 from solver.model import Layout
@@ -53,13 +54,43 @@ def outline_edge_probes(base: int, n_s: int, nv: int, nb: int, per_edge: int) ->
     return probes_on_edges(a, b, per_edge)
 
 
+def outline_rings(layout: Layout) -> list[np.ndarray]:
+    """Every instance's slice-0 outline at the initial scale (box units)."""
+    return [p.positions[0, :p.spacetime.boundary_count] for p in layout.placed]
+
+
+# An instance is thin where opening its outline by half the longest edge (erosion, then dilation
+# by as much) takes away more than this share of its area: a part narrower than an edge.
+THIN_SHARE = 0.05
+
+
+def thin_instances(rings: list[np.ndarray]) -> list[bool]:
+    """Which instances have a part (a snake's body, a fish's tail, a star's points) narrower than the
+    longest outline edge of any instance, where an edge can lie across them with both its ends
+    outside: the morphological opening by half that edge's length takes more than THIN_SHARE of
+    the outline's area away. Outlines are compared at the initial scale, where every instance has
+    its size relative to the others."""
+    longest = max(float(np.max(np.linalg.norm(np.roll(r, -1, axis=0) - r, axis=1))) for r in rings)
+    thin = []
+    for ring in rings:
+        outline = Polygon(ring).buffer(0)
+        opened = outline.buffer(-longest / 2.0).buffer(longest / 2.0)
+        thin.append(outline.area > 0 and (outline.area - opened.intersection(outline).area) > THIN_SHARE * outline.area)
+    return thin
+
+
 def probe_arrays(layout: Layout, options: Options) -> dict[str, np.ndarray]:
+    """Time-edge probes on every instance; outline-edge probes (options.outline_probes per edge) on
+    the thin ones only (`thin_instances`): on a wide slice no edge can lie across it unseen, and
+    there the probes would only hold a slice lying on another in place."""
     probe_a, probe_b, probe_w = [], [], []
-    for p, vertex_base, _ in instances(layout):
+    thin = thin_instances(outline_rings(layout)) if options.outline_probes else [False] * len(layout.placed)
+    for (p, vertex_base, _), is_thin in zip(instances(layout), thin):
         st = p.spacetime
         per_edge = probes_per_edge(p.positions, options.time_probes)
         shape = (vertex_base, st.slices, st.vertices_per_slice, st.boundary_count)
-        for a, b, w in (time_edge_probes(*shape, per_edge), outline_edge_probes(*shape, options.outline_probes)):
+        outline_per_edge = options.outline_probes if is_thin else 0
+        for a, b, w in (time_edge_probes(*shape, per_edge), outline_edge_probes(*shape, outline_per_edge)):
             probe_a.append(a)
             probe_b.append(b)
             probe_w.append(w)

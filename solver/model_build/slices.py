@@ -17,6 +17,24 @@ def slice_kinds(slices: int) -> np.ndarray:
     return kinds
 
 
+# The drift limit is at least this many times the fastest step a guided element takes from one
+# slice to the next.
+DRIFT_PER_GUIDE_STEP = 2.0
+
+
+def slice_drift_limit(layout: Layout, max_slice_drift: float) -> float:
+    """How far neighbouring slices' offsets from their scripted path may differ (box units): the
+    option (0 keeps it off), but never below DRIFT_PER_GUIDE_STEP times the fastest step of a guided
+    element's anchor between two slices. A guide that sweeps past the crowd faster than the limit
+    lets a slice step aside would drag its element through its neighbours (snake_bird's once round
+    the ring moves 11 box units a slice; aquatic's penguins half way, 5)."""
+    if max_slice_drift <= 0.0:
+        return 0.0
+    steps = [np.linalg.norm(np.diff(p.positions[:, p.anchor], axis=0), axis=1).max()
+             for p in layout.placed if p.guide is not None and len(p.positions) > 1]
+    return float(max([max_slice_drift, *(DRIFT_PER_GUIDE_STEP * s for s in steps)]))
+
+
 def slice_arrays(scene: Scene, layout: Layout) -> dict[str, np.ndarray | int | float]:
     """Each slice's vertex range, kind and own time, and each element's range of slices."""
     first, count, boundary, kind, rest_t, grows = [], [], [], [], [], []
@@ -32,6 +50,7 @@ def slice_arrays(scene: Scene, layout: Layout) -> dict[str, np.ndarray | int | f
     return {
         "slice_count": layout.slice_count,
         "slice_spacing": float(max(np.diff(t).max() for t in rest_t)),
+        "slice_drift_limit": slice_drift_limit(layout, scene.options.max_slice_drift),
         "slice_first_vertex": np.concatenate(first),
         "slice_vertex_count": np.concatenate(count),
         "slice_boundary_count": np.concatenate(boundary),

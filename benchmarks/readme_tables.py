@@ -1,0 +1,31 @@
+"""Tables that the benchmarks write into the README between two marker lines, so that no figure
+there is typed by hand: the gallery (examples/make_gallery.py) and the default set
+(benchmarks.defaults_table)."""
+
+from __future__ import annotations
+
+import os
+import re
+
+from apak_scene.atomic import write_text_atomic
+from benchmarks.provenance import REPO
+
+README = os.path.join(REPO, "README.md")
+
+
+def markers(name: str) -> tuple[str, str]:
+    """The README's start and end lines around the table `name` (written by `command`)."""
+    return f"<!-- {name} table: generated, do not edit -->", f"<!-- {name} table end -->"
+
+
+def write_table(name: str, body: str, readme: str = README) -> None:
+    """Replace what stands between the `name` markers of `readme` with `body`; SystemExit when the
+    markers are missing (the README was edited without them)."""
+    start, end = markers(name)
+    with open(readme, encoding="utf-8") as f:
+        text = f.read()
+    if start not in text or end not in text:
+        raise SystemExit(f"{readme} has no {name} markers ({start} ... {end})")
+    block = f"{start}\n{body.rstrip()}\n{end}"
+    text = re.sub(re.escape(start) + ".*?" + re.escape(end), lambda _: block, text, flags=re.S)
+    write_text_atomic(readme, text)
