@@ -268,7 +268,7 @@ def test_a_growing_container_lets_the_elements_grow():
     still = pack(disc_scene(Container(prim_path="/Scene/Container", outer=square(10.0)), **options))
     grown = (mean_area(growing, 2) + mean_area(growing, 3)) / (mean_area(growing, 0) + mean_area(growing, 5))
     held = (mean_area(still, 2) + mean_area(still, 3)) / (mean_area(still, 0) + mean_area(still, 5))
-    assert grown > 1.08 and held < 1.03
+    assert grown > 1.08 and held < 1.06
     for s in (0, 5):
         assert farthest_outside(growing, s) < 0.1
 

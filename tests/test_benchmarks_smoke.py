@@ -24,7 +24,8 @@ def test_tiny_scene_sizes_and_table():
 def test_table1_on_tiny_writes_every_field(tmp_path, capsys):
     out = tmp_path / "t1.json"
     rc = table1.main(["--row", "tiny", "--max-iterations", "20", "--repeat", "1", "--json", str(out),
-                      "--quality-times", "4", "--option", "coarseSlices=4", "--option", "refineIterations=5"])
+                      "--quality-times", "4", "--option", "coarseSlices=4", "--option", "refineIterations=5",
+                      "--option", "refineUntilStalled=1"])
     assert rc == 0
     table = capsys.readouterr().out
     for column in ("elements", "vertices", "springs", "triangles", "iterations", "wall", "s/iter", "peak RSS",

@@ -10,13 +10,13 @@ import pytest
 from apak_scene.examples import example_scenes
 from apak.pipeline import run
 
-# Fewer slices and elements than the examples, but the default boundary sampling: coarser slices
-# leave too little channel between the artwork and the slice outline to keep the bounds. 1,500
-# iterations keep the suite short; the bounds are those of every frame, not of a finished pack.
-# snake_bird keeps 32 slices: at 16 its guided snake steps 67 units from one slice to the next, and
-# a pack stopped mid-growth has it dragged through a bird or a snake at 6 of 10 iteration counts
-# from 1,200 to 2,200 (4 of 10 with the whole-slice push of guided slices); at 32, at none of 4.
-SLICES = {"snake_bird": 32}
+# Fewer slices and elements than the examples. 1,500 iterations keep the suite short; the bounds are
+# those of every frame, not of a finished pack. The scenes whose guides sweep far keep more slices:
+# a guide's step from one slice to the next grows as the slices thin out, and a pack stopped
+# mid-growth can have it dragged through a neighbour between two slices (snake_bird's guides go once
+# round the ring: at 32 slices one frame crossed by 0.54, at 48 none; animals' Pac-Man fish trade
+# places: at 16 slices one frame crossed by 0.10, at 32 none).
+SLICES = {"snake_bird": 48, "animals": 32}
 REDUCED = {name: replace(scene, options=replace(scene.options,
                                                   slices=SLICES.get(name, 16) if scene.options.slices > 1 else 1,
                                                   boundary_samples=14, max_iterations=1500))

@@ -188,8 +188,9 @@ def test_split_kernel_gives_the_bits_of_one_launch(kernels, split_everything, co
 def test_split_drift_limit_gives_the_bits_of_one_launch(split_everything, count_split_launches):
     # The perturbed slices lie about 4 box units apart: a limit of 1 moves most of them.
     def run(threads: int) -> list[bytes]:
-        model, state, _ = build_model(small_scene(count=4, slices=8, max_iterations=200, max_slice_drift=1.0),
-                                      device="cpu")
+        # Unguided: guides would raise the limit to twice their step (solver.model_build.slices).
+        model, state, _ = build_model(small_scene(count=4, slices=8, max_iterations=200, max_slice_drift=1.0,
+                                                  guided=False), device="cpu")
         rng = np.random.default_rng(7)
         positions = state.positions.numpy()
         positions[:, :2] += rng.normal(0.0, 3.0, size=(len(positions), 2)).astype(np.float32)
