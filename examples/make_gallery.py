@@ -46,9 +46,13 @@ def _git(*args: str) -> str:
     return subprocess.run(["git", *args], cwd=REPO, capture_output=True, text=True, check=True).stdout.strip()
 
 
-def tree_matches(commit: str) -> bool:
-    """Whether the working tree's solver/, apak_scene/ and examples/ are those of `commit`."""
-    return subprocess.run(["git", "diff", "--quiet", commit, "--", *PACKED_CODE], cwd=REPO).returncode == 0
+def tree_matches(commit: str | None) -> bool:
+    """Whether the working tree's solver/, apak_scene/ and examples/ are those of `commit` (None: a row
+    from before rows named their commit)."""
+    if not commit:
+        return False
+    return subprocess.run(["git", "diff", "--quiet", commit, "--", *PACKED_CODE], cwd=REPO,
+                          stderr=subprocess.DEVNULL).returncode == 0
 
 
 def gallery_row(name: str, picture: str, packing, seconds: float, report: dict) -> dict:
@@ -115,17 +119,23 @@ def table(rows: dict, pictures_prefix: str = "") -> str:
 
 def provenance_line(rows: dict) -> str:
     """Which commit and machine the full rows come from, as one sentence."""
-    commits = sorted({r.get("commit", "unknown") for r in rows.values()})
+    commits = sorted({r.get("commit", "unrecorded") for r in rows.values()})
     machines = sorted({f"{r['machine']['cpu']}, {r['machine']['threads']} threads" for r in rows.values()
                        if "machine" in r})
     return (f"Packed at commit {', '.join(commits)} on {'; '.join(machines) or 'an unrecorded machine'} "
             f"(CPU device, each pack alone; pack time is the whole `apak pack` a user waits for).")
 
 
+def stale_line(rows: dict) -> str:
+    """The sentence naming the rows packed on other code than HEAD's, or ''."""
+    stale = sorted(n for n, r in rows.items() if not tree_matches(r.get("commit")))
+    return f" Packed on other code than HEAD's, to be packed again: {', '.join(stale)}." if stale else ""
+
+
 def write_readme_table(rows: dict) -> None:
     from benchmarks.readme_tables import write_table
 
-    write_table("gallery", f"{provenance_line(rows)}\n\n{table(rows, 'docs/')}")
+    write_table("gallery", f"{provenance_line(rows)}{stale_line(rows)}\n\n{table(rows, 'docs/')}")
 
 
 def reduced_scenes() -> dict:
@@ -176,11 +186,9 @@ def main(argv=None) -> int:
         write_text_atomic(results, json.dumps(rows, indent=1))
     rows = {n: rows[n] for n in names if n in rows}  # examples that no longer exist drop out
     if args.full:
-        stale = sorted(n for n, r in rows.items() if not tree_matches(r.get("commit", "HEAD~100000")))
         intro = (f"Made by `make gallery` (`examples/make_gallery.py --full`): every example as it ships, packed by "
-                 f"`apak pack examples/<name>.usda -o <name>.usda` with nothing else set. {provenance_line(rows)}")
-        if stale:
-            intro += f" Packed on other code than HEAD's, to be packed again: {', '.join(stale)}."
+                 f"`apak pack examples/<name>.usda -o <name>.usda` with nothing else set. {provenance_line(rows)}"
+                 f"{stale_line(rows)}")
         write_readme_table(rows)
     else:
         intro = ("Made by `.venv/bin/python examples/make_gallery.py` (16 slices, 48 frames, half the element counts "
