@@ -232,9 +232,8 @@ def escape_kernel(
     inside. The per-vertex pushes toward the nearest surface point (solver.collision) cancel for a
     slice inside a larger one, and even hold it at the larger one's middle, while the guide pulls
     it on. And a guided slice has right of way: a slice that a guided element's slice of the same
-    index lies in by `min_share` or more, or that lies in it by as much, is pushed away from it (by
-    the larger share), so the crowd makes way along the guide's path rather than letting the guide
-    drag its element through a neighbour or over a thin one.
+    index lies in by `min_share` or more is pushed away from it, so the crowd makes way along the
+    guide's path rather than letting the guide drag its element through a neighbour.
 
     Unguided pairs get neither: pushed whole, the slices of a full packing press each other out of
     their places (heart_stars stalled at coverage 0.433 against 0.455, the icon heart let a rabbit
@@ -265,9 +264,7 @@ def escape_kernel(
         if guide == own or index >= element_slice_count[guide]:
             continue
         o = element_first_slice[guide] + index
-        # Either way round: a guided slice in this one, or this one (a thin snake across a bird) in it.
-        share = wp.max(share_inside(vertex_inside_element, slice_first_vertex[o], slice_boundary_count[o], own),
-                       share_inside(vertex_inside_element, first, outline, guide))
+        share = share_inside(vertex_inside_element, slice_first_vertex[o], slice_boundary_count[o], own)
         if share >= min_share:
             push += share * direction_away(centre, slice_centroid[o])
     if push[0] == 0.0 and push[1] == 0.0:

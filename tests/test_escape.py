@@ -51,16 +51,6 @@ def escape_forces(model, state, min_share: float = ESCAPE_SHARE) -> tuple[np.nda
 def expected_push(model, positions, inside, s: int, away_from_slice: int, share_of_slice: int, element: int):
     """k_penetration x mean outline radius of slice s x the share of slice `share_of_slice`'s outline
     inside `element`, along the unit vector from slice `away_from_slice`'s centroid to s's."""
-    return push_by_share(model, positions, s, away_from_slice, outline_share(model, inside, share_of_slice, element))
-
-
-def outline_share(model, inside, s: int, element: int) -> float:
-    """The share of slice s's outline vertices the collision pass found inside `element`."""
-    first, outline = model.slice_first_vertex.numpy(), model.slice_boundary_count.numpy()
-    return float(np.mean(inside[first[s]:first[s] + outline[s]] == element))
-
-
-def push_by_share(model, positions, s: int, away_from_slice: int, share: float):
     first, count = model.slice_first_vertex.numpy(), model.slice_vertex_count.numpy()
     outline = model.slice_boundary_count.numpy()
 
@@ -69,6 +59,8 @@ def push_by_share(model, positions, s: int, away_from_slice: int, share: float):
 
     ring = positions[first[s]:first[s] + outline[s], :2]
     radius = np.linalg.norm(ring - centroid(s), axis=1).mean()
+    flags = inside[first[share_of_slice]:first[share_of_slice] + outline[share_of_slice]]
+    share = np.mean(flags == element)
     away = centroid(s) - centroid(away_from_slice)
     return model.options.k_penetration * radius * share * away / np.linalg.norm(away), share
 
@@ -100,48 +92,29 @@ def guided_and_unguided(scene):
 def test_the_push_waits_for_its_share_of_the_outline():
     # The guided element at full size, slid toward the unguided one until some of its outline
     # vertices lie inside (a grazing overlap): no push below the share threshold; from it on, the
-    # guided slice is pushed out by its own outline's share, and the unguided one away by the larger
-    # of the two outlines' shares (the guided one in it, or it in the guided one).
+    # guided slice is pushed out and the unguided one away.
     scene = small_scene(count=1, slices=4, guided=True)
     for distance in np.arange(30.0, 5.0, -0.25):  # box units between the centroids
         model, state, g, u = guided_and_unguided(scene)
         nest(model, state, inner=g, outer=u, shrink=1.0, shift=(distance, 0.0))
         _, inside = escape_forces(model, state)
-        pairs = list(zip(slices_of(model, u), slices_of(model, g)))
-        guided_shares = np.array([outline_share(model, inside, b, u) for _, b in pairs])
-        unguided_shares = np.array([max(outline_share(model, inside, a, g), share) for (a, _), share
-                                    in zip(pairs, guided_shares)])
-        if guided_shares.max() > 0.0:
+        first, outline = model.slice_first_vertex.numpy(), model.slice_boundary_count.numpy()
+        shares = np.array([np.mean(inside[first[b]:first[b] + outline[b]] == u) for b in slices_of(model, g)])
+        if shares.max() > 0.0:
             break
-    threshold = unguided_shares.max()
-    assert 0.0 < guided_shares.max() <= threshold <= 0.25, (guided_shares, unguided_shares)
-    forces, _ = escape_forces(model, state, min_share=threshold + 0.01)
+    assert 0.0 < shares.max() <= 0.25, shares
+    forces, _ = escape_forces(model, state, min_share=shares.max() + 0.01)
     assert np.all(forces == 0.0)
-    forces, _ = escape_forces(model, state, min_share=threshold)
+    forces, _ = escape_forces(model, state, min_share=shares.max())
     positions = state.positions.numpy()
-    for (a, b), guided_share, unguided_share in zip(pairs, guided_shares, unguided_shares):
-        for s, away_from, share in ((b, a, guided_share), (a, b, unguided_share)):
+    for a, b, share in zip(slices_of(model, u), slices_of(model, g), shares):
+        for s, away_from in ((b, a), (a, b)):
             got = slice_forces(model, forces, s)
-            if share < threshold:
+            if share < shares.max():
                 assert np.all(got == 0.0)
                 continue
-            push, _ = push_by_share(model, positions, s, away_from, share)
+            push, _ = expected_push(model, positions, inside, s, away_from, b, element=u)
             np.testing.assert_allclose(got[:, :2], np.broadcast_to(push, got[:, :2].shape), rtol=1e-4, atol=1e-4)
-
-
-def test_a_slice_lying_in_a_guided_one_makes_way_too():
-    # The unguided element shrunk into the guided one: no guided outline vertex is inside it, but its
-    # whole outline is inside the guided slice, so it is pushed away; the guided slice is not pushed.
-    model, state, g, u = guided_and_unguided(small_scene(count=1, slices=4, guided=True))
-    nest(model, state, inner=u, outer=g, shrink=0.4, shift=(-3.0, 2.0))
-    forces, inside = escape_forces(model, state)
-    positions = state.positions.numpy()
-    for a, b in zip(slices_of(model, u), slices_of(model, g)):
-        assert outline_share(model, inside, a, g) == 1.0 and outline_share(model, inside, b, u) == 0.0
-        push, _ = push_by_share(model, positions, a, b, 1.0)
-        got = slice_forces(model, forces, a)
-        np.testing.assert_allclose(got[:, :2], np.broadcast_to(push, got[:, :2].shape), rtol=1e-4, atol=1e-4)
-        assert np.all(slice_forces(model, forces, b) == 0.0)
 
 
 def test_a_slice_a_guided_one_lies_in_makes_way():
