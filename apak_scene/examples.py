@@ -82,7 +82,9 @@ def aquatic_scene() -> Scene:
 def time_springs_low_scene() -> Scene:
     """Fig. 16b: the aquatic scene with time springs 1 % as stiff: tighter, but the animals jitter."""
     s = aquatic_scene()
-    s.options = replace(s.options, k_time=Options().k_time * 0.01)
+    # Slices this loosely tied jump far between two slices: three probes per time edge, not one, keep
+    # their tubes from crossing in between (with one, the reduced scene crossed by 0.19 in 2 frames).
+    s.options = replace(s.options, k_time=Options().k_time * 0.01, time_probes=3)
     return s
 
 

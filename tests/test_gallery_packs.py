@@ -15,8 +15,9 @@ from apak.pipeline import run
 # a guide's step from one slice to the next grows as the slices thin out, and a pack stopped
 # mid-growth can have it dragged through a neighbour between two slices (snake_bird's guides go once
 # round the ring: at 32 slices one frame crossed by 0.54, at 48 none; animals' Pac-Man fish trade
-# places: at 16 slices one frame crossed by 0.10, at 32 none).
-SLICES = {"snake_bird": 48, "animals": 32}
+# places: at 16 slices one frame crossed by 0.10, at 32 none; time_springs_low's loosely tied slices
+# jump far between two: at 16 slices one frame crossed by 0.11, at 32 none).
+SLICES = {"snake_bird": 48, "animals": 32, "time_springs_low": 32}
 REDUCED = {name: replace(scene, options=replace(scene.options,
                                                   slices=SLICES.get(name, 16) if scene.options.slices > 1 else 1,
                                                   boundary_samples=14, max_iterations=1500))

@@ -123,9 +123,10 @@ def test_time_springs_low_is_aquatic_with_weak_time_springs():
     low, aq = s["time_springs_low"], s["aquatic"]
     assert low.options.k_time == pytest.approx(0.01 * Options().k_time)
     assert aq.options.k_time == Options().k_time
-    # The figure's one parameter: everything else as aquatic.
+    # Slices that loosely tied jump farther between slices: more probes keep their tubes apart.
+    assert (low.options.time_probes, aq.options.time_probes) == (3, Options().time_probes)
     for f in fields(Options):
-        if f.name != "k_time":
+        if f.name not in ("k_time", "time_probes"):
             assert getattr(low.options, f.name) == getattr(aq.options, f.name), f.name
     assert [e.name for e in low.library] == [e.name for e in aq.library]
     assert "time_springs_low" in USES_LIBRARY and "aquatic" in USES_LIBRARY
