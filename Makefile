@@ -3,7 +3,7 @@ PYTHON ?= python3.11
 VENV := .venv
 STAMP := $(VENV)/.installed
 
-.PHONY: install demo test test-dcc gallery clean
+.PHONY: install demo test test-fast lint test-dcc gallery clean
 
 install: $(STAMP)
 
@@ -17,9 +17,19 @@ $(STAMP): pyproject.toml
 demo: install
 	$(VENV)/bin/apak demo --out demo_out
 
-test: install
+# Both lanes, both cores busy; the tests of one module fixture or one packed scene share a worker.
+test: lint
+	$(VENV)/bin/python -m pytest -q -n 2 --dist loadgroup
+
+# The unit lane only: kernels, builders, loaders and exporters on small arrays.
+test-fast: install
+	$(VENV)/bin/python -m pytest -q -n 2 tests/unit
+
+# The import contracts, then ruff's lint and format checks.
+lint: install
 	$(VENV)/bin/lint-imports --no-cache
-	$(VENV)/bin/python -m pytest -q
+	$(VENV)/bin/ruff check .
+	$(VENV)/bin/ruff format --check .
 
 # Every example packed at full resolution on the committed code, alone, one at a time: the README's
 # gallery table, docs/gallery_full.json (each row with its commit and machine) and the strips.

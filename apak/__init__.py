@@ -12,5 +12,16 @@ from apak_scene import Options, Scene, SceneBuilder, SceneError, write_scene
 
 from .api import check, load, pack, render, save, with_options
 
-__all__ = ["Options", "Scene", "SceneBuilder", "SceneError", "check", "load", "pack", "render", "save",
-           "with_options", "write_scene"]
+__all__ = [
+    "Options",
+    "Scene",
+    "SceneBuilder",
+    "SceneError",
+    "check",
+    "load",
+    "pack",
+    "render",
+    "save",
+    "with_options",
+    "write_scene",
+]

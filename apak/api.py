@@ -38,8 +38,10 @@ def _fit_coarse_slices(options):
     for it. Off rather than shrunk: at so few slices the coarse stage saves little, and a
     shrunk one would be a stage the scene's author never chose."""
     if options.slices > 1 and options.coarse_slices >= options.slices:
-        note = (f"slices {options.slices} leaves no room for the scene's coarse stage of {options.coarse_slices} "
-                f"slices (coarseSlices must be below slices): packing without it (coarseSlices 0)")
+        note = (
+            f"slices {options.slices} leaves no room for the scene's coarse stage of {options.coarse_slices} "
+            f"slices (coarseSlices must be below slices): packing without it (coarseSlices 0)"
+        )
         return replace(options, coarse_slices=0), note
     return options, None
 
@@ -70,9 +72,18 @@ def with_options(scene, **overrides):
     return scene
 
 
-def pack(scene_or_path, *, device: str | None = None, method: str = "animationpak", progress=None,
-         checkpoint: str | None = None, checkpoint_every: int = 0, resume: str | None = None,
-         threads: int | None = None, **overrides):
+def pack(
+    scene_or_path,
+    *,
+    device: str | None = None,
+    method: str = "animationpak",
+    progress=None,
+    checkpoint: str | None = None,
+    checkpoint_every: int = 0,
+    resume: str | None = None,
+    threads: int | None = None,
+    **overrides,
+):
     """Pack a Scene (or the scene file at a path) and return the solver's Packing.
 
     `overrides` are Options fields; `progress` is called with a solver Progress every few
@@ -83,8 +94,16 @@ def pack(scene_or_path, *, device: str | None = None, method: str = "animationpa
     from apak.pipeline import pack_scene
 
     scene = scene_or_path if hasattr(scene_or_path, "options") else load(scene_or_path)
-    return pack_scene(with_options(scene, **overrides), device=device, method=method, progress=progress,
-                      checkpoint=checkpoint, checkpoint_every=checkpoint_every, resume=resume, threads=threads)
+    return pack_scene(
+        with_options(scene, **overrides),
+        device=device,
+        method=method,
+        progress=progress,
+        checkpoint=checkpoint,
+        checkpoint_every=checkpoint_every,
+        resume=resume,
+        threads=threads,
+    )
 
 
 def save(packing, path) -> str:
@@ -115,7 +134,7 @@ def check(stage_path, *, fail_on: str | None = None, mujoco: bool = False, progr
     bounds = parse_bounds(fail_on) if fail_on else {}
     options = {"progress": progress}
     if mujoco:
-        from solver.mujoco_reference import mujoco_overlaps
+        from solver.analysis.mujoco_reference import mujoco_overlaps
 
         options["mujoco"] = mujoco_overlaps
     report = measure(os.fspath(stage_path), **options)

@@ -13,10 +13,21 @@ import sys
 import warnings
 from contextlib import contextmanager
 
-from apak.cli_checks import (USD_EXTENSIONS, UsageError, check_check_request, check_device_available,
-                             check_device_flag, check_extension, check_pack_flags, check_pack_outputs,
-                             check_pack_request, check_render_request, folder_can_be_made, mjcf_frame,
-                             output_folder_ok)
+from apak.cli_checks import (
+    USD_EXTENSIONS,
+    UsageError,
+    check_check_request,
+    check_device_available,
+    check_device_flag,
+    check_extension,
+    check_pack_flags,
+    check_pack_outputs,
+    check_pack_request,
+    check_render_request,
+    folder_can_be_made,
+    mjcf_frame,
+    output_folder_ok,
+)
 from apak.option_sets import PRESETS
 
 EXIT_BAD_INPUT = 2
@@ -29,10 +40,10 @@ def _known_errors() -> tuple[type[BaseException], ...]:
     from apak_scene.errors import SceneError
 
     names = {
-        "solver.budget": "BudgetError",
-        "solver.checkpoint": "CheckpointError",
-        "solver.placement": "PlacementError",
-        "solver.run": "SolverError",
+        "solver.elements.budget": "BudgetError",
+        "solver.run.checkpoint": "CheckpointError",
+        "solver.model_build.placement": "PlacementError",
+        "solver.run.loop": "SolverError",
     }
     loaded = [getattr(sys.modules[m], n) for m, n in names.items() if m in sys.modules]
     return (SceneError, UsageError, *loaded)
@@ -72,11 +83,15 @@ def cmd_stats(args) -> int:
     header = f"{'element':<28}{'vertices':>10}{'boundary':>10}{'springs':>10}{'envelope':>10}{'slices':>8}"
     print(header)
     for e in sizes["elements"]:
-        print(f"{e['name']:<28}{e['vertices']:>10}{e['boundary_vertices']:>10}{sum(e['springs'].values()):>10}"
-              f"{e['envelope_triangles']:>10}{e['slices']:>8}")
+        print(
+            f"{e['name']:<28}{e['vertices']:>10}{e['boundary_vertices']:>10}{sum(e['springs'].values()):>10}"
+            f"{e['envelope_triangles']:>10}{e['slices']:>8}"
+        )
     t = sizes["total"]
-    print(f"{'total':<28}{t['vertices']:>10}{t['boundary_vertices']:>10}{t['springs_total']:>10}"
-          f"{t['envelope_triangles']:>10}{t['slices']:>8}")
+    print(
+        f"{'total':<28}{t['vertices']:>10}{t['boundary_vertices']:>10}{t['springs_total']:>10}"
+        f"{t['envelope_triangles']:>10}{t['slices']:>8}"
+    )
     print("springs by class: " + ", ".join(f"{k} {v}" for k, v in t["springs"].items()))
     return 0
 
@@ -85,13 +100,14 @@ def _apply_overrides(scene, args):
     """The scene with --preset, --set, --slices and --frames applied, checked as a file's options are; where
     --slices leaves no room for the scene's coarse stage, that stage is turned off, with a note."""
     from apak.api import OptionAdjusted, with_options
-
     from apak.option_sets import parse_overrides, preset_overrides
 
     # Weakest first: the preset, then --set, then --slices and --frames.
     changes = preset_overrides(getattr(args, "preset", "final"), scene.options)
     changes.update(parse_overrides(getattr(args, "sets", None)))
-    changes.update({name: getattr(args, name) for name in ("slices", "frames") if getattr(args, name, None) is not None})
+    changes.update(
+        {name: getattr(args, name) for name in ("slices", "frames") if getattr(args, name, None) is not None}
+    )
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", OptionAdjusted)
         scene = with_options(scene, **changes)
@@ -112,28 +128,44 @@ def run_pack(scene, out: str, args, progress_stream=None, render_outputs=None):
     if args.device:
         check_device_available(args.device, "--device")
     else:
-        check_device_available(scene.options.device, f"{scene.path}: {scene.settings_prim}: apak:option:device",
-                               "; pack with --device cpu")
+        check_device_available(
+            scene.options.device, f"{scene.path}: {scene.settings_prim}: apak:option:device", "; pack with --device cpu"
+        )
     checkpoint = args.checkpoint or (out + ".checkpoint.npz")
     line = None if args.quiet else ProgressLine(progress_stream, criteria=StopCriteria.of(scene.options))
     try:
         with _closing(line):
-            result = run(scene, out, render_outputs=render_outputs, progress=line, device=args.device,
-                         seed=args.seed, max_iterations=args.max_iterations, checkpoint=checkpoint,
-                         checkpoint_every=args.checkpoint_every, resume=args.resume,
-                         method=getattr(args, "method", "animationpak"), threads=getattr(args, "threads", None))
+            result = run(
+                scene,
+                out,
+                render_outputs=render_outputs,
+                progress=line,
+                device=args.device,
+                seed=args.seed,
+                max_iterations=args.max_iterations,
+                checkpoint=checkpoint,
+                checkpoint_every=args.checkpoint_every,
+                resume=args.resume,
+                method=getattr(args, "method", "animationpak"),
+                threads=getattr(args, "threads", None),
+            )
     except StageWriteError as exc:
         raise UsageError(f"{exc}; the finished run is kept: continue with --resume {checkpoint}") from None
     packing = result.packing
     if result.interrupted:
-        print(f"apak: interrupted at iteration {packing.iterations}; checkpoint written to {checkpoint}; "
-              f"continue with --resume {checkpoint}", file=sys.stderr)
+        print(
+            f"apak: interrupted at iteration {packing.iterations}; checkpoint written to {checkpoint}; "
+            f"continue with --resume {checkpoint}",
+            file=sys.stderr,
+        )
         return None
     if not args.checkpoint and os.path.exists(checkpoint):
         os.unlink(checkpoint)  # the default checkpoint has done its job once the result is written
     if not args.quiet:
-        print(f"{out}: {len(packing.elements)} elements, {packing.iterations} iterations, "
-              f"stopped by {packing.stop_reason}, {packing.wall_time_s:.1f} s on {packing.device}")
+        print(
+            f"{out}: {len(packing.elements)} elements, {packing.iterations} iterations, "
+            f"stopped by {packing.stop_reason}, {packing.wall_time_s:.1f} s on {packing.device}"
+        )
     return result
 
 
@@ -162,15 +194,31 @@ def _work_line(command: str, args):
 
 
 def cmd_render(args) -> int:
-    outputs = dict(png=args.png, exr=args.exr, svg=args.svg, gif=args.gif, mp4=args.mp4, strip=args.strip,
-                   envelopes=args.envelopes, spacetime=args.spacetime, lottie=args.lottie,
-                   svg_animated=args.svg_animated)
+    outputs = dict(
+        png=args.png,
+        exr=args.exr,
+        svg=args.svg,
+        gif=args.gif,
+        mp4=args.mp4,
+        strip=args.strip,
+        envelopes=args.envelopes,
+        spacetime=args.spacetime,
+        lottie=args.lottie,
+        svg_animated=args.svg_animated,
+    )
     check_render_request(args, outputs)
     from apak.pipeline import render
 
     with _closing(_work_line("render", args)) as line:
-        written = render(args.stage, size=args.size, frames=args.frames, outlines=args.outlines,
-                         meshes=args.meshes, progress=line, **outputs)
+        written = render(
+            args.stage,
+            size=args.size,
+            frames=args.frames,
+            outlines=args.outlines,
+            meshes=args.meshes,
+            progress=line,
+            **outputs,
+        )
     for what, where in written.items():
         print(f"{what}: {where}")
     return 0
@@ -205,7 +253,7 @@ def cmd_check(args) -> int:
             raise UsageError(f"--export-mjcf: frame {mjcf_index} is not in 0..{len(frames) - 1}")
     mujoco = False
     if args.mujoco:
-        from solver.mujoco_reference import mujoco_overlaps
+        from solver.analysis.mujoco_reference import mujoco_overlaps
 
         mujoco = mujoco_overlaps
     with _closing(_work_line("check", args)) as line:
@@ -217,7 +265,7 @@ def cmd_check(args) -> int:
 
         write_metric_plots(report, args.plots)
     if mjcf_index is not None:
-        from solver.mujoco_reference import export_mjcf
+        from solver.analysis.mujoco_reference import export_mjcf
 
         export_mjcf(frames[mjcf_index], args.export_mjcf[1], container=container)
 
@@ -231,19 +279,27 @@ def cmd_check(args) -> int:
         print(f"  {name:<12} mean {m['mean']:.4f}  min {m['min']:.4f}  max {m['max']:.4f}")
     outside = report["outside"]
     far = outside["worst"]
-    print(f"  outside      max {outside['max']:.4f} of an element's area"
-          + (f" ({far['name']}, frame {far['frame']})" if far else ""))
+    print(
+        f"  outside      max {outside['max']:.4f} of an element's area"
+        + (f" ({far['name']}, frame {far['frame']})" if far else "")
+    )
     crossing, size = report["crossing"], report["size_steadiness"]
     worst = crossing["worst"]
-    print(f"  crossing     max {crossing['max']:.4f}"
-          + (f" ({worst['a']} / {worst['b']}, frame {worst['frame']})" if worst else "")
-          + f"  frames over {crossing['threshold']:.0%}: {crossing['frames_over']} of {report['frames']}")
-    print(f"  size         steadiness median {number(size['median'])}  max {number(size['max'])}"
-          + (f" ({size['worst']})" if size["worst"] is not None else ""))
+    print(
+        f"  crossing     max {crossing['max']:.4f}"
+        + (f" ({worst['a']} / {worst['b']}, frame {worst['frame']})" if worst else "")
+        + f"  frames over {crossing['threshold']:.0%}: {crossing['frames_over']} of {report['frames']}"
+    )
+    print(
+        f"  size         steadiness median {number(size['median'])}  max {number(size['max'])}"
+        + (f" ({size['worst']})" if size["worst"] is not None else "")
+    )
     print(f"  evenness     cv mean {number(report['evenness']['cv']['mean'])}")
     coherence = report["temporal_coherence"]
-    print(f"  temporal     acceleration {number(coherence['acceleration']['mean'])} L/s^2, "
-          f"shape change {number(coherence['shape_change']['mean'])} L/s")
+    print(
+        f"  temporal     acceleration {number(coherence['acceleration']['mean'])} L/s^2, "
+        f"shape change {number(coherence['shape_change']['mean'])} L/s"
+    )
     print(f"  loop error   {number(report['loop_error']['value'], '.5f')} ({report['loop_error']['method']})")
     if args.mujoco and "mujoco" in report:
         m = report["mujoco"]
@@ -251,8 +307,10 @@ def cmd_check(args) -> int:
     broken = broken_bounds(report, bounds)
     for b in broken:
         where = f" ({b['where']})" if b["where"] else ""
-        print(f"  FAILED {b['name']}: {number(b['value'], '.4g')} {'>' if b['kind'] == 'max' else '<'} "
-              f"bound {b['bound']:g}{where}")
+        print(
+            f"  FAILED {b['name']}: {number(b['value'], '.4g')} {'>' if b['kind'] == 'max' else '<'} "
+            f"bound {b['bound']:g}{where}"
+        )
     if bounds and not broken:
         print(f"  fail-on      all {len(bounds)} bounds kept")
     return 1 if broken else 0
@@ -261,23 +319,30 @@ def cmd_check(args) -> int:
 def cmd_sweep(args) -> int:
     from apak.sweep import parse_seeds, parse_set, run_sweep
 
-    rows = run_sweep(args.scene, [parse_set(text) for text in args.sets],
-                     parse_seeds(args.seeds) if args.seeds else None, args.out, address=args.address,
-                     workers=args.workers, progress=not args.quiet)
+    rows = run_sweep(
+        args.scene,
+        [parse_set(text) for text in args.sets],
+        parse_seeds(args.seeds) if args.seeds else None,
+        args.out,
+        address=args.address,
+        workers=args.workers,
+        progress=not args.quiet,
+    )
     failed = [r for r in rows if r.get("status") != "done"]
-    print(f"{args.out}: {len(rows) - len(failed)} of {len(rows)} variants done; table in "
-          f"{os.path.join(args.out, 'summary.md')}")
+    print(
+        f"{args.out}: {len(rows) - len(failed)} of {len(rows)} variants done; table in "
+        f"{os.path.join(args.out, 'summary.md')}"
+    )
     return 1 if failed else 0
 
 
 def cmd_import_svg(args) -> int:
+    from apak.api import with_options
+    from apak.option_sets import parse_overrides
     from apak_scene.author import write_scene
     from apak_scene.mask_import import read_mask_container
     from apak_scene.scene import Options, Scene
     from apak_scene.svg import read_svg_container, read_svg_element
-
-    from apak.api import with_options
-    from apak.option_sets import parse_overrides
 
     check_extension(args.output, "-o", USD_EXTENSIONS)
     output_folder_ok(args.output, "scene")
@@ -304,8 +369,16 @@ def cmd_demo(args) -> int:
     check_device_flag(args.device)  # before the folder and the scene are written
     out = os.path.abspath(args.out)
     stage = os.path.join(out, "demo_packed.usda")
-    pack_args = argparse.Namespace(device=args.device, seed=None, max_iterations=args.max_iterations, checkpoint=None,
-                                   checkpoint_every=0, resume=None, quiet=args.quiet, size=args.size)
+    pack_args = argparse.Namespace(
+        device=args.device,
+        seed=None,
+        max_iterations=args.max_iterations,
+        checkpoint=None,
+        checkpoint_every=0,
+        resume=None,
+        quiet=args.quiet,
+        size=args.size,
+    )
     check_pack_flags(pack_args)  # before the folder is made
     os.makedirs(out, exist_ok=True)
     check_pack_outputs(stage, pack_args)
@@ -313,8 +386,13 @@ def cmd_demo(args) -> int:
     scene_path = os.path.join(out, "demo_scene.usda")
     write_scene(scene, scene_path)
     scene = _load(scene_path)
-    outputs = dict(png=os.path.join(out, "frames"), gif=os.path.join(out, "demo.gif"),
-                   mp4=os.path.join(out, "demo.mp4"), strip=os.path.join(out, "demo_strip.png"), size=args.size)
+    outputs = dict(
+        png=os.path.join(out, "frames"),
+        gif=os.path.join(out, "demo.gif"),
+        mp4=os.path.join(out, "demo.mp4"),
+        strip=os.path.join(out, "demo_strip.png"),
+        size=args.size,
+    )
     result = run_pack(scene, stage, pack_args, render_outputs=outputs)
     if result is None:
         return EXIT_INTERRUPTED
@@ -335,9 +413,15 @@ def _version() -> str:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="apak", description="Pack animated 2D elements into a container (AnimationPak).")
-    parser.add_argument("--version", action="version", version=f"apak {_version()}",
-                        help="print the installed animationpak version and exit")
+    parser = argparse.ArgumentParser(
+        prog="apak", description="Pack animated 2D elements into a container (AnimationPak)."
+    )
+    parser.add_argument(
+        "--version",
+        action="version",
+        version=f"apak {_version()}",
+        help="print the installed animationpak version and exit",
+    )
     verbose_help = "let Warp print its banner, module loads, warnings and CUDA driver notices"
     parser.add_argument("--verbose", action="store_true", help=verbose_help)
     # Also after the command (apak pack ... --verbose); not set there unless given, so the global one counts.
@@ -351,8 +435,10 @@ def build_parser() -> argparse.ArgumentParser:
         return p
 
     quiet_help = "no progress line and no notes on stderr"
-    set_help = ("set one scene option for this run (its schema name: growthRate=0.2, kBoundary=40, "
-                "apak:option:slices=16); repeatable; the scene file is not changed")
+    set_help = (
+        "set one scene option for this run (its schema name: growthRate=0.2, kBoundary=40, "
+        "apak:option:slices=16); repeatable; the scene file is not changed"
+    )
     slices_help = "override the scene's apak:option:slices (a coarse stage that no longer fits is turned off)"
     frames_help = "override the scene's apak:option:frames (output frames)"
 
@@ -367,36 +453,73 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print JSON")
 
     def pack_options(p):
-        p.add_argument("--device", default=None, metavar="cpu|cuda|cuda:N",
-                       help="where the solver runs (default: the scene's apak:option:device)")
-        p.add_argument("--seed", type=int, default=None, metavar="N",
-                       help="seed of the element placement (default: the scene's apak:option:seed)")
-        p.add_argument("--max-iterations", type=int, default=None, metavar="N",
-                       help="stop after N iterations at the latest (default: the scene's apak:option:maxIterations)")
-        p.add_argument("--checkpoint", default=None, metavar="PATH",
-                       help="where Ctrl-C and --checkpoint-every write the run's state (default: OUT.checkpoint.npz)")
-        p.add_argument("--checkpoint-every", type=int, default=0, metavar="N",
-                       help="also write the checkpoint every N iterations (default 0: only when interrupted)")
+        p.add_argument(
+            "--device",
+            default=None,
+            metavar="cpu|cuda|cuda:N",
+            help="where the solver runs (default: the scene's apak:option:device)",
+        )
+        p.add_argument(
+            "--seed",
+            type=int,
+            default=None,
+            metavar="N",
+            help="seed of the element placement (default: the scene's apak:option:seed)",
+        )
+        p.add_argument(
+            "--max-iterations",
+            type=int,
+            default=None,
+            metavar="N",
+            help="stop after N iterations at the latest (default: the scene's apak:option:maxIterations)",
+        )
+        p.add_argument(
+            "--checkpoint",
+            default=None,
+            metavar="PATH",
+            help="where Ctrl-C and --checkpoint-every write the run's state (default: OUT.checkpoint.npz)",
+        )
+        p.add_argument(
+            "--checkpoint-every",
+            type=int,
+            default=0,
+            metavar="N",
+            help="also write the checkpoint every N iterations (default 0: only when interrupted)",
+        )
         p.add_argument("--resume", default=None, metavar="PATH", help="continue the run a checkpoint holds")
-        p.add_argument("--threads", type=int, default=None, metavar="N",
-                       help="CPU threads each solver kernel is split over on the cpu device; the result is the "
-                            "same for every N (default: the CPUs this process may use)")
+        p.add_argument(
+            "--threads",
+            type=int,
+            default=None,
+            metavar="N",
+            help="CPU threads each solver kernel is split over on the cpu device; the result is the "
+            "same for every N (default: the CPUs this process may use)",
+        )
         p.add_argument("--quiet", action="store_true", help=quiet_help + ", no summary line")
 
     p = command("pack", "simulate and write the packed stage", cmd_pack)
     p.add_argument("scene", metavar="SCENE.usda", help="the scene file")
-    p.add_argument("-o", "--output", required=True, metavar="OUT.usda",
-                   help="the packed stage to write (.usda, .usdc or .usd)")
+    p.add_argument(
+        "-o", "--output", required=True, metavar="OUT.usda", help="the packed stage to write (.usda, .usdc or .usd)"
+    )
     p.add_argument("--slices", type=int, default=None, metavar="N", help=slices_help)
     p.add_argument("--frames", type=int, default=None, metavar="N", help=frames_help)
     p.add_argument("--render", default=None, metavar="DIR", help="also write PNG frames to DIR")
     p.add_argument("--size", type=int, default=512, metavar="PX", help="size of the --render frames (default 512)")
-    p.add_argument("--method", default="animationpak", choices=["animationpak", "static", "rigid", "cavd"],
-                   help="the paper's method, or a baseline it compares with")
+    p.add_argument(
+        "--method",
+        default="animationpak",
+        choices=["animationpak", "static", "rigid", "cavd"],
+        help="the paper's method, or a baseline it compares with",
+    )
     p.add_argument("--set", dest="sets", action="append", default=[], metavar="NAME=VALUE", help=set_help)
-    p.add_argument("--preset", default="final", choices=list(PRESETS),
-                   help="final (default): the scene as authored; draft: a first look in seconds (8 slices, fast "
-                        "growth, a short run), every output still written; --set and --slices win over it")
+    p.add_argument(
+        "--preset",
+        default="final",
+        choices=list(PRESETS),
+        help="final (default): the scene as authored; draft: a first look in seconds (8 slices, fast "
+        "growth, a short run), every output still written; --set and --slices win over it",
+    )
     pack_options(p)
 
     p = command("render", "images, video and SVG from a packed stage", cmd_render)
@@ -414,8 +537,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--size", type=int, default=512, metavar="PX", help="image size in pixels (default 512)")
     p.add_argument("--frames", type=int, default=None, metavar="N", help="render N evenly spaced frames")
     p.add_argument("--outlines", action="store_true", help="stroke element silhouettes")
-    p.add_argument("--meshes", action="store_true",
-                   help="draw each frame's simulated slice meshes over the artwork (PNG, EXR, GIF, MP4, strip)")
+    p.add_argument(
+        "--meshes",
+        action="store_true",
+        help="draw each frame's simulated slice meshes over the artwork (PNG, EXR, GIF, MP4, strip)",
+    )
     p.add_argument("--quiet", action="store_true", help="no progress line on stderr")
 
     p = command("check", "packing-quality metrics of a packed stage", cmd_check)
@@ -424,16 +550,26 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--plots", metavar="DIR", help="write per-frame metric plots (PNG) to DIR")
     p.add_argument("--mujoco", action="store_true", help="also check contacts with MuJoCo on a few frames")
     p.add_argument("--export-mjcf", nargs=2, metavar=("FRAME", "FILE.xml"), help="write one frame as MJCF")
-    p.add_argument("--fail-on", default=None, metavar="NAME=BOUND,...",
-                   help="exit 1 when a bound is broken; names: crossing, crossing_frames, overlap, containment, "
-                        "outside (upper bounds on the max over frames), size, size_max (median and max size steadiness), "
-                        "coverage (a lower bound on the mean), e.g. crossing=0.1,overlap=0.005,size=1.15")
+    p.add_argument(
+        "--fail-on",
+        default=None,
+        metavar="NAME=BOUND,...",
+        help="exit 1 when a bound is broken; names: crossing, crossing_frames, overlap, containment, "
+        "outside (upper bounds on the max over frames), size, size_max (median and max size steadiness), "
+        "coverage (a lower bound on the mean), e.g. crossing=0.1,overlap=0.005,size=1.15",
+    )
     p.add_argument("--quiet", action="store_true", help="no progress line on stderr")
 
     p = command("sweep", "pack the cross product of option values and seeds as Ray tasks", cmd_sweep)
     p.add_argument("scene", metavar="SCENE.usda", help="the scene file")
-    p.add_argument("--set", dest="sets", action="append", default=[], metavar="NAME=V1,V2,...",
-                   help="values of one option (its USD or Python name) to sweep; repeat for more options")
+    p.add_argument(
+        "--set",
+        dest="sets",
+        action="append",
+        default=[],
+        metavar="NAME=V1,V2,...",
+        help="values of one option (its USD or Python name) to sweep; repeat for more options",
+    )
     p.add_argument("--seeds", default=None, metavar="A..B", help="also sweep the seeds A to B")
     p.add_argument("--out", required=True, metavar="DIR", help="one folder per variant, and the summary table")
     p.add_argument("--address", default=None, help="an existing Ray cluster (default: start a local one)")
@@ -442,21 +578,36 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = command("import-svg", "make a scene from SVG elements and an SVG or PNG container", cmd_import_svg)
     p.add_argument("elements", nargs="+", metavar="ELEMENT.svg", help="one SVG file per element")
-    p.add_argument("--container", required=True, metavar="C.svg|C.png",
-                   help="the container: an SVG outline, or a PNG mask (inside where alpha, or else "
-                        "brightness, is at least 0.5)")
-    p.add_argument("-o", "--output", required=True, metavar="SCENE.usda",
-                   help="the scene to write (.usda, .usdc or .usd)")
-    p.add_argument("--set", dest="sets", action="append", default=[], metavar="NAME=VALUE",
-                   help="author one scene option on the written scene (its schema name: elementCount=30, "
-                        "slices=50); repeatable; every other option keeps the schema default")
+    p.add_argument(
+        "--container",
+        required=True,
+        metavar="C.svg|C.png",
+        help="the container: an SVG outline, or a PNG mask (inside where alpha, or else brightness, is at least 0.5)",
+    )
+    p.add_argument(
+        "-o", "--output", required=True, metavar="SCENE.usda", help="the scene to write (.usda, .usdc or .usd)"
+    )
+    p.add_argument(
+        "--set",
+        dest="sets",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="author one scene option on the written scene (its schema name: elementCount=30, "
+        "slices=50); repeatable; every other option keeps the schema default",
+    )
 
     p = command("demo", "the built-in example, packed and rendered end to end", cmd_demo)
     p.add_argument("--out", default="demo_out", metavar="DIR", help="where everything goes (default demo_out)")
     p.add_argument("--device", default=None, metavar="cpu|cuda|cuda:N", help="where the solver runs (default cpu)")
     p.add_argument("--size", type=int, default=384, metavar="PX", help="image size in pixels (default 384)")
-    p.add_argument("--max-iterations", type=int, default=None, metavar="N",
-                   help="stop the pack after N iterations at the latest, for a quick look (default: the demo's own)")
+    p.add_argument(
+        "--max-iterations",
+        type=int,
+        default=None,
+        metavar="N",
+        help="stop the pack after N iterations at the latest, for a quick look (default: the demo's own)",
+    )
     p.add_argument("--quiet", action="store_true", help=quiet_help)
     return parser
 

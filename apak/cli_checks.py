@@ -117,15 +117,18 @@ def check_device_available(device: str, named_by: str, hint: str = "") -> None:
         raise UsageError(f"{named_by} {device}: no CUDA device is available on this machine{hint}")
     index = int(device.partition(":")[2] or 0)
     if index >= count:
-        raise UsageError(f"{named_by} {device}: this machine has {count} CUDA device(s), "
-                         f"cuda:0 to cuda:{count - 1}{hint}")
+        raise UsageError(
+            f"{named_by} {device}: this machine has {count} CUDA device(s), cuda:0 to cuda:{count - 1}{hint}"
+        )
 
 
 def check_render_request(args, outputs: dict) -> None:
     """render's flags and every output's extension and location, before the stage is read."""
     if not any(outputs.values()):
-        raise UsageError("render: name at least one output (--png, --exr, --svg, --svg-animated, --lottie, --gif, "
-                         "--mp4, --strip, --envelopes or --spacetime)")
+        raise UsageError(
+            "render: name at least one output (--png, --exr, --svg, --svg-animated, --lottie, --gif, "
+            "--mp4, --strip, --envelopes or --spacetime)"
+        )
     if args.size < 1:
         raise UsageError(f"--size must be at least 1 pixel, got {args.size}")
     if args.frames is not None and args.frames < 1:

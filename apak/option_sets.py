@@ -25,10 +25,25 @@ _FALSE = {"0", "false", "no", "off"}
 # defaults here differ from theirs (README, "Defaults").
 PRESETS: dict[str, dict] = {
     "final": {},
-    "paper": dict(growth_rate=0.01, coarse_slices=0, boundary_sampling="even", outline_probes=0,
-                  max_slice_drift=0.0, k_boundary=10.0, stall_window=0, time_probes=0),
-    "draft": dict(slices=8, coarse_slices=0, growth_rate=0.5, max_iterations=400, stall_window=100,
-                  outline_probes=0, time_probes=1),
+    "paper": dict(
+        growth_rate=0.01,
+        coarse_slices=0,
+        boundary_sampling="even",
+        outline_probes=0,
+        max_slice_drift=0.0,
+        k_boundary=10.0,
+        stall_window=0,
+        time_probes=0,
+    ),
+    "draft": dict(
+        slices=8,
+        coarse_slices=0,
+        growth_rate=0.5,
+        max_iterations=400,
+        stall_window=100,
+        outline_probes=0,
+        time_probes=1,
+    ),
 }
 
 

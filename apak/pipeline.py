@@ -25,7 +25,7 @@ class StageWriteError(Exception):
 
 @dataclass
 class PipelineResult:
-    packing: object  # solver.packing.Packing
+    packing: object  # solver.result.packing.Packing
     stage: str | None  # the packed stage written, or None when the pack was interrupted
     rendered: dict = field(default_factory=dict)  # what the renderer wrote: output kind -> path
     report: dict | None = None  # `apak check`'s report of the stage, when measured
@@ -72,8 +72,11 @@ def _native_stderr_without(line_start: str):
             os.dup2(saved, 2)
             os.close(saved)
             sink.seek(0)
-            kept = [line for line in sink.read().decode("utf-8", "replace").splitlines(keepends=True)
-                    if not line.startswith(line_start)]
+            kept = [
+                line
+                for line in sink.read().decode("utf-8", "replace").splitlines(keepends=True)
+                if not line.startswith(line_start)
+            ]
             if kept:
                 sys.stderr.write("".join(kept))
                 sys.stderr.flush()
@@ -105,7 +108,7 @@ def cuda_device_count() -> int:
 def pack_scene(scene, *, progress: Callable | None = None, **pack_options):
     """solver.pack with the front's Warp settings; `pack_options` are solver.pack's keywords
     (device, seed, threads, checkpoint, ...), passed on as they are."""
-    from solver.run import pack
+    from solver.run.loop import pack
 
     quiet_warp()
     return pack(scene, progress=progress, **pack_options)
@@ -115,7 +118,7 @@ def write_stage(packing, out: str) -> str:
     """The packed stage of a finished packing, every output frame included, written atomically."""
     from apak_scene.errors import SceneError
     from exporters.usd_stage import write_packed_stage
-    from solver.frames import frames_from_packing
+    from solver.result.frames import frames_from_packing
 
     try:
         return write_packed_stage(packing, out, frames=frames_from_packing(packing))
@@ -138,14 +141,23 @@ def measure(stage: str, **options) -> dict:
     return check_packed_stage(stage, **options)
 
 
-def run(scene, out: str, *, render_outputs: Mapping | None = None, measured: bool = False,
-        progress: Callable | None = None, **pack_options) -> PipelineResult:
+def run(
+    scene,
+    out: str,
+    *,
+    render_outputs: Mapping | None = None,
+    measured: bool = False,
+    progress: Callable | None = None,
+    **pack_options,
+) -> PipelineResult:
     """Pack `scene` and write its packed stage to `out`; then render `render_outputs` from the stage
     (keywords of exporters.render.render_packed_stage) and, with `measured`, check it.
 
     An interrupted pack writes nothing and returns a result whose `stage` is None."""
+    from solver.types import StopReason
+
     packing = pack_scene(scene, progress=progress, **pack_options)
-    if packing.stop_reason == "interrupted":
+    if packing.stop_reason == StopReason.INTERRUPTED:
         return PipelineResult(packing, None)
     stage = write_stage(packing, os.fspath(out))
     rendered = render(stage, **render_outputs) if render_outputs else {}

@@ -60,7 +60,7 @@ def _clock(seconds: float) -> str:
 
 @dataclass(frozen=True)
 class StopCriteria:
-    """What ends a pack, as solver.run tests it; the defaults (no stall test, no coarse stage)
+    """What ends a pack, as solver.run.loop tests it; the defaults (no stall test, no coarse stage)
     leave only the open-slice trend and the iteration limit."""
 
     stall_window: int = 0  # iterations per growth window; 0: no stall test
@@ -73,11 +73,13 @@ class StopCriteria:
     def of(cls, options) -> StopCriteria:
         """The criteria of a scene's Options (apak_scene.scene.Options)."""
         coarse = options.coarse_stage_slices()
-        return cls(stall_window=options.stall_window if options.stall_growth > 0 else 0,
-                   stall_growth=options.stall_growth,
-                   refine_iterations=options.refine_iterations if coarse else 0,
-                   coarse_share=coarse / options.slices if coarse else 1.0,
-                   refine_only=bool(coarse) and not options.refine_until_stalled)
+        return cls(
+            stall_window=options.stall_window if options.stall_growth > 0 else 0,
+            stall_growth=options.stall_growth,
+            refine_iterations=options.refine_iterations if coarse else 0,
+            coarse_share=coarse / options.slices if coarse else 1.0,
+            refine_only=bool(coarse) and not options.refine_until_stalled,
+        )
 
 
 class TimeLeft:
@@ -93,12 +95,12 @@ class TimeLeft:
         self.stall_at: float | None = None  # the iteration the stall test is expected to stop the stage at
 
     def settle(self, max_iterations: int) -> int:
-        """The full stage's settle period, as solver.run.plan_stages sets it."""
+        """The full stage's settle period, as solver.run.loop.plan_stages sets it."""
         return min(self.criteria.refine_iterations, max_iterations - 1) if self.criteria.refine_iterations else 0
 
     def update(self, p) -> float | None:
         if p.stage != self.stage:
-            # A new stage starts its growth windows afresh (solver.run resets the stall reference).
+            # A new stage starts its growth windows afresh (solver.run.loop resets the stall reference).
             # It began where the previous stage's last record was; a run's first stage at 0, unless
             # this is the full stage of a coarse-to-fine run resumed from a checkpoint.
             if self.stage is not None:
@@ -141,8 +143,11 @@ class TimeLeft:
         if not window:
             return None
         boundaries = sorted(self.window_means)
-        growth = [(b, self.window_means[b] / self.window_means[a] - 1.0)
-                  for a, b in zip(boundaries, boundaries[1:]) if b - a == window and self.window_means[a] > 0]
+        growth = [
+            (b, self.window_means[b] / self.window_means[a] - 1.0)
+            for a, b in zip(boundaries, boundaries[1:])
+            if b - a == window and self.window_means[a] > 0
+        ]
         if len(growth) < 2:
             return None
         last_boundary, last = growth[-1]
@@ -217,7 +222,7 @@ class TimeLeft:
         if p.stage == "coarse":
             return 0, p.max_iterations - settle
         if p.stage == "secondary":
-            # The secondary pass (solver.secondary) reports its own last iteration as the limit.
+            # The secondary pass (solver.run.secondary) reports its own last iteration as the limit.
             return (self.stage_start or 0) + settle, p.max_iterations
         # The full stage after a coarse one cannot stop within its settle period.
         return (self.stage_start + settle if self.stage_start is not None else 0), p.max_iterations

@@ -45,15 +45,14 @@ import csv
 import io
 import itertools
 import json
-import math
 import os
 import re
 import sys
 import time
 
+from apak.option_sets import attribute_name, parse_set
 from apak_scene.atomic import write_text_atomic
 from apak_scene.errors import SceneError
-from apak.option_sets import attribute_name, parse_set
 
 # The summary table's columns, after `variant` and one column per swept option (see SUMMARY_PATHS).
 METRIC_COLUMNS = ("coverage", "overlap", "containment", "temporal")
@@ -102,8 +101,11 @@ def _value_text(value) -> str:
 
 def variant_name(values: dict, seed: int | None) -> str:
     """A stable, filesystem-safe folder name: `kTime=0.002_seed=1`."""
-    parts = [f"{_SAFE.sub('-', name)}={_SAFE.sub('-', _value_text(v))}" for name, v in values.items()
-             if not (name == "seed" and seed is not None)]
+    parts = [
+        f"{_SAFE.sub('-', name)}={_SAFE.sub('-', _value_text(v))}"
+        for name, v in values.items()
+        if not (name == "seed" and seed is not None)
+    ]
     if seed is not None:
         parts.append(f"seed={seed}")
     return "_".join(parts) if parts else "default"
@@ -145,8 +147,14 @@ def variants(sets, seeds) -> list[dict]:
             values = {attribute_name(f): v for f, v in overrides.items()}
             if seed is not None:
                 overrides["seed"] = seed
-            out.append({"name": variant_name(values, seed), "overrides": overrides, "values": values,
-                        "seed": seed if seed is not None else overrides.get("seed")})
+            out.append(
+                {
+                    "name": variant_name(values, seed),
+                    "overrides": overrides,
+                    "values": values,
+                    "seed": seed if seed is not None else overrides.get("seed"),
+                }
+            )
     names = [v["name"] for v in out]
     if len(set(names)) != len(names):
         raise SceneError("two variants get the same folder name; give distinct values")
@@ -233,8 +241,13 @@ def run_variant(scene_path, overrides: dict, out_dir) -> dict:
     # As `apak pack` overrides options: checked, and a coarse stage that no longer fits the slices is off.
     scene = with_options(scene, **overrides)
     # One thread per variant: Ray already runs as many variants at once as there are CPUs.
-    result = run(scene, os.path.join(out_dir, PACKED), measured=True, threads=1,
-                 render_outputs=dict(strip=os.path.join(out_dir, THUMBNAIL), size=THUMBNAIL_SIZE))
+    result = run(
+        scene,
+        os.path.join(out_dir, PACKED),
+        measured=True,
+        threads=1,
+        render_outputs=dict(strip=os.path.join(out_dir, THUMBNAIL), size=THUMBNAIL_SIZE),
+    )
     packing, check = result.packing, result.report
     if result.interrupted:
         raise RuntimeError(f"interrupted at iteration {packing.iterations}")
@@ -341,8 +354,9 @@ class _Bar:
     def show(self, done: int, failed: int, running: int, skipped: int) -> None:
         if not self.enabled:
             return
-        text = (f"sweep: {done + failed}/{self.total} finished, {failed} failed, {running} running"
-                + (f", {skipped} skipped as done before" if skipped else ""))
+        text = f"sweep: {done + failed}/{self.total} finished, {failed} failed, {running} running" + (
+            f", {skipped} skipped as done before" if skipped else ""
+        )
         if self.tty:
             self.stream.write(f"\r{text}, elapsed {_clock(time.monotonic() - self.started)}\x1b[K")
         elif text != self.last_text:
@@ -381,8 +395,9 @@ def _check_reachable(address: str, timeout: float = 5.0) -> None:
         raise SceneError(f"cannot reach the Ray cluster at {address}: {exc.strerror or exc}") from None
 
 
-def run_sweep(scene_path, sets, seeds, out, address: str | None = None, workers: int | None = None,
-              progress: bool = True) -> list[dict]:
+def run_sweep(
+    scene_path, sets, seeds, out, address: str | None = None, workers: int | None = None, progress: bool = True
+) -> list[dict]:
     """Run every variant not done before as a Ray task; return the table rows in variant order.
 
     Each returned row is the variant's done.json (status "done"), or for a failure
@@ -444,8 +459,7 @@ def run_sweep(scene_path, sets, seeds, out, address: str | None = None, workers:
 
     started_here = not ray.is_initialized()
     if started_here:
-        init = dict(include_dashboard=False, log_to_driver=False, logging_level=logging.WARNING,
-                    configure_logging=True)
+        init = dict(include_dashboard=False, log_to_driver=False, logging_level=logging.WARNING, configure_logging=True)
         try:
             if address is None:
                 ray.init(address="local", num_cpus=workers, **init)  # a new cluster, never a found one
@@ -486,9 +500,16 @@ def run_sweep(scene_path, sets, seeds, out, address: str | None = None, workers:
                         continue
                     first = first_error.get(v["name"], message)
                     retried = "failed again on the retry" if first == message else f"the first try failed with: {first}"
-                    failed = {"variant": v["name"], "values": v["values"], "seed": v["seed"], "status": "failed",
-                              "error": f"{message} ({retried})", "attempts": attempt,
-                              "overrides": v["overrides"], "scene": scene_path}
+                    failed = {
+                        "variant": v["name"],
+                        "values": v["values"],
+                        "seed": v["seed"],
+                        "status": "failed",
+                        "error": f"{message} ({retried})",
+                        "attempts": attempt,
+                        "overrides": v["overrides"],
+                        "scene": scene_path,
+                    }
                     with contextlib.suppress(OSError):
                         folder = os.path.join(out, v["name"])
                         os.makedirs(folder, exist_ok=True)

@@ -31,7 +31,9 @@ def _register_schema() -> None:
 
 _register_schema()
 
+from .author import SceneBuilder, write_scene  # noqa: E402
 from .errors import SceneError  # noqa: E402
+from .load import load, summarize  # noqa: E402
 from .scene import (  # noqa: E402
     Container,
     Element,
@@ -42,8 +44,6 @@ from .scene import (  # noqa: E402
     TransformKeys,
     VectorPath,
 )
-from .load import load, summarize  # noqa: E402
-from .author import SceneBuilder, write_scene  # noqa: E402
 
 __all__ = [
     "SCHEMA_DIR",

@@ -62,9 +62,12 @@ def _bend(points, angle_deg, x0, length) -> np.ndarray:
 
 
 def _path(name, color, keys) -> VectorPath:
-    return VectorPath(name=name, prim_path="", color=np.asarray(color, dtype=np.float64),
-                      keys=[PathKey(float(t), [np.asarray(lp, dtype=np.float64) for lp in loops])
-                            for t, loops in keys])
+    return VectorPath(
+        name=name,
+        prim_path="",
+        color=np.asarray(color, dtype=np.float64),
+        keys=[PathKey(float(t), [np.asarray(lp, dtype=np.float64) for lp in loops]) for t, loops in keys],
+    )
 
 
 def _static(name, color, loops) -> VectorPath:
@@ -85,13 +88,15 @@ def _fish_outline(body_rx, body_ry, tail_len, tail_h, n_body=40) -> np.ndarray:
     top = _ellipse(0, 0, body_rx, body_ry, n_body // 2, 0.0, root, endpoint=True)
     bottom = _ellipse(0, 0, body_rx, body_ry, n_body // 2, 2 * np.pi - root, 2 * np.pi, endpoint=False)
     xr = body_rx * np.cos(root)
-    tail = np.array([
-        [xr - 0.35 * tail_len, 0.45 * tail_h],
-        [xr - tail_len, tail_h],
-        [xr - 0.75 * tail_len, 0.0],
-        [xr - tail_len, -tail_h],
-        [xr - 0.35 * tail_len, -0.45 * tail_h],
-    ])
+    tail = np.array(
+        [
+            [xr - 0.35 * tail_len, 0.45 * tail_h],
+            [xr - tail_len, tail_h],
+            [xr - 0.75 * tail_len, 0.0],
+            [xr - tail_len, -tail_h],
+            [xr - 0.35 * tail_len, -0.45 * tail_h],
+        ]
+    )
     return _ccw(np.vstack([top, tail, bottom]))
 
 
@@ -154,8 +159,16 @@ def pacman_fish(name: str = "pacman_fish", color=(0.98, 0.85, 0.1), eye_color=(0
     return Element(name=name, prim_path="", paths=[_path("body", color, keys), _static("eye", eye_color, [eye])])
 
 
-def star(points: int = 5, direction: int = +1, *, name: str | None = None, pulsate: bool = False,
-         color=(1.0, 0.82, 0.1), inner: float = 0.45, pulse_phase: float = 0.0) -> Element:
+def star(
+    points: int = 5,
+    direction: int = +1,
+    *,
+    name: str | None = None,
+    pulsate: bool = False,
+    color=(1.0, 0.82, 0.1),
+    inner: float = 0.45,
+    pulse_phase: float = 0.0,
+) -> Element:
     """A star that turns 360/points degrees over the animation (seamless, by symmetry).
 
     direction +1 turns counter-clockwise, -1 clockwise; pulsate adds scale keys 1 -> 1.15 -> 1
@@ -176,12 +189,17 @@ def star(points: int = 5, direction: int = +1, *, name: str | None = None, pulsa
         if lo == 1.0 and float(pulse_phase) % 1.0 != 0.0:
             raise ValueError("pulse_phase must be 0 or 0.5")
         tk.scale = np.array([[0.0, lo, lo], [0.5, hi, hi], [1.0, lo, lo]])
-    return Element(name=name or f"star{points}_{'ccw' if sign > 0 else 'cw'}", prim_path="",
-                   paths=[_static("body", color, [outline])], transform=tk)
+    return Element(
+        name=name or f"star{points}_{'ccw' if sign > 0 else 'cw'}",
+        prim_path="",
+        paths=[_static("body", color, [outline])],
+        transform=tk,
+    )
 
 
-def penguin(name: str = "penguin", color=(0.08, 0.08, 0.12), belly_color=(0.95, 0.95, 0.95),
-            beak_color=(1.0, 0.6, 0.1)) -> Element:
+def penguin(
+    name: str = "penguin", color=(0.08, 0.08, 0.12), belly_color=(0.95, 0.95, 0.95), beak_color=(1.0, 0.6, 0.1)
+) -> Element:
     """A standing penguin, front view, that waddles (rotate keys 0, +8, 0, -8, 0 degrees)."""
     # Silhouette: head on top of a pear-shaped body, flippers, two feet.
     a = np.linspace(0, 2 * np.pi, 56, endpoint=False)
@@ -206,12 +224,17 @@ def penguin(name: str = "penguin", color=(0.08, 0.08, 0.12), belly_color=(0.95, 
     eyes_l = _ellipse(-0.16, 0.66, 0.05, 0.05, 10)
     eyes_r = _ellipse(0.16, 0.66, 0.05, 0.05, 10)
     tk = TransformKeys(rotate=np.array([[t, a_] for t, a_ in zip(CYCLE_T, _cycle(8.0))]))
-    return Element(name=name, prim_path="", paths=[
-        _static("body", color, [body]),
-        _static("belly", belly_color, [belly]),
-        _static("beak", beak_color, [beak]),
-        _static("eyes", belly_color, [eyes_l, eyes_r]),
-    ], transform=tk)
+    return Element(
+        name=name,
+        prim_path="",
+        paths=[
+            _static("body", color, [body]),
+            _static("belly", belly_color, [belly]),
+            _static("beak", beak_color, [beak]),
+            _static("eyes", belly_color, [eyes_l, eyes_r]),
+        ],
+        transform=tk,
+    )
 
 
 def _bird_outline(wing: float) -> np.ndarray:
@@ -223,8 +246,14 @@ def _bird_outline(wing: float) -> np.ndarray:
 
     head = _ellipse(0.62, 0.16, 0.22, 0.22, 9, np.radians(25), np.radians(150), endpoint=True)
     lift = max(wing, 0.0)
-    wing_pts = np.array([back(0.22), [0.02, 0.34 + 0.45 * lift], [-0.5, max(0.36 + 0.9 * wing, 0.38)],
-                         [-0.3, max(0.3 + 0.35 * wing, 0.31)]])
+    wing_pts = np.array(
+        [
+            back(0.22),
+            [0.02, 0.34 + 0.45 * lift],
+            [-0.5, max(0.36 + 0.9 * wing, 0.38)],
+            [-0.3, max(0.3 + 0.35 * wing, 0.31)],
+        ]
+    )
     back_pts = np.array([back(x) for x in np.linspace(-0.42, -0.65, 3)])
     tail = np.array([[-0.78, 0.1], [-1.2, 0.28], [-1.05, 0.0], [-1.2, -0.22], [-0.78, -0.1]])
     belly = np.array([_on_ellipse(x, rx, ry, False) for x in np.linspace(-0.65, 0.65, 12)])
@@ -245,8 +274,9 @@ def bird(name: str = "bird", color=(0.2, 0.45, 0.85), eye_color=(1.0, 1.0, 1.0))
     return Element(name=name, prim_path="", paths=[_path("body", color, keys), _static("eye", eye_color, [eye])])
 
 
-def _snake_outline(phase: float, n: int = 30, length: float = 3.0, width: float = 0.22,
-                   amplitude: float = 0.28) -> np.ndarray:
+def _snake_outline(
+    phase: float, n: int = 30, length: float = 3.0, width: float = 0.22, amplitude: float = 0.28
+) -> np.ndarray:
     s = np.linspace(0.0, 1.0, n)
     x = (s - 0.5) * length
     y = amplitude * np.sin(2 * np.pi * (1.25 * s) - phase)
@@ -259,8 +289,9 @@ def _snake_outline(phase: float, n: int = 30, length: float = 3.0, width: float 
     left = np.column_stack([x + nx * w, y + ny * w])
     right = np.column_stack([x - nx * w, y - ny * w])
     head_a = np.arctan2(dy[-1], dx[-1])
-    head = _ellipse(x[-1], y[-1], width * 1.4, width * 1.4, 9, head_a - np.pi / 2, head_a + np.pi / 2,
-                    endpoint=True)[1:-1]
+    head = _ellipse(x[-1], y[-1], width * 1.4, width * 1.4, 9, head_a - np.pi / 2, head_a + np.pi / 2, endpoint=True)[
+        1:-1
+    ]
     return _ccw(np.vstack([right, head, left[::-1]]))
 
 
@@ -275,8 +306,9 @@ def circle(name: str = "circle", n: int = 40, color=(0.85, 0.3, 0.35)) -> Elemen
     return Element(name=name, prim_path="", paths=[_static("body", color, [_ellipse(0, 0, 1.0, 1.0, n)])])
 
 
-def beam(name: str = "beam", length: float = 4.0, width: float = 0.5, color=(0.6, 0.6, 0.65),
-         direction: int = +1) -> Element:
+def beam(
+    name: str = "beam", length: float = 4.0, width: float = 0.5, color=(0.6, 0.6, 0.65), direction: int = +1
+) -> Element:
     """A long bar that turns a full 360 degrees about its centre over the animation (the "blender" of
     Fig. 17); direction +1 counter-clockwise, -1 clockwise. Four keys, so the turn is linear and the
     interpolated angle never takes the short way round."""
@@ -311,8 +343,19 @@ def _penguin_giraffe_outline() -> np.ndarray:
     for deg in (62.0, 45.0, 30.0, 15.0):  # neck to shoulder to the flipper root
         right.append(body(deg))
     # flipper: upper edge out and down to a rounded tip, lower edge back to the body
-    right += [np.array(p) for p in ((0.72, -0.2), (0.85, -0.42), (0.95, -0.64), (0.99, -0.79), (0.955, -0.9),
-                                    (0.87, -0.84), (0.76, -0.66), (0.66, -0.5))]
+    right += [
+        np.array(p)
+        for p in (
+            (0.72, -0.2),
+            (0.85, -0.42),
+            (0.95, -0.64),
+            (0.99, -0.79),
+            (0.955, -0.9),
+            (0.87, -0.84),
+            (0.76, -0.66),
+            (0.66, -0.5),
+        )
+    ]
     for deg in (-22.0, -35.0, -48.0):  # lower body, flipper root to the foot
         right.append(body(deg))
     # foot: a short stalk ending in a round knob (upside down: an ossicone)
@@ -329,8 +372,13 @@ def _penguin_giraffe_outline() -> np.ndarray:
     return _ccw(np.vstack([half, centre_bottom, left]))
 
 
-def penguin_giraffe(name: str = "penguin_giraffe", color=(0.1, 0.1, 0.14), belly_color=(0.97, 0.93, 0.8),
-                    feet_color=(1.0, 0.62, 0.15), direction: int = +1) -> Element:
+def penguin_giraffe(
+    name: str = "penguin_giraffe",
+    color=(0.1, 0.1, 0.14),
+    belly_color=(0.97, 0.93, 0.8),
+    feet_color=(1.0, 0.62, 0.15),
+    direction: int = +1,
+) -> Element:
     """A penguin that turns upside down into a giraffe's head and back (the illusion of Fig. 12).
 
     It stands still, turns half a turn in place (t = 0.1 .. 0.4, eased), holds upside down as the
@@ -344,17 +392,23 @@ def penguin_giraffe(name: str = "penguin_giraffe", color=(0.1, 0.1, 0.14), belly
     t = np.round(np.linspace(0.0, 1.0, 21), 12)
     angle = 180.0 * (_smoothstep(t, 0.1, 0.4) + _smoothstep(t, 0.6, 0.9)) * (1.0 if direction >= 0 else -1.0)
     tk = TransformKeys(rotate=np.column_stack([t, angle]))
-    return Element(name=name, prim_path="", paths=[
-        _static("body", color, [body]),
-        _static("belly", belly_color, [belly]),
-        _static("feet", feet_color, feet),
-        _static("beak", feet_color, [beak]),
-        _static("eyes", belly_color, eyes),
-    ], transform=tk)
+    return Element(
+        name=name,
+        prim_path="",
+        paths=[
+            _static("body", color, [body]),
+            _static("belly", belly_color, [belly]),
+            _static("feet", feet_color, feet),
+            _static("beak", feet_color, [beak]),
+            _static("eyes", belly_color, eyes),
+        ],
+        transform=tk,
+    )
 
 
-def _lock_outline(sway: float, width: float = 0.42, curl: float = 1.7, s0: float = 0.0, s1: float = 1.0,
-                  n: int = 20, cap: bool = True) -> np.ndarray:
+def _lock_outline(
+    sway: float, width: float = 0.42, curl: float = 1.7, s0: float = 0.0, s1: float = 1.0, n: int = 20, cap: bool = True
+) -> np.ndarray:
     """A lock of hair / flame along +x: round base near x = -1, tapering to a tip that curls up.
 
     sway (radians) bends the whole lock, more towards the tip. The part s0..s1 of it (for highlights)."""
@@ -385,8 +439,13 @@ def _lock_outline(sway: float, width: float = 0.42, curl: float = 1.7, s0: float
     return _ccw(np.vstack([lower, tip, upper[::-1], base]))
 
 
-def mane_lock(name: str = "mane_lock", color=(0.8, 0.43, 0.12), highlight_color=(0.97, 0.7, 0.3),
-              sway_deg: float = 20.0, curl_deg: float = 97.0) -> Element:
+def mane_lock(
+    name: str = "mane_lock",
+    color=(0.8, 0.43, 0.12),
+    highlight_color=(0.97, 0.7, 0.3),
+    sway_deg: float = 20.0,
+    curl_deg: float = 97.0,
+) -> Element:
     """A curled lock of a lion's mane (a flame), pointing along +x, that sways from side to side.
 
     Keyframed outline, 5 keys (sway 0, +a, 0, -a, 0), loops. The tip curls by curl_deg (positive:
@@ -394,10 +453,13 @@ def mane_lock(name: str = "mane_lock", color=(0.8, 0.43, 0.12), highlight_color=
     sway, curl = np.radians(sway_deg), np.radians(curl_deg)
     angles = [0.0, sway, 0.0, -sway, 0.0]
     body = [(t, [_lock_outline(a, curl=curl)]) for t, a in zip(CYCLE_T, angles)]
-    streak = [(t, [_lock_outline(a, width=0.14, curl=curl, s0=0.08, s1=0.78, n=12, cap=False)])
-              for t, a in zip(CYCLE_T, angles)]
-    return Element(name=name, prim_path="", paths=[_path("body", color, body),
-                                                    _path("highlight", highlight_color, streak)])
+    streak = [
+        (t, [_lock_outline(a, width=0.14, curl=curl, s0=0.08, s1=0.78, n=12, cap=False)])
+        for t, a in zip(CYCLE_T, angles)
+    ]
+    return Element(
+        name=name, prim_path="", paths=[_path("body", color, body), _path("highlight", highlight_color, streak)]
+    )
 
 
 ELEMENTS = {
@@ -431,8 +493,9 @@ def annulus_container(r_out: float = 250.0, r_in: float = 90.0, n: int = 96, cen
     return Container(prim_path="", outer=_ellipse(center[0], center[1], r_out, r_out, n), holes=[hole])
 
 
-def rectangle_container(width: float = 500.0, height: float = 400.0, per_side: int = 16,
-                        center=(0.0, 0.0)) -> Container:
+def rectangle_container(
+    width: float = 500.0, height: float = 400.0, per_side: int = 16, center=(0.0, 0.0)
+) -> Container:
     """An axis-aligned rectangle, each side split into `per_side` edges."""
     w, h = width / 2, height / 2
     cx, cy = center
@@ -528,7 +591,7 @@ def _resample(ring: np.ndarray, n: int) -> np.ndarray:
     from shapely.geometry import LineString
 
     start = int(np.argmax(ring[:-1, 0]))
-    line = LineString(np.vstack([ring[start:-1], ring[:start + 1]]))
+    line = LineString(np.vstack([ring[start:-1], ring[: start + 1]]))
     return np.array([line.interpolate(s, normalized=True).coords[0] for s in np.arange(n) / n])
 
 
@@ -543,8 +606,15 @@ def _big_fish_outline(n: int) -> np.ndarray:
     return _ccw(_resample(np.asarray(shape.exterior.coords), n))
 
 
-def swimming_fish_container(size: float = 250.0, n: int = 100, keys: int = 16, swings: int = 1,
-                            swing_deg: float = 20.0, bob: float = 0.03, center=(0.0, 0.0)) -> Container:
+def swimming_fish_container(
+    size: float = 250.0,
+    n: int = 100,
+    keys: int = 16,
+    swings: int = 1,
+    swing_deg: float = 20.0,
+    bob: float = 0.03,
+    center=(0.0, 0.0),
+) -> Container:
     """A large fish, about 2 * size long, whose tail swings from side to side `swings` times per loop
     while the whole fish bobs up and down once per loop, by bob * size.
 
@@ -562,8 +632,9 @@ def swimming_fish_container(size: float = 250.0, n: int = 100, keys: int = 16, s
         angle = np.radians(swing_deg * np.sin(2.0 * np.pi * swings * t))
         turn = angle * _smoothstep(joint - loop[:, 0], 0.0, reach)
         rel = loop - (joint, 0.0)
-        bent = np.column_stack([np.cos(turn) * rel[:, 0] - np.sin(turn) * rel[:, 1],
-                                np.sin(turn) * rel[:, 0] + np.cos(turn) * rel[:, 1]]) + (joint, 0.0)
+        bent = np.column_stack(
+            [np.cos(turn) * rel[:, 0] - np.sin(turn) * rel[:, 1], np.sin(turn) * rel[:, 0] + np.cos(turn) * rel[:, 1]]
+        ) + (joint, 0.0)
         return bent + c + (0.0, bob * size * np.sin(2.0 * np.pi * t))
 
     return _animated(Container(prim_path="", outer=rest), np.arange(keys) / keys, swum)

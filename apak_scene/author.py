@@ -94,8 +94,9 @@ def _code(t: float, time_codes: float) -> float:
     return float(t) * time_codes
 
 
-def _author_curves(stage: Usd.Stage, path: str, keys: list[tuple[float, list[np.ndarray]]],
-                   color, time_codes: float) -> UsdGeom.BasisCurves:
+def _author_curves(
+    stage: Usd.Stage, path: str, keys: list[tuple[float, list[np.ndarray]]], color, time_codes: float
+) -> UsdGeom.BasisCurves:
     curves = UsdGeom.BasisCurves.Define(stage, path)
     curves.CreateTypeAttr(UsdGeom.Tokens.linear)
     curves.CreateWrapAttr(UsdGeom.Tokens.periodic)
@@ -113,11 +114,13 @@ def _author_curves(stage: Usd.Stage, path: str, keys: list[tuple[float, list[np.
     width = 0.004 * size
     curves.CreateWidthsAttr(Vt.FloatArray([width]))
     curves.SetWidthsInterpolation(UsdGeom.Tokens.constant)
-    curves.CreateExtentAttr(Vt.Vec3fArray([(lo[0] - width, lo[1] - width, -width),
-                                           (hi[0] + width, hi[1] + width, width)]))
+    curves.CreateExtentAttr(
+        Vt.Vec3fArray([(lo[0] - width, lo[1] - width, -width), (hi[0] + width, hi[1] + width, width)])
+    )
     if color is not None:
         curves.CreateDisplayColorPrimvar(UsdGeom.Tokens.constant).Set(
-            Vt.Vec3fArray([tuple(float(c) for c in np.asarray(color).reshape(3))]))
+            Vt.Vec3fArray([tuple(float(c) for c in np.asarray(color).reshape(3))])
+        )
     return curves
 
 
@@ -207,9 +210,16 @@ def _set_element_attrs(prim: Usd.Prim, values: dict, baseline: dict) -> None:
             attr.Set(float(v))
 
 
-def _author_element(stage: Usd.Stage, path: str, e: Element, time_codes: float, *,
-                    inherit: str | None = None, baseline: dict | None = None,
-                    reference: tuple[str, str] | None = None) -> Usd.Prim:
+def _author_element(
+    stage: Usd.Stage,
+    path: str,
+    e: Element,
+    time_codes: float,
+    *,
+    inherit: str | None = None,
+    baseline: dict | None = None,
+    reference: tuple[str, str] | None = None,
+) -> Usd.Prim:
     prim = UsdGeom.Xform.Define(stage, path).GetPrim()
     if reference is not None:
         prim.GetReferences().AddReference(reference[0], reference[1])
@@ -235,8 +245,9 @@ def _author_class(stage: Usd.Stage, path: str, shared: dict) -> None:
     _set_element_attrs(cls, shared, {})
 
 
-def _set_stage_metadata(stage: Usd.Stage, time_codes: float, time_codes_per_second: float,
-                        meters_per_unit: float) -> None:
+def _set_stage_metadata(
+    stage: Usd.Stage, time_codes: float, time_codes_per_second: float, meters_per_unit: float
+) -> None:
     stage.SetStartTimeCode(0.0)
     stage.SetEndTimeCode(float(time_codes))
     stage.SetTimeCodesPerSecond(float(time_codes_per_second))
@@ -253,8 +264,10 @@ def scene_rate(scene: Scene) -> float:
 
 def _library_layer(stage: Usd.Stage, library_file: str) -> Sdf.Layer:
     layer = Sdf.Layer.FindOrOpen(
-        library_file if os.path.isabs(library_file)
-        else Sdf.ComputeAssetPathRelativeToLayer(stage.GetRootLayer(), library_file))
+        library_file
+        if os.path.isabs(library_file)
+        else Sdf.ComputeAssetPathRelativeToLayer(stage.GetRootLayer(), library_file)
+    )
     if layer is None:
         raise SceneError("library file not found", file=library_file)
     return layer
@@ -267,8 +280,14 @@ def _names(scene: Scene) -> tuple[dict[int, str], dict[int, str]]:
     return lib, gd
 
 
-def author_stage(scene: Scene, stage: Usd.Stage, *, time_codes: float = DEFAULT_TIME_CODES,
-                 library_file: str | None = None, guides_as: str = "targets") -> None:
+def author_stage(
+    scene: Scene,
+    stage: Usd.Stage,
+    *,
+    time_codes: float = DEFAULT_TIME_CODES,
+    library_file: str | None = None,
+    guides_as: str = "targets",
+) -> None:
     """Author `scene` into an empty stage (on disk or in memory).
 
     library_file: an asset path (relative to the stage's file, or absolute) of a
@@ -311,8 +330,10 @@ def author_stage(scene: Scene, stage: Usd.Stage, *, time_codes: float = DEFAULT_
     lib_names, guide_names = _names(scene)
     in_library: set[str] = set()
     if library is not None:
-        in_library = {p.name for p in (library.GetPrimAtPath(LIBRARY_ROOT).nameChildren
-                                       if library.GetPrimAtPath(LIBRARY_ROOT) else [])}
+        in_library = {
+            p.name
+            for p in (library.GetPrimAtPath(LIBRARY_ROOT).nameChildren if library.GetPrimAtPath(LIBRARY_ROOT) else [])
+        }
     inline = [e for e in scene.library if lib_names[id(e)] not in in_library] + [g.element for g in scene.guides]
     shared = _shared_values(inline)
     if inline:
@@ -346,10 +367,12 @@ def author_stage(scene: Scene, stage: Usd.Stage, *, time_codes: float = DEFAULT_
             prim.GetAttribute("apak:guide:orientations").Set(Vt.FloatArray([float(s) for s in g.orientations]))
         if g.loop_to:
             if g.loop_to not in by_name:
-                raise SceneError(f"loop_to '{g.loop_to}' is not a guide of the scene", prim=path,
-                                 attribute="apak:guide:loopTo")
+                raise SceneError(
+                    f"loop_to '{g.loop_to}' is not a guide of the scene", prim=path, attribute="apak:guide:loopTo"
+                )
             prim.CreateRelationship("apak:guide:loopTo").SetTargets(
-                [Sdf.Path(f"{SCENE_ROOT}/Guides/{by_name[g.loop_to]}")])
+                [Sdf.Path(f"{SCENE_ROOT}/Guides/{by_name[g.loop_to]}")]
+            )
 
 
 def _guide_element(e: Element, targets: np.ndarray, path: str, guides_as: str) -> Element:
@@ -359,8 +382,12 @@ def _guide_element(e: Element, targets: np.ndarray, path: str, guides_as: str) -
     keyed = len(own) > 1 or (len(own) == 1 and own[0, 0] != 0.0)
     # The loader takes a guide's translate keys as its path, so it can hold no translate of its own.
     if keyed or (guides_as == "xform" and np.any(own[:, 1:] != 0.0)):
-        raise SceneError("a guided element cannot have a translate animation of its own: a guide's "
-                         "xformOp:translate keys are its path", prim=path, attribute="xformOp:translate")
+        raise SceneError(
+            "a guided element cannot have a translate animation of its own: a guide's "
+            "xformOp:translate keys are its path",
+            prim=path,
+            attribute="xformOp:translate",
+        )
     if guides_as != "xform":
         return e
     keys = np.column_stack([targets[:, 2], targets[:, 0], targets[:, 1]])
@@ -382,10 +409,14 @@ def _author_orientation_field(prim: Usd.Prim, c: Container) -> None:
     if c.orientation_grid is not None and np.size(c.orientation_grid):
         g = np.asarray(c.orientation_grid, dtype=np.float64)
         if g.ndim != 3 or g.shape[2] != 2:
-            raise SceneError(f"orientation_grid must be a (rows, cols, 2) array, got shape {g.shape}",
-                             prim=str(prim.GetPath()), attribute="apak:container:orientationGrid")
+            raise SceneError(
+                f"orientation_grid must be a (rows, cols, 2) array, got shape {g.shape}",
+                prim=str(prim.GetPath()),
+                attribute="apak:container:orientationGrid",
+            )
         prim.GetAttribute("apak:container:orientationGrid").Set(
-            Vt.Vec2fArray.FromNumpy(g.reshape(-1, 2).astype(np.float32)))
+            Vt.Vec2fArray.FromNumpy(g.reshape(-1, 2).astype(np.float32))
+        )
         prim.GetAttribute("apak:container:orientationGridSize").Set(Gf.Vec2i(int(g.shape[0]), int(g.shape[1])))
 
 
@@ -430,8 +461,15 @@ def _remove(p: str) -> None:
         pass
 
 
-def write_scene(scene: Scene, path, *, time_codes: float = DEFAULT_TIME_CODES,
-                library_file: str | None = None, validate: bool = True, guides_as: str = "targets") -> str:
+def write_scene(
+    scene: Scene,
+    path,
+    *,
+    time_codes: float = DEFAULT_TIME_CODES,
+    library_file: str | None = None,
+    validate: bool = True,
+    guides_as: str = "targets",
+) -> str:
     """Write `scene` to `path` (.usda or .usdc) atomically; returns the path.
 
     library_file: path of a library written by `write_library`, relative to
@@ -444,15 +482,19 @@ def write_scene(scene: Scene, path, *, time_codes: float = DEFAULT_TIME_CODES,
         raise SceneError("time_codes must be > 0", file=os.fspath(path))
     return _atomic_export(
         path,
-        lambda stage: author_stage(scene, stage, time_codes=time_codes, library_file=library_file,
-                                   guides_as=guides_as),
+        lambda stage: author_stage(scene, stage, time_codes=time_codes, library_file=library_file, guides_as=guides_as),
         load if validate else None,
     )
 
 
-def write_library(elements: list[Element], path, *, time_codes: float = DEFAULT_TIME_CODES,
-                  time_codes_per_second: float = Options.frames_per_second,
-                  meters_per_unit: float = DEFAULT_METERS_PER_UNIT) -> str:
+def write_library(
+    elements: list[Element],
+    path,
+    *,
+    time_codes: float = DEFAULT_TIME_CODES,
+    time_codes_per_second: float = Options.frames_per_second,
+    meters_per_unit: float = DEFAULT_METERS_PER_UNIT,
+) -> str:
     """Write an element library: /Library/<name> elements inheriting /_LibraryElementDefaults.
 
     time_codes_per_second should be the rate of the scenes that reference it: USD rescales the
@@ -469,8 +511,9 @@ def write_library(elements: list[Element], path, *, time_codes: float = DEFAULT_
         used: set[str] = set()
         for e in elements:
             name = _valid_name(e.name, used)
-            _author_element(stage, f"{LIBRARY_ROOT}/{name}", e, time_codes, inherit=LIBRARY_CLASS_PATH,
-                            baseline=baseline)
+            _author_element(
+                stage, f"{LIBRARY_ROOT}/{name}", e, time_codes, inherit=LIBRARY_CLASS_PATH, baseline=baseline
+            )
 
     return _atomic_export(path, fill)
 
@@ -498,14 +541,22 @@ def _as_paths(paths) -> list[VectorPath]:
             loops, color = item
             if isinstance(loops, np.ndarray) and loops.ndim == 2:
                 loops = [loops]
-            out.append(VectorPath(name=f"path{len(out)}", prim_path="",
-                                  color=np.asarray(color, dtype=np.float64).reshape(3),
-                                  keys=[PathKey(0.0, [np.asarray(lp, dtype=np.float64) for lp in loops])]))
+            out.append(
+                VectorPath(
+                    name=f"path{len(out)}",
+                    prim_path="",
+                    color=np.asarray(color, dtype=np.float64).reshape(3),
+                    keys=[PathKey(0.0, [np.asarray(lp, dtype=np.float64) for lp in loops])],
+                )
+            )
         else:
             loose.append(np.asarray(item, dtype=np.float64).reshape(-1, 2))
     if loose:
-        out.append(VectorPath(name=f"path{len(out)}", prim_path="", color=np.array([0.5, 0.5, 0.5]),
-                              keys=[PathKey(0.0, loose)]))
+        out.append(
+            VectorPath(
+                name=f"path{len(out)}", prim_path="", color=np.array([0.5, 0.5, 0.5]), keys=[PathKey(0.0, loose)]
+            )
+        )
     return out
 
 
@@ -530,8 +581,14 @@ class SceneBuilder:
     the stage and the packed stage say as metersPerUnit.
     """
 
-    def __init__(self, container_outer, holes=(), *, mask_asset: str | None = None,
-                 meters_per_unit: float = DEFAULT_METERS_PER_UNIT):
+    def __init__(
+        self,
+        container_outer,
+        holes=(),
+        *,
+        mask_asset: str | None = None,
+        meters_per_unit: float = DEFAULT_METERS_PER_UNIT,
+    ):
         self.meters_per_unit = float(meters_per_unit)
         self.container = Container(
             prim_path="",
@@ -544,14 +601,14 @@ class SceneBuilder:
         self.options = Options()
 
     @classmethod
-    def from_container(cls, container: Container) -> "SceneBuilder":
+    def from_container(cls, container: Container) -> SceneBuilder:
         """A builder over `container`: its holes, mask, orientation field and animation keys."""
         b = cls(container.outer, container.holes, mask_asset=container.mask_asset)
         b.set_orientation_field(container.orientation_field, container.orientation_grid)
         b.container.keys = copy.deepcopy(container.keys)
         return b
 
-    def set_orientation_field(self, field: str, grid=None) -> "SceneBuilder":
+    def set_orientation_field(self, field: str, grid=None) -> SceneBuilder:
         """The container's orientation field: "none", "radial", "tangential", or "grid" with a
         (rows, cols, 2) array of direction vectors over the outer loop's bounding box (row 0 at min y)."""
         self.container.orientation_field = field
@@ -569,13 +626,27 @@ class SceneBuilder:
         else:
             if paths is None:
                 raise TypeError("add_element(name, paths): paths are required when name is a string")
-            e = Element(name=name, prim_path="", paths=_as_paths(paths),
-                        transform=copy.deepcopy(transform) if transform is not None else TransformKeys(), **attrs)
+            e = Element(
+                name=name,
+                prim_path="",
+                paths=_as_paths(paths),
+                transform=copy.deepcopy(transform) if transform is not None else TransformKeys(),
+                **attrs,
+            )
         self.library.append(e)
         return e
 
-    def add_guide(self, element, targets, *, name: str | None = None, scales=None, orientations=None,
-                  loop_to: str | None = None, **attrs) -> Guide:
+    def add_guide(
+        self,
+        element,
+        targets,
+        *,
+        name: str | None = None,
+        scales=None,
+        orientations=None,
+        loop_to: str | None = None,
+        **attrs,
+    ) -> Guide:
         """Add a guided instance of `element` (an Element, or the name of a library element added before).
 
         targets: (n, 3) rows of x, y, t with t from 0 to 1. `save(path, guides_as="xform")` writes
@@ -600,7 +671,7 @@ class SceneBuilder:
         self.guides.append(g)
         return g
 
-    def set_options(self, **kw) -> "SceneBuilder":
+    def set_options(self, **kw) -> SceneBuilder:
         """Set options by Options field name (snake_case): slices=40, k_repulsion=8, ..."""
         known = {f.name for f in fields(Options)}
         unknown = sorted(set(kw) - known)

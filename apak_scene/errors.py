@@ -17,6 +17,6 @@ class SceneError(Exception):
         parts = [p for p in (self.file, self.prim, self.attribute) if p]
         return ": ".join(parts + [self.message])
 
-    def with_file(self, file: str) -> "SceneError":
+    def with_file(self, file: str) -> SceneError:
         """The same error, naming the file when the raiser did not know it."""
         return SceneError(self.message, self.file or file, self.prim, self.attribute)

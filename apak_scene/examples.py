@@ -65,9 +65,19 @@ def aquatic_library() -> list[Element]:
 
 def library_elements() -> list[Element]:
     """Every built-in element, as written to examples/library/animals.usda (weights 1)."""
-    return [artwork.fish(), artwork.shark(), artwork.pacman_fish(), artwork.star(5, +1, name="star"),
-            artwork.penguin(), artwork.bird(), artwork.snake(), artwork.circle(), artwork.beam(),
-            artwork.penguin_giraffe(), artwork.mane_lock()]
+    return [
+        artwork.fish(),
+        artwork.shark(),
+        artwork.pacman_fish(),
+        artwork.star(5, +1, name="star"),
+        artwork.penguin(),
+        artwork.bird(),
+        artwork.snake(),
+        artwork.circle(),
+        artwork.beam(),
+        artwork.penguin_giraffe(),
+        artwork.mane_lock(),
+    ]
 
 
 def aquatic_scene() -> Scene:
@@ -83,7 +93,7 @@ def time_springs_low_scene() -> Scene:
     """Fig. 16b: the aquatic scene with time springs 1 % as stiff: tighter, but the animals jitter."""
     s = aquatic_scene()
     # Slices this loosely tied jump far between two slices: three probes per time edge, not one, keep
-    # their tubes from crossing in between (with one, the reduced scene crossed by 0.19 in 2 frames).
+    # their tubes from crossing in between.
     s.options = replace(s.options, k_time=Options().k_time * 0.01, time_probes=3)
     return s
 
@@ -108,11 +118,13 @@ def heart_stars_scene() -> Scene:
     b = SceneBuilder.from_container(artwork.heart_container(250.0))
     upright = dict(orientation="preferred", preferred_angle=0.0)
     b.add_element(artwork.star(5, +1, name="star5_ccw", pulsate=True), **upright)
-    b.add_element(artwork.star(5, -1, name="star5_cw", pulsate=True, pulse_phase=0.5,
-                               color=(1.0, 0.55, 0.2)), **upright)
+    b.add_element(
+        artwork.star(5, -1, name="star5_cw", pulsate=True, pulse_phase=0.5, color=(1.0, 0.55, 0.2)), **upright
+    )
     b.add_element(artwork.star(6, +1, name="star6_ccw", pulsate=True, color=(0.95, 0.35, 0.45)), **upright)
-    b.add_element(artwork.star(4, -1, name="star4_cw", pulsate=True, pulse_phase=0.5,
-                               color=(0.85, 0.2, 0.3)), **upright)
+    b.add_element(
+        artwork.star(4, -1, name="star4_cw", pulsate=True, pulse_phase=0.5, color=(0.85, 0.2, 0.3)), **upright
+    )
     b.set_options(element_count=26)
     return b.build(validate=False)
 
@@ -135,8 +147,12 @@ def lion_mane_scene() -> Scene:
     b.set_orientation_field("radial")
     field = dict(orientation="field", preferred_angle=0.0, torsion=True)
     b.add_element(artwork.mane_lock(), weight=2.0, **field)
-    b.add_element(artwork.mane_lock("mane_lock_dark", color=(0.55, 0.27, 0.08), highlight_color=(0.8, 0.45, 0.15),
-                                    curl_deg=-80.0, sway_deg=16.0), **field)
+    b.add_element(
+        artwork.mane_lock(
+            "mane_lock_dark", color=(0.55, 0.27, 0.08), highlight_color=(0.8, 0.45, 0.15), curl_deg=-80.0, sway_deg=16.0
+        ),
+        **field,
+    )
     b.set_options(element_count=16, mirror="x")
     return b.build(validate=False)
 
@@ -147,8 +163,15 @@ def blender_scene() -> Scene:
     b = SceneBuilder.from_container(artwork.circle_container(250.0))
     b.add_element(artwork.circle("circle", color=(0.3, 0.5, 0.85)))
     centre = [(0.0, 0.0, 0.0), (0.0, 0.0, 0.5), (0.0, 0.0, 1.0)]
-    b.add_guide(artwork.beam(direction=-1), centre, name="beam", scales=[3.5, 3.5, 3.5],
-                orientation="preferred", preferred_angle=0.0, torsion=True)
+    b.add_guide(
+        artwork.beam(direction=-1),
+        centre,
+        name="beam",
+        scales=[3.5, 3.5, 3.5],
+        orientation="preferred",
+        preferred_angle=0.0,
+        torsion=True,
+    )
     b.set_options(element_count=12)
     return b.build(validate=False)
 
@@ -156,8 +179,15 @@ def blender_scene() -> Scene:
 def animals_scene() -> Scene:
     """Fig. 15b: 34 animated animals of every kind in a disc, two Pac-Man fish trading places."""
     b = SceneBuilder.from_container(artwork.circle_container(250.0))
-    for e in (artwork.fish(), artwork.shark(), artwork.pacman_fish(), artwork.penguin(), artwork.bird(),
-              artwork.snake(), artwork.star(5, +1, name="star")):
+    for e in (
+        artwork.fish(),
+        artwork.shark(),
+        artwork.pacman_fish(),
+        artwork.penguin(),
+        artwork.bird(),
+        artwork.snake(),
+        artwork.star(5, +1, name="star"),
+    ):
         b.add_element(e)
     b.guides.extend(trading_places(artwork.pacman_fish(), "pacman"))
     b.set_options(element_count=32)
@@ -174,14 +204,14 @@ def animals_static_scene() -> Scene:
 
 
 def beating_heart_scene() -> Scene:
-    """Issue 19: the heart of stars in a container that beats twice per loop, its area swelling by 15 %."""
+    """The heart of stars in a container that beats twice per loop, its area swelling by 15 %."""
     s = heart_stars_scene()
     s.container = artwork.pulsing(s.container, keys=16, area_change=0.15, beats=2)
     return s
 
 
 def fish_school_scene() -> Scene:
-    """Issue 19: a big fish whose tail swings and whose body bobs, filled with small fish and
+    """A big fish whose tail swings and whose body bobs, filled with small fish and
     Pac-Man fish swimming along with it."""
     b = SceneBuilder.from_container(artwork.swimming_fish_container(250.0, keys=16, swings=1))
     b.add_element(artwork.fish(), weight=2.0)
@@ -211,8 +241,9 @@ def reduced_scene(scene: Scene) -> Scene:
     s = copy.deepcopy(scene)
     o = s.options
     reduced = dict(REDUCED, slices=min(REDUCED["slices"], o.slices), frames=min(REDUCED["frames"], o.frames))
-    s.options = replace(o, **reduced, element_count=max(1, o.element_count // 2) if o.element_count else 0,
-                        coarse_slices=0)
+    s.options = replace(
+        o, **reduced, element_count=max(1, o.element_count // 2) if o.element_count else 0, coarse_slices=0
+    )
     return s
 
 

@@ -172,7 +172,9 @@ def _read_mask_values(path: str) -> np.ndarray:
     if values is None:
         colour = [c for c in range(spec.nchannels) if c != alpha_index]
         if len(colour) >= 3:
-            values = pixels[:, :, colour[0]] * 0.2126 + pixels[:, :, colour[1]] * 0.7152 + pixels[:, :, colour[2]] * 0.0722
+            values = (
+                pixels[:, :, colour[0]] * 0.2126 + pixels[:, :, colour[1]] * 0.7152 + pixels[:, :, colour[2]] * 0.0722
+            )
         elif colour:
             values = pixels[:, :, colour[0]]
         else:

@@ -191,7 +191,7 @@ AUTO_COARSE = -1
 AUTO_COARSE_SLICES = 6
 # ... from this many slices on; fewer pack directly (a coarse stage would save little).
 AUTO_COARSE_MIN_SLICES = 20
-# Where a slice's boundary vertices go (apak:option:boundarySampling; solver.slice_mesh).
+# Where a slice's boundary vertices go (apak:option:boundarySampling; solver.elements.slice_mesh).
 BOUNDARY_SAMPLINGS = ("even", "fitted")
 
 
@@ -219,15 +219,23 @@ class Options:
     growth_threshold: float = 3.0  # a slice grows only while its closest gap exceeds this
     stop_distance: float = 3.0  # stop when the largest per-slice closest gap falls below this
     max_iterations: int = 30000
-    coarse_slices: int = -1  # > 0: pack with this many of the slices first, then refine; 0: off; -1: automatic (coarse_stage_slices)
+    coarse_slices: int = (
+        -1
+    )  # > 0: pack with this many of the slices first, then refine; 0: off; -1: automatic (coarse_stage_slices)
     refine_iterations: int = 100  # iterations at full resolution after a coarse stage before the stop test
     refine_until_stalled: bool = False  # True: the full stage after a coarse stage runs to a stop criterion
     stall_window: int = 200  # > 0: stop a stage when mean g grew by less than stall_growth over this many iterations
     stall_growth: float = 0.0005  # relative growth of mean g over one stall window below which growth has stalled
-    time_probes: int = 1  # collision probes on every time edge between two slices (0: slice vertices only, as the paper)
+    time_probes: int = (
+        1  # collision probes on every time edge between two slices (0: slice vertices only, as the paper)
+    )
     outline_probes: int = 2  # collision probes on every edge of a slice's outline (0: its vertices only, as the paper)
-    secondary_elements: int = 0  # after the main pack, fill this many tubes of negative space; -1: every tube found; 0: off
-    max_slice_drift: float = 10.0  # > 0: neighbouring slices' offsets from their scripted path differ by at most this (box units)
+    secondary_elements: int = (
+        0  # after the main pack, fill this many tubes of negative space; -1: every tube found; 0: off
+    )
+    max_slice_drift: float = (
+        10.0  # > 0: neighbouring slices' offsets from their scripted path differ by at most this (box units)
+    )
     growth_spread: float = 0.05  # a slice grows only while its g is within this fraction above its element's smallest g
     seed: int = 0
     loop: bool = True
@@ -261,7 +269,7 @@ class Options:
 
         coarse_slices as set, or for AUTO_COARSE (the default) AUTO_COARSE_SLICES where the scene has
         AUTO_COARSE_MIN_SLICES or more. For AUTO_COARSE the solver takes more where the script moves
-        fast (solver.coarse_to_fine.auto_coarse_slices); this is the least it takes."""
+        fast (solver.run.coarse_to_fine.auto_coarse_slices); this is the least it takes."""
         if self.coarse_slices != AUTO_COARSE:
             return self.coarse_slices if 2 <= self.coarse_slices < self.slices else 0
         return AUTO_COARSE_SLICES if self.slices >= AUTO_COARSE_MIN_SLICES else 0

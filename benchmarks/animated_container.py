@@ -7,8 +7,8 @@ seed, the second one's heart swelling by 15 % of its area twice per loop), at --
 Each is built and stepped --warm iterations, so that the elements have grown off their seeds;
 then the two take turns, --rounds rounds of --iterations steps each, so that a change in the
 machine's load falls on both alike. Per scene: the median over rounds of the time per step, and of
-it the boundary force (vertices and probes: `solver.boundary.eval_*`) and the animated container's
-hard wall (`solver.boundary.contain`), one thread, CPU device.
+it the boundary force (vertices and probes: `solver.kernels.boundary.eval_*`) and the animated container's
+hard wall (`solver.kernels.boundary.contain`), one thread, CPU device.
 """
 
 from __future__ import annotations
@@ -29,7 +29,7 @@ def prepared(name: str, slices: int, warm: int, clocks: dict):
     """A Solver and State of the reduced example, stepped `warm` times."""
     from apak_scene.examples import example_scenes
     from solver.model_build import build_model
-    from solver.step import Solver
+    from solver.run.step import Solver
 
     scene = example_scenes(reduced=True)[name]
     scene = replace(scene, options=replace(scene.options, slices=slices))
@@ -45,9 +45,9 @@ def main(argv=None) -> int:
 
     import warp as wp
 
-    import solver.boundary as boundary
-    import solver.forces as forces
-    import solver.step as step
+    import solver.kernels.boundary as boundary
+    import solver.kernels.forces as forces
+    import solver.run.step as step
 
     wp.config.quiet = True
     clocks = {"boundary": Clock(), "wall": Clock()}
@@ -62,8 +62,10 @@ def main(argv=None) -> int:
     print(f"{args.slices} slices, {args.iterations} iterations x {args.rounds} rounds, ms per step (median):")
     for name in SCENES:
         f = figures[name]
-        print(f"  {name:<14} {vertices[name]:>7,} vertices  step {f['step']:.3f}  boundary {f['boundary']:.3f}"
-              f"  hard wall {f['wall']:.3f}")
+        print(
+            f"  {name:<14} {vertices[name]:>7,} vertices  step {f['step']:.3f}  boundary {f['boundary']:.3f}"
+            f"  hard wall {f['wall']:.3f}"
+        )
     ratio = figures["beating_heart"]["step"] / figures["heart_stars"]["step"]
     print(f"  beating / static: {ratio:.3f}")
     if args.json:

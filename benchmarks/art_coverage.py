@@ -7,7 +7,7 @@ examples/icons/icon_heart.usda among them), with the scene's interior spacing:
 
 * ``cut@N``: the *sampling outside share* at N = --samples: the share of the artwork's area (the
   even-odd fill of its silhouette) outside the polygon of N samples evenly spaced by arc length on
-  the outline offset by Δs, best phase (`solver.slice_mesh.sampling_outside_share`). This is what N
+  the outline offset by Δs, best phase (`solver.elements.slice_mesh.sampling_outside_share`). This is what N
   samples cut off before the coverage strategy inflates the offset to cover the art again.
 * ``auto``: the count `build_slice` chooses (N stepped up 14 -> 20 -> 28 -> 40 -> 56 while cut > the
   threshold) and ``cut@auto`` the share there.
@@ -42,7 +42,7 @@ ROOT = os.path.dirname(HERE)
 sys.path.insert(0, ROOT)
 
 import apak_scene  # noqa: E402  (registers the schema)
-from solver.slice_mesh import DEFAULT_OUTSIDE_THRESHOLD, art_outside_share, art_region, build_slice  # noqa: E402
+from solver.elements.slice_mesh import DEFAULT_OUTSIDE_THRESHOLD, art_outside_share, art_region, build_slice  # noqa: E402
 
 ICON_SCENE = "icon_heart.usda"
 
@@ -57,14 +57,29 @@ def _digest(element) -> str:
 
 def measure(element, samples: int, interior_spacing: float, threshold: float) -> dict:
     t0 = time.process_time()
-    fixed = build_slice(element, boundary_samples=samples, interior_spacing=interior_spacing,
-                        boundary_sampling="even", outside_threshold=None)
+    fixed = build_slice(
+        element,
+        boundary_samples=samples,
+        interior_spacing=interior_spacing,
+        boundary_sampling="even",
+        outside_threshold=None,
+    )
     t1 = time.process_time()
-    auto = build_slice(element, boundary_samples=samples, interior_spacing=interior_spacing,
-                       boundary_sampling="even", outside_threshold=threshold)
+    auto = build_slice(
+        element,
+        boundary_samples=samples,
+        interior_spacing=interior_spacing,
+        boundary_sampling="even",
+        outside_threshold=threshold,
+    )
     t2 = time.process_time()
-    fitted = build_slice(element, boundary_samples=samples, interior_spacing=interior_spacing,
-                         boundary_sampling="fitted", outside_threshold=threshold)
+    fitted = build_slice(
+        element,
+        boundary_samples=samples,
+        interior_spacing=interior_spacing,
+        boundary_sampling="fitted",
+        outside_threshold=threshold,
+    )
     t3 = time.process_time()
     art = art_region(fixed.path_loops)
     dilated = art.buffer(fixed.offset, quad_segs=32).area
@@ -105,29 +120,38 @@ def main(argv=None) -> int:
     parser.add_argument("--json", help="write the rows here")
     args = parser.parse_args(argv)
     files = args.scenes or sorted(glob.glob(os.path.join(ROOT, "examples", "*.usda"))) + [
-        os.path.join(ROOT, "examples", "icons", ICON_SCENE)]
+        os.path.join(ROOT, "examples", "icons", ICON_SCENE)
+    ]
 
     rows = []
     seen: dict[str, dict] = {}
     print(f"requested {args.samples} samples, threshold {args.threshold:.2%}")
-    print(f"{'scene':<24}{'element':<18}{'cut@N':>8}{'auto':>6}{'cut@auto':>9}{'mesh@N':>9}{'mesh@auto':>10}"
-          f"{'d@N':>7}{'d@auto':>7}{'A@N':>6}{'A@auto':>7}{'fit':>5}{'A@fit':>7}{'/art even':>10}{'/art fit':>9}")
+    print(
+        f"{'scene':<24}{'element':<18}{'cut@N':>8}{'auto':>6}{'cut@auto':>9}{'mesh@N':>9}{'mesh@auto':>10}"
+        f"{'d@N':>7}{'d@auto':>7}{'A@N':>6}{'A@auto':>7}{'fit':>5}{'A@fit':>7}{'/art even':>10}{'/art fit':>9}"
+    )
     for f in files:
         scene = apak_scene.load(f)
         elements = list(scene.library) + [g.element for g in scene.guides]
         for e in elements:
             key = _digest(e) + f":{scene.options.interior_spacing}"
-            r = dict(seen[key]) if key in seen else measure(e, args.samples, scene.options.interior_spacing,
-                                                             args.threshold)
+            r = (
+                dict(seen[key])
+                if key in seen
+                else measure(e, args.samples, scene.options.interior_spacing, args.threshold)
+            )
             duplicate = key in seen
             seen.setdefault(key, r)
-            r.update(scene=os.path.basename(f), element=e.name, duplicate=duplicate,
-                     icon=os.path.basename(f) == ICON_SCENE)
+            r.update(
+                scene=os.path.basename(f), element=e.name, duplicate=duplicate, icon=os.path.basename(f) == ICON_SCENE
+            )
             rows.append(r)
-            print(f"{r['scene']:<24}{e.name:<18}{r['cut_fixed']:>8.2%}{r['count']:>6}{r['cut_auto']:>9.2%}"
-                  f"{r['mesh_fixed']:>9.1e}{r['mesh_auto']:>10.1e}{r['d_fixed']:>7.3f}{r['d_auto']:>7.3f}"
-                  f"{r['area_fixed']:>6.2f}{r['area_auto']:>7.2f}{r['count_fitted']:>5}{r['area_fitted']:>7.2f}"
-                  f"{r['over_art_auto']:>10.2f}{r['over_art_fitted']:>9.2f}")
+            print(
+                f"{r['scene']:<24}{e.name:<18}{r['cut_fixed']:>8.2%}{r['count']:>6}{r['cut_auto']:>9.2%}"
+                f"{r['mesh_fixed']:>9.1e}{r['mesh_auto']:>10.1e}{r['d_fixed']:>7.3f}{r['d_auto']:>7.3f}"
+                f"{r['area_fixed']:>6.2f}{r['area_auto']:>7.2f}{r['count_fitted']:>5}{r['area_fitted']:>7.2f}"
+                f"{r['over_art_auto']:>10.2f}{r['over_art_fitted']:>9.2f}"
+            )
 
     print()
     for label, icon in (("gallery", False), ("icons", True)):
@@ -136,16 +160,21 @@ def main(argv=None) -> int:
             continue
         (m14, x14), (ma, xa) = _stats(group, "cut_fixed"), _stats(group, "cut_auto")
         (am14, ax14), (ama, axa) = _stats(group, "area_fixed"), _stats(group, "area_auto")
-        raised = sorted({f"{r['element']} ({r['count']})" for r in rows
-                         if r["icon"] == icon and r["count"] > args.samples})
-        print(f"{label}: {len(group)} distinct elements; cut@{args.samples} median {m14:.2%} max {x14:.2%}; "
-              f"cut@auto median {ma:.2%} max {xa:.2%}; mesh share max "
-              f"{max(max(r['mesh_fixed'], r['mesh_auto']) for r in group):.1e}; slice area / Δs-silhouette "
-              f"median {am14:.2f} -> {ama:.2f}, max {ax14:.2f} -> {axa:.2f}")
+        raised = sorted(
+            {f"{r['element']} ({r['count']})" for r in rows if r["icon"] == icon and r["count"] > args.samples}
+        )
+        print(
+            f"{label}: {len(group)} distinct elements; cut@{args.samples} median {m14:.2%} max {x14:.2%}; "
+            f"cut@auto median {ma:.2%} max {xa:.2%}; mesh share max "
+            f"{max(max(r['mesh_fixed'], r['mesh_auto']) for r in group):.1e}; slice area / Δs-silhouette "
+            f"median {am14:.2f} -> {ama:.2f}, max {ax14:.2f} -> {axa:.2f}"
+        )
         print(f"  more samples: {', '.join(raised) if raised else 'none'}")
         (oa, oax), (of, ofx) = _stats(group, "over_art_auto"), _stats(group, "over_art_fitted")
-        print(f"  slice area / art: even median {oa:.2f} max {oax:.2f}; fitted median {of:.2f} max {ofx:.2f}; "
-              f"fitted mesh share max {max(r['mesh_fitted'] for r in group):.1e}")
+        print(
+            f"  slice area / art: even median {oa:.2f} max {oax:.2f}; fitted median {of:.2f} max {ofx:.2f}; "
+            f"fitted mesh share max {max(r['mesh_fitted'] for r in group):.1e}"
+        )
     if args.json:
         with open(args.json, "w") as fh:
             json.dump({"samples": args.samples, "threshold": args.threshold, "rows": rows}, fh, indent=1)

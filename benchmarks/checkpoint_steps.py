@@ -29,8 +29,8 @@ sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 def prepared(checkpoint, scene_path: str, slices: int | None):
     from apak.api import load, with_options
-    from solver.checkpoint import load_checkpoint, restore
     from solver.model_build import build_model
+    from solver.run.checkpoint import load_checkpoint, restore
 
     cp = load_checkpoint(checkpoint)
     scene = load(scene_path)
@@ -51,8 +51,8 @@ def digest(state) -> str:
 def timed_steps(args, threads: int) -> dict:
     import warp as wp
 
-    from solver.launch import Launcher
-    from solver.step import Solver
+    from solver.kernels.launch import Launcher
+    from solver.run.step import Solver
 
     cp, model, state = prepared(args.checkpoint, args.scene, args.slices)
     with Launcher(threads) as launcher:
@@ -70,9 +70,9 @@ def collision_split(args) -> dict:
     """The collision kernel over the boundary vertices, then over the probes, after one step."""
     import warp as wp
 
-    from solver.collision import collision_kernel
-    from solver.forces import collision_arguments
-    from solver.step import Solver
+    from solver.kernels.collision import collision_kernel
+    from solver.kernels.forces import collision_arguments
+    from solver.run.step import Solver
 
     cp, model, state = prepared(args.checkpoint, args.scene, args.slices)
     solver = Solver(model)
@@ -112,20 +112,34 @@ def main(argv=None) -> int:
         for threads in counts:
             run = timed_steps(args, threads)
             runs.append(run)
-            print(f"round {round_ + 1}, {threads} threads: {run['ms_per_step']:.1f} ms a step, state {run['digest']}",
-                  flush=True)
+            print(
+                f"round {round_ + 1}, {threads} threads: {run['ms_per_step']:.1f} ms a step, state {run['digest']}",
+                flush=True,
+            )
     medians = {t: statistics.median(r["ms_per_step"] for r in runs if r["threads"] == t) for t in counts}
     digests = sorted({r["digest"] for r in runs})
     split = collision_split(args)
     for t in counts:
         print(f"{t} threads: {medians[t]:.1f} ms a step (median), {medians[counts[0]] / medians[t]:.2f}x")
     print(f"state digests: {', '.join(digests)} ({'the same' if len(digests) == 1 else 'DIFFERENT'})")
-    print(f"collision kernel, one thread: {split['us_per_vertex']:.2f} us a boundary vertex "
-          f"({split['boundary_vertices']:,}), {split['us_per_probe']:.2f} us a probe ({split['probes']:,})")
+    print(
+        f"collision kernel, one thread: {split['us_per_vertex']:.2f} us a boundary vertex "
+        f"({split['boundary_vertices']:,}), {split['us_per_probe']:.2f} us a probe ({split['probes']:,})"
+    )
     if args.json:
         with open(args.json, "w") as f:
-            json.dump({"machine": machine("cpu"), "args": vars(args), "runs": runs, "medians_ms": medians,
-                       "digests": digests, "collision": split}, f, indent=1)
+            json.dump(
+                {
+                    "machine": machine("cpu"),
+                    "args": vars(args),
+                    "runs": runs,
+                    "medians_ms": medians,
+                    "digests": digests,
+                    "collision": split,
+                },
+                f,
+                indent=1,
+            )
     return 0 if len(digests) == 1 else 1
 
 

@@ -4,7 +4,7 @@ iteration; this says what its work is made of.
 
     python -m benchmarks.collision_stats [--row lion] [--grown-from-slices 10 [--after 300]] [--json FILE]
 
-The counting kernel walks the collision grid exactly as solver.forces.collision_kernel does (the
+The counting kernel walks the collision grid exactly as solver.kernels.collision.collision_kernel does (the
 5x5x5 block of cells, own-element segments skipped, a segment of the inner 3x3x3 block tested
 triangle by triangle when its box is within a cell width of the vertex, else counted as one weighted
 far-field point) and counts instead of pushing. It applies the per-segment test the kernel's docstring
@@ -24,8 +24,8 @@ import sys
 import numpy as np
 import warp as wp
 
-from solver.collision import closest_point_on_triangle
-from solver.spatial import SHELL, cell_coords, grid_cell
+from solver.kernels.collision import closest_point_on_triangle
+from solver.kernels.spatial import SHELL, cell_coords, grid_cell
 
 SHELL_CELLS = wp.constant(SHELL)
 BINS = (3.0, 10.0, 20.0, 40.0)  # distance bins of the exact tests, box units (3 = the stop distance)
@@ -114,10 +114,23 @@ def collision_counts(model, state, work) -> dict:
     wp.launch(
         count_kernel,
         dim=n,
-        inputs=[state.positions, model.vertex_element, model.boundary_vertices, model.envelope, grid.values,
-                grid.segment_start, grid.segment_end, grid.segment_element, grid.segment_lo, grid.segment_hi,
-                grid.cell_start, grid.origin, grid.inv_cell, grid.dims,
-                wp.array(np.array(BINS, dtype=np.float32), dtype=wp.float32, device=model.device)],
+        inputs=[
+            state.positions,
+            model.vertex_element,
+            model.boundary_vertices,
+            model.envelope,
+            grid.values,
+            grid.segment_start,
+            grid.segment_end,
+            grid.segment_element,
+            grid.segment_lo,
+            grid.segment_hi,
+            grid.cell_start,
+            grid.origin,
+            grid.inv_cell,
+            grid.dims,
+            wp.array(np.array(BINS, dtype=np.float32), dtype=wp.float32, device=model.device),
+        ],
         outputs=[counts, histogram],
         device=model.device,
     )
@@ -126,8 +139,12 @@ def collision_counts(model, state, work) -> dict:
     out = {"boundary_vertices": int(n)}
     for j, name in enumerate(COUNTERS):
         col = c[:, j]
-        out[name] = {"mean": float(col.mean()), "median": float(np.median(col)),
-                     "p90": float(np.percentile(col, 90)), "max": int(col.max())}
+        out[name] = {
+            "mean": float(col.mean()),
+            "median": float(np.median(col)),
+            "p90": float(np.percentile(col, 90)),
+            "max": int(col.max()),
+        }
     edges = ("0",) + tuple(f"{b:g}" for b in BINS)
     labels = [f"{lo}-{hi}" for lo, hi in zip(edges, edges[1:])] + [f">={BINS[-1]:g}"]
     total = max(int(h.sum()), 1)
@@ -157,7 +174,7 @@ def main(argv: list[str] | None = None) -> int:
     from benchmarks.provenance import machine
     from benchmarks.scenes import ROWS, build_scene
     from solver.model_build import build_model
-    from solver.step import Solver
+    from solver.run.step import Solver
 
     parser = argparse.ArgumentParser(prog="python -m benchmarks.collision_stats", description=__doc__.split("\n\n")[0])
     parser.add_argument("--row", default="lion", choices=list(ROWS))
@@ -179,8 +196,13 @@ def main(argv: list[str] | None = None) -> int:
     solver = Solver(model)
     results["initial configuration"] = collision_counts(model, state, solver.work)
     if args.grown_from_slices:
-        grown = grown_start(scene, args.grown_from_slices, args.device,
-                            log=lambda m: print(m, file=sys.stderr, flush=True), cache=args.grown_cache)
+        grown = grown_start(
+            scene,
+            args.grown_from_slices,
+            args.device,
+            log=lambda m: print(m, file=sys.stderr, flush=True),
+            cache=args.grown_cache,
+        )
         start_from_grown(state, layout, grown)
         for _ in range(args.after):  # let the interpolated slices settle (see profile_iteration --after)
             solver.step(state, scene.options.timestep)

@@ -20,9 +20,9 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+from collections.abc import Callable
 from dataclasses import fields, replace
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
 from shapely.geometry import Polygon
@@ -36,14 +36,42 @@ from apak_scene.svg import read_svg_container, read_svg_element
 from benchmarks.scenes import arc_targets
 
 ICONS = Path(__file__).resolve().parents[1] / "examples" / "icons"
-ICON_NAMES = ("bee", "bird", "cat", "dog", "elephant", "fish", "horse", "owl", "penguin", "rabbit", "snail",
-              "spider", "turtle")
+ICON_NAMES = (
+    "bee",
+    "bird",
+    "cat",
+    "dog",
+    "elephant",
+    "fish",
+    "horse",
+    "owl",
+    "penguin",
+    "rabbit",
+    "snail",
+    "spider",
+    "turtle",
+)
 # The icons ship black; one colour each tells neighbours apart in renders (linear RGB).
-ICON_COLOURS = dict(zip(ICON_NAMES, [
-    (0.80, 0.18, 0.12), (0.90, 0.55, 0.05), (0.62, 0.62, 0.02), (0.20, 0.55, 0.12), (0.04, 0.45, 0.40),
-    (0.05, 0.30, 0.70), (0.30, 0.15, 0.65), (0.60, 0.10, 0.50), (0.35, 0.22, 0.10), (0.15, 0.15, 0.15),
-    (0.85, 0.30, 0.45), (0.10, 0.60, 0.75), (0.45, 0.70, 0.10),
-]))
+ICON_COLOURS = dict(
+    zip(
+        ICON_NAMES,
+        [
+            (0.80, 0.18, 0.12),
+            (0.90, 0.55, 0.05),
+            (0.62, 0.62, 0.02),
+            (0.20, 0.55, 0.12),
+            (0.04, 0.45, 0.40),
+            (0.05, 0.30, 0.70),
+            (0.30, 0.15, 0.65),
+            (0.60, 0.10, 0.50),
+            (0.35, 0.22, 0.10),
+            (0.15, 0.15, 0.15),
+            (0.85, 0.30, 0.45),
+            (0.10, 0.60, 0.75),
+            (0.45, 0.70, 0.10),
+        ],
+    )
+)
 UPRIGHT = dict(orientation="preferred")  # preferred_angle stays at its default, 0: the art's own up
 
 # One time code per frame: the stage's time range then gives the default frame count, and the
@@ -145,8 +173,7 @@ def lion_mix() -> Scene:
 
 def beating_heart_icons() -> Scene:
     """Swinging, pulsing and turning icons in a heart that beats twice a loop: an animated container."""
-    b = SceneBuilder.from_container(artwork.pulsing(artwork.heart_container(250.0), keys=16, area_change=0.15,
-                                                    beats=2))
+    b = SceneBuilder.from_container(artwork.pulsing(artwork.heart_container(250.0), keys=16, area_change=0.15, beats=2))
     for name, motion in cycle_motions(("fish", "rabbit", "snail", "bird", "spider", "elephant")).items():
         b.add_element(icon(name, motion))
     b.set_options(element_count=26)
@@ -161,8 +188,12 @@ def icon_heart() -> Scene:
         b.add_element(icon(name, motion))
     # Clockwise, every target 11 units (an eighth of the heart's width) from the rim: centred below the
     # heart's centroid (50, 56.6), where the notch on top comes down to y = 79.
-    b.add_guide(icon("penguin", swing(10.0)), arc_targets(20.0, 90.0, -360.0, 13, centre=(50.0, 48.0)),
-                name="penguin_lead", **UPRIGHT)
+    b.add_guide(
+        icon("penguin", swing(10.0)),
+        arc_targets(20.0, 90.0, -360.0, 13, centre=(50.0, 48.0)),
+        name="penguin_lead",
+        **UPRIGHT,
+    )
     b.set_options(element_count=30)
     return b.build()
 
@@ -212,8 +243,11 @@ def build(name: str, out_dir) -> str:
 def tuned_options(scene: Scene) -> list[str]:
     """The options of `scene` other than element_count that differ from the schema defaults."""
     defaults = Options()
-    return [f.name for f in fields(Options)
-            if f.name != "element_count" and getattr(scene.options, f.name) != getattr(defaults, f.name)]
+    return [
+        f.name
+        for f in fields(Options)
+        if f.name != "element_count" and getattr(scene.options, f.name) != getattr(defaults, f.name)
+    ]
 
 
 def container_kind(container: Container) -> str:
@@ -241,8 +275,13 @@ def summary_line(name: str, scene: Scene) -> str:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m benchmarks.default_set", description=__doc__.split("\n\n")[0])
     parser.add_argument("--out", required=True, metavar="DIR", help="folder for the .usda files")
-    parser.add_argument("--scene", nargs="+", choices=list(SCENES), metavar="NAME",
-                        help=f"only these scenes (default: all of {', '.join(SCENES)})")
+    parser.add_argument(
+        "--scene",
+        nargs="+",
+        choices=list(SCENES),
+        metavar="NAME",
+        help=f"only these scenes (default: all of {', '.join(SCENES)})",
+    )
     args = parser.parse_args(argv)
     os.makedirs(args.out, exist_ok=True)
     for name in args.scene or list(SCENES):

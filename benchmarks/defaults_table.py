@@ -51,10 +51,13 @@ def load_rows(path: str) -> dict:
 
 def markdown(rows: dict) -> str:
     """One line per scene and candidate, then each candidate's median coverage and wall time."""
-    lines = [f"Frame bounds: `{BOUNDS}`, every output frame. Made by `python -m benchmarks.defaults_table`.", "",
-             "| scene | candidate | wall s | iterations (stop) | coverage | worst crossing (frames over 10 %) "
-             "| overlap max | size median / max | outside max | bounds | commit |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
+    lines = [
+        f"Frame bounds: `{BOUNDS}`, every output frame. Made by `python -m benchmarks.defaults_table`.",
+        "",
+        "| scene | candidate | wall s | iterations (stop) | coverage | worst crossing (frames over 10 %) "
+        "| overlap max | size median / max | outside max | bounds | commit |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
     for key in sorted(rows):
         r = rows[key]
         if r.get("status", "").startswith("pack exited"):
@@ -65,16 +68,22 @@ def markdown(rows: dict) -> str:
             f"| {r['scene_name']} | {r['candidate']} | {r['wall_s']:.0f} | {r['iterations']:,} ({r['stop_reason']}) "
             f"| {r['coverage']:.3f} | {r['crossing_max']:.3f} ({r['crossing_frames']}) | {r['overlap_max']:.4f} "
             f"| {r['size_median']:.2f} / {r['size_max']:.2f} | {r['outside_max']:.4f} | {kept} "
-            f"| {r['commit'][:10]} |")
-    lines += ["", "| candidate | scenes | median coverage | median wall s | max wall s | scenes keeping every bound |",
-              "|---|---|---|---|---|---|"]
+            f"| {r['commit'][:10]} |"
+        )
+    lines += [
+        "",
+        "| candidate | scenes | median coverage | median wall s | max wall s | scenes keeping every bound |",
+        "|---|---|---|---|---|---|",
+    ]
     for candidate in sorted({r["candidate"] for r in rows.values()}):
         mine = [r for r in rows.values() if r["candidate"] == candidate and "coverage" in r]
         if not mine:
             continue
-        lines.append(f"| {candidate} | {len(mine)} | {statistics.median(r['coverage'] for r in mine):.3f} "
-                     f"| {statistics.median(r['wall_s'] for r in mine):.0f} | {max(r['wall_s'] for r in mine):.0f} "
-                     f"| {sum(not r['broken'] for r in mine)} of {len(mine)} |")
+        lines.append(
+            f"| {candidate} | {len(mine)} | {statistics.median(r['coverage'] for r in mine):.3f} "
+            f"| {statistics.median(r['wall_s'] for r in mine):.0f} | {max(r['wall_s'] for r in mine):.0f} "
+            f"| {sum(not r['broken'] for r in mine)} of {len(mine)} |"
+        )
     return "\n".join(lines) + "\n"
 
 
@@ -84,7 +93,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--scene", nargs="+", choices=list(SCENES), default=list(SCENES))
     parser.add_argument("--json", default=DEFAULT_JSON, help=f"the rows (default {DEFAULT_JSON})")
     parser.add_argument("--threads", type=int, default=None, help="CPU threads per pack (default: every core)")
-    parser.add_argument("--table-only", action="store_true", help="rewrite the tables from the JSON rows, packing nothing")
+    parser.add_argument(
+        "--table-only", action="store_true", help="rewrite the tables from the JSON rows, packing nothing"
+    )
     args = parser.parse_args(argv)
     rows = load_rows(args.json)
     with tempfile.TemporaryDirectory() as folder:
@@ -95,13 +106,33 @@ def main(argv: list[str] | None = None) -> int:
                 os.makedirs(work)
                 about = machine("cpu")  # per row: the tree may change between two packs of a long run
                 row = pack_and_check(scene_file, work, sets=CANDIDATES[candidate], threads=args.threads)
-                row.update(scene_name=scene_name, candidate=candidate, scene=f"default_set:{scene_name}",
-                           commit=about["git_commit"], solver_modified=about["solver_modified"],
-                           machine={k: about.get(k) for k in ("cpu", "cpus", "device", "warp")},
-                           threads=args.threads or about["cpus"])
+                row.update(
+                    scene_name=scene_name,
+                    candidate=candidate,
+                    scene=f"default_set:{scene_name}",
+                    commit=about["git_commit"],
+                    solver_modified=about["solver_modified"],
+                    machine={k: about.get(k) for k in ("cpu", "cpus", "device", "warp")},
+                    threads=args.threads or about["cpus"],
+                )
                 rows[_key(scene_name, candidate)] = row
-                print(json.dumps({k: row.get(k) for k in ("scene_name", "candidate", "wall_s", "iterations",
-                                                          "coverage", "crossing_max", "broken")}), flush=True)
+                print(
+                    json.dumps(
+                        {
+                            k: row.get(k)
+                            for k in (
+                                "scene_name",
+                                "candidate",
+                                "wall_s",
+                                "iterations",
+                                "coverage",
+                                "crossing_max",
+                                "broken",
+                            )
+                        }
+                    ),
+                    flush=True,
+                )
                 write_text_atomic(args.json, json.dumps(rows, indent=1))
                 write_text_atomic(os.path.splitext(args.json)[0] + ".md", markdown(rows))
     write_text_atomic(os.path.splitext(args.json)[0] + ".md", markdown(rows))

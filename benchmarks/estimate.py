@@ -46,9 +46,17 @@ def estimate_rows(table1: dict, profiles: dict[str, dict], finished: dict | None
         prof = profiles.get(name, {})
         grown = prof.get("grown")
         start_s = r.get("cpu_s_per_iteration") or r["s_per_iteration"]
-        out = {"row": name, "vertices": r["vertices"], "start_s_per_iteration": start_s,
-               "grown_s_per_iteration": None, "iterations": None, "coarse_stop": None,
-               "estimate_s": None, "lower_bound_s": None, "paper_s": PAPER[name].time_s if name in PAPER else None}
+        out = {
+            "row": name,
+            "vertices": r["vertices"],
+            "start_s_per_iteration": start_s,
+            "grown_s_per_iteration": None,
+            "iterations": None,
+            "coarse_stop": None,
+            "estimate_s": None,
+            "lower_bound_s": None,
+            "paper_s": PAPER[name].time_s if name in PAPER else None,
+        }
         if grown is not None:
             m = GROWN.search(grown["start"])
             out["grown_s_per_iteration"] = grown["step_s"]
@@ -65,16 +73,20 @@ def estimate_rows(table1: dict, profiles: dict[str, dict], finished: dict | None
 
 
 def markdown(rows: list[dict]) -> str:
-    lines = ["| row | vertices | est. iterations (coarse pack) | CPU s/iter at start | CPU s/iter grown "
-             "| est. time (iterations x grown) | lower bound (x start) | paper time |",
-             "|" + "---|" * 8]
+    lines = [
+        "| row | vertices | est. iterations (coarse pack) | CPU s/iter at start | CPU s/iter grown "
+        "| est. time (iterations x grown) | lower bound (x start) | paper time |",
+        "|" + "---|" * 8,
+    ]
     for r in rows:
         it = "-" if r["iterations"] is None else f"{r['iterations']:,} ({r['coarse_stop']})"
         grown = "-" if r["grown_s_per_iteration"] is None else f"{r['grown_s_per_iteration']:.4f}"
-        lines.append(f"| {r['row']} | {r['vertices']:,} | {it} | {r['start_s_per_iteration']:.4f} | {grown} "
-                     f"| {'-' if r['estimate_s'] is None else 'est. ' + clock(r['estimate_s'])} "
-                     f"| {clock(r['lower_bound_s'])} "
-                     f"| {clock(r['paper_s'])} |")
+        lines.append(
+            f"| {r['row']} | {r['vertices']:,} | {it} | {r['start_s_per_iteration']:.4f} | {grown} "
+            f"| {'-' if r['estimate_s'] is None else 'est. ' + clock(r['estimate_s'])} "
+            f"| {clock(r['lower_bound_s'])} "
+            f"| {clock(r['paper_s'])} |"
+        )
     return "\n".join(lines)
 
 

@@ -47,12 +47,22 @@ def packed_stage_facts(stage: str) -> dict:
         text = f.read()
     iterations = re.search(r"\bint iterations = (\d+)", text)
     reason = re.search(r'\bstring stopReason = "([^"]*)"', text)
-    return {"iterations": int(iterations.group(1)) if iterations else None,
-            "stop_reason": reason.group(1) if reason else None}
+    return {
+        "iterations": int(iterations.group(1)) if iterations else None,
+        "stop_reason": reason.group(1) if reason else None,
+    }
 
 
-def pack_and_check(scene: str, folder: str, *, sets: list[str] = (), preset: str | None = None,
-                   threads: int | None = None, strip: str | None = None, bounds: str = BOUNDS) -> dict:
+def pack_and_check(
+    scene: str,
+    folder: str,
+    *,
+    sets: list[str] = (),
+    preset: str | None = None,
+    threads: int | None = None,
+    strip: str | None = None,
+    bounds: str = BOUNDS,
+) -> dict:
     """Pack `scene` into `folder`/packed.usda and check it; the row of figures (see the module doc)."""
     out = os.path.join(folder, "packed.usda")
     report_path = os.path.join(folder, "check.json")
@@ -75,14 +85,26 @@ def pack_and_check(scene: str, folder: str, *, sets: list[str] = (), preset: str
     crossing, size = report["crossing"], report["size_steadiness"]
     facts = packed_stage_facts(out)
     return {
-        "scene": scene, "sets": list(sets), "preset": preset, "status": "bounds broken" if broken or check_code else "ok",
-        "wall_s": round(wall, 1), "cpu_s": round(usage.ru_utime + usage.ru_stime, 1),
-        "peak_rss_mib": round(usage.ru_maxrss / 1024), "iterations": facts.get("iterations"),
-        "stop_reason": facts.get("stop_reason"), "elements": report["elements"], "frames": report["frames"],
-        "coverage": report["coverage"]["mean"], "coverage_min": report["coverage"]["min"],
-        "overlap_max": report["overlap"]["max"], "outside_max": report["outside"]["max"],
-        "crossing_max": crossing["max"], "crossing_frames": crossing["frames_over"],
-        "crossing_worst": crossing.get("worst"), "size_median": size["median"], "size_max": size["max"],
+        "scene": scene,
+        "sets": list(sets),
+        "preset": preset,
+        "status": "bounds broken" if broken or check_code else "ok",
+        "wall_s": round(wall, 1),
+        "cpu_s": round(usage.ru_utime + usage.ru_stime, 1),
+        "peak_rss_mib": round(usage.ru_maxrss / 1024),
+        "iterations": facts.get("iterations"),
+        "stop_reason": facts.get("stop_reason"),
+        "elements": report["elements"],
+        "frames": report["frames"],
+        "coverage": report["coverage"]["mean"],
+        "coverage_min": report["coverage"]["min"],
+        "overlap_max": report["overlap"]["max"],
+        "outside_max": report["outside"]["max"],
+        "crossing_max": crossing["max"],
+        "crossing_frames": crossing["frames_over"],
+        "crossing_worst": crossing.get("worst"),
+        "size_median": size["median"],
+        "size_max": size["max"],
         "acceleration": report["temporal_coherence"]["acceleration"]["mean"],
         "loop_error": report["loop_error"]["value"],
         "broken": [b["name"] for b in broken],
@@ -101,8 +123,9 @@ def main(argv=None) -> int:
     with tempfile.TemporaryDirectory() as folder:
         out = args.out or folder
         os.makedirs(out, exist_ok=True)
-        row = pack_and_check(args.scene, out, sets=args.sets, preset=args.preset, threads=args.threads,
-                             strip=args.strip)
+        row = pack_and_check(
+            args.scene, out, sets=args.sets, preset=args.preset, threads=args.threads, strip=args.strip
+        )
     print(json.dumps(row))
     return 0 if row["status"] == "ok" else 1
 

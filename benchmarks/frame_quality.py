@@ -24,8 +24,10 @@ import numpy as np
 PAPER = dict(time_probes=0, k_penetration=0.0, k_time_torsion=0.0, growth_spread=15.0)
 VARIANTS = {
     "paper": ("the paper's rules (`timeProbes` 0, `kPenetration` 0, `kTimeTorsion` 0, `growthSpread` 15)", PAPER),
-    "probes": ("+ collision between slices (`timeProbes` 1, `kPenetration` 5)",
-               dict(k_time_torsion=0.0, growth_spread=15.0)),
+    "probes": (
+        "+ collision between slices (`timeProbes` 1, `kPenetration` 5)",
+        dict(k_time_torsion=0.0, growth_spread=15.0),
+    ),
     "turns": ("+ steady turns (`kTimeTorsion` 1)", dict(growth_spread=15.0)),
     "defaults": ("+ steady sizes (`growthSpread` 0.05): **the defaults**", {}),
     "spread03": ("defaults, `growthSpread` 0.03", dict(growth_spread=0.03)),
@@ -59,29 +61,42 @@ def measure(scene, overrides: dict) -> dict:
 
     started = time.perf_counter()
     with tempfile.TemporaryDirectory() as folder:
-        result = run(replace(scene, options=replace(scene.options, **overrides)),
-                     os.path.join(folder, "packed.usda"), measured=True)
+        result = run(
+            replace(scene, options=replace(scene.options, **overrides)),
+            os.path.join(folder, "packed.usda"),
+            measured=True,
+        )
     seconds = time.perf_counter() - started
     packing, report = result.packing, result.report
     return {
-        "coverage": report["coverage"]["mean"], "crossing_max": report["crossing"]["max"],
-        "crossing_frames": report["crossing"]["frames_over"], "frames": report["frames"],
-        "overlap_max": report["overlap"]["max"], "size_median": report["size_steadiness"]["median"],
-        "size_max": report["size_steadiness"]["max"], "largest_turn": largest_turn(packing),
+        "coverage": report["coverage"]["mean"],
+        "crossing_max": report["crossing"]["max"],
+        "crossing_frames": report["crossing"]["frames_over"],
+        "frames": report["frames"],
+        "overlap_max": report["overlap"]["max"],
+        "size_median": report["size_steadiness"]["median"],
+        "size_max": report["size_steadiness"]["max"],
+        "largest_turn": largest_turn(packing),
         "iterations": packing.iterations,
-        "stop_reason": packing.stop_reason, "seconds": seconds,
+        "stop_reason": packing.stop_reason,
+        "seconds": seconds,
     }
 
 
 def markdown(rows: dict) -> str:
-    lines = ["| rules | coverage | crossing max (frames over 10 %) | overlap max | size median / max "
-             "| largest turn between slices | iterations | pack time |", "|---|---|---|---|---|---|---|---|"]
+    lines = [
+        "| rules | coverage | crossing max (frames over 10 %) | overlap max | size median / max "
+        "| largest turn between slices | iterations | pack time |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
     for name, r in rows.items():
-        lines.append(f"| {VARIANTS[name][0]} | {r['coverage']:.3f} | {r['crossing_max']:.3f} "
-                     f"({r['crossing_frames']} of {r['frames']}) | {r['overlap_max']:.2%} "
-                     f"| {r['size_median']:.2f} / {r['size_max']:.2f} | {r['largest_turn']:.0f}° "
-                     f"| {r['iterations']:,} ({r['stop_reason']}) "
-                     f"| {r['seconds']:.0f} s |")
+        lines.append(
+            f"| {VARIANTS[name][0]} | {r['coverage']:.3f} | {r['crossing_max']:.3f} "
+            f"({r['crossing_frames']} of {r['frames']}) | {r['overlap_max']:.2%} "
+            f"| {r['size_median']:.2f} / {r['size_max']:.2f} | {r['largest_turn']:.0f}° "
+            f"| {r['iterations']:,} ({r['stop_reason']}) "
+            f"| {r['seconds']:.0f} s |"
+        )
     return "\n".join(lines)
 
 

@@ -27,13 +27,13 @@ sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 from apak.api import with_options  # noqa: E402
 from apak_scene.examples import example_scenes  # noqa: E402
 from benchmarks.pack_example import overrides  # noqa: E402
-from solver.launch import Launcher  # noqa: E402
+from solver.kernels.launch import Launcher  # noqa: E402
 from solver.model_build import build_model  # noqa: E402
-from solver.step import Solver  # noqa: E402
+from solver.run.step import Solver  # noqa: E402
 
 
 def per_slice_any(values: np.ndarray, first: np.ndarray, count: np.ndarray) -> np.ndarray:
-    return np.array([values[f: f + c].any() for f, c in zip(first, count)])
+    return np.array([values[f : f + c].any() for f, c in zip(first, count)])
 
 
 def probe_only_overlap(model, work) -> np.ndarray:
@@ -60,8 +60,10 @@ def guided_figures(model, work, g: np.ndarray, slice_overlap: np.ndarray, guided
     overlapping = slice_overlap & slices
     by_vertex = work.vertex_overlap.numpy().astype(bool) & ~probe_only_overlap(model, work)
     by_probe_only = overlapping & ~per_slice_any(by_vertex, first, count)
-    return (f"  guided: g median {np.median(g[slices]):.3f}, slices overlapping {overlapping.sum()} of {slices.sum()}, "
-            f"{by_probe_only.sum()} of them by probes only")
+    return (
+        f"  guided: g median {np.median(g[slices]):.3f}, slices overlapping {overlapping.sum()} of {slices.sum()}, "
+        f"{by_probe_only.sum()} of them by probes only"
+    )
 
 
 def report(model, state, work, options, guided_elements: list[int]) -> str:
@@ -70,7 +72,7 @@ def report(model, state, work, options, guided_elements: list[int]) -> str:
     overlap = per_slice_any(work.vertex_overlap.numpy(), first, count)
     outside = per_slice_any(work.vertex_outside.numpy(), first, count)
     gap = work.vertex_gap.numpy()
-    close = np.array([gap[f: f + c].min() for f, c in zip(first, count)]) <= options.growth_threshold
+    close = np.array([gap[f : f + c].min() for f, c in zip(first, count)]) <= options.growth_threshold
     g = state.slice_scale.numpy()
     cap = np.minimum(work.element_min_scale.numpy()[element] * (1 + options.growth_spread), options.max_scale)
     capped = g >= cap - 1e-6
@@ -81,14 +83,16 @@ def report(model, state, work, options, guided_elements: list[int]) -> str:
         held["overlap" if overlap[s] else "outside" if outside[s] else "close" if close[s] else "free"] += 1
     probes = int((work.probe_overlap.numpy() != 0).sum())
     positions = state.positions.numpy()
-    centroids = np.array([positions[f: f + c, :2].mean(axis=0) for f, c in zip(first, count)])
+    centroids = np.array([positions[f : f + c, :2].mean(axis=0) for f, c in zip(first, count)])
     same = element[1:] == element[:-1]
     steps = np.linalg.norm(np.diff(centroids, axis=0), axis=1)[same]
-    return (f"g {g.mean():.3f}/{g.min():.3f}  slices overlapping {overlap.sum()} outside {outside.sum()} "
-            f"close {close.sum()} capped {capped.sum()} of {len(g)}  smallest slice held by {held}  "
-            f"probes overlapping {probes}/{len(work.probe_overlap)}  "
-            f"slice-to-slice step median {np.median(steps):.2f} max {steps.max():.2f}"
-            f"{guided_figures(model, work, g, overlap, guided_elements)}")
+    return (
+        f"g {g.mean():.3f}/{g.min():.3f}  slices overlapping {overlap.sum()} outside {outside.sum()} "
+        f"close {close.sum()} capped {capped.sum()} of {len(g)}  smallest slice held by {held}  "
+        f"probes overlapping {probes}/{len(work.probe_overlap)}  "
+        f"slice-to-slice step median {np.median(steps):.2f} max {steps.max():.2f}"
+        f"{guided_figures(model, work, g, overlap, guided_elements)}"
+    )
 
 
 def main(argv=None) -> int:
@@ -99,8 +103,12 @@ def main(argv=None) -> int:
     parser.add_argument("--iterations", type=int, default=1000)
     parser.add_argument("--reduced", action="store_true")
     args = parser.parse_args(argv)
-    scene = with_options(example_scenes(reduced=args.reduced)[args.scene], slices=args.slices, coarse_slices=0,
-                         **overrides(args.overrides))
+    scene = with_options(
+        example_scenes(reduced=args.reduced)[args.scene],
+        slices=args.slices,
+        coarse_slices=0,
+        **overrides(args.overrides),
+    )
     wp.init()
     model, state, layout = build_model(scene)
     guided_elements = [k for k, placed in enumerate(layout.placed) if placed.guide is not None]
@@ -109,8 +117,10 @@ def main(argv=None) -> int:
         for iteration in range(1, args.iterations + 1):
             solver.step(state, scene.options.timestep)
             if iteration % 200 == 0 or iteration == args.iterations:
-                print(f"iteration {iteration}: {report(model, state, solver.work, scene.options, guided_elements)}",
-                      flush=True)
+                print(
+                    f"iteration {iteration}: {report(model, state, solver.work, scene.options, guided_elements)}",
+                    flush=True,
+                )
     return 0
 
 

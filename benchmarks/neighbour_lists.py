@@ -1,4 +1,4 @@
-"""Neighbour lists (solver.neighbours, issue 17): collision time per iteration and rebuild rate by skin.
+"""Neighbour lists (solver.kernels.neighbours): collision time per iteration and rebuild rate by skin.
 
     python -m benchmarks.neighbour_lists [--row aquatic | --example NAME] [--slices N]
                                          [--skins 0,5,10,20] [--before REV]
@@ -71,8 +71,9 @@ def kernel_of_revision(rev: str):
     """solver/collision.py's collision_kernel as it was at `rev`, loaded as a module of its own."""
     from benchmarks.provenance import REPO
 
-    source = subprocess.run(["git", "show", f"{rev}:solver/collision.py"], cwd=REPO, capture_output=True, text=True,
-                            check=True).stdout
+    source = subprocess.run(
+        ["git", "show", f"{rev}:solver/collision.py"], cwd=REPO, capture_output=True, text=True, check=True
+    ).stdout
     folder = tempfile.mkdtemp(prefix="apak_before_")
     path = os.path.join(folder, f"collision_{rev}.py")
     with open(path, "w") as f:
@@ -87,9 +88,9 @@ class Variant:
     """One solver configuration stepping its own copy of the state, with its collision stage timed."""
 
     def __init__(self, name: str, model, state, skin: float, kernel=None):
-        from solver import forces
-        from solver.forces import Workspace
-        from solver.step import Solver
+        from solver.kernels import collision
+        from solver.kernels.workspace import Workspace
+        from solver.run.step import Solver
 
         self.name, self.model, self.state, self.skin = name, model, state, skin
         self.solver = Solver(model)
@@ -98,7 +99,7 @@ class Variant:
         self.collision, self.upkeep = StageClock(), StageClock()
         self.lists.update = self.upkeep.wrap(self.lists.update)
         if kernel is not None:
-            self._swap_kernel(forces.collision_kernel, kernel)
+            self._swap_kernel(collision.collision_kernel, kernel)
         self.rows: list[dict] = []
 
     def _swap_kernel(self, today, before) -> None:
@@ -115,13 +116,19 @@ class Variant:
             if kernel is not today:
                 return launch(kernel, dim, inputs, outputs, device, **kw)
             values = dict(zip(names[1:], [*inputs, *outputs]))
-            return launch(before, dim, [values[n] for n in wanted[1:outputs_from]],
-                          [values[n] for n in wanted[outputs_from:]], device, **kw)
+            return launch(
+                before,
+                dim,
+                [values[n] for n in wanted[1:outputs_from]],
+                [values[n] for n in wanted[outputs_from:]],
+                device,
+                **kw,
+            )
 
         launcher.launch = swapped
 
     def run(self, iterations: int, dt: float, phase: str) -> dict:
-        from solver import forces
+        from solver.kernels import forces
 
         step_cpu = 0.0
         rebuilds = self.lists.rebuilds
@@ -136,9 +143,15 @@ class Variant:
             forces.eval_collision_forces = original
         cpu, wall = self.collision.take()
         upkeep_cpu, _ = self.upkeep.take()
-        row = {"phase": phase, "iterations": iterations, "collision_cpu_s": cpu / iterations,
-               "collision_wall_s": wall / iterations, "upkeep_cpu_s": upkeep_cpu / iterations,
-               "step_cpu_s": step_cpu / iterations, "rebuilds": self.lists.rebuilds - rebuilds}
+        row = {
+            "phase": phase,
+            "iterations": iterations,
+            "collision_cpu_s": cpu / iterations,
+            "collision_wall_s": wall / iterations,
+            "upkeep_cpu_s": upkeep_cpu / iterations,
+            "step_cpu_s": step_cpu / iterations,
+            "rebuilds": self.lists.rebuilds - rebuilds,
+        }
         self.rows.append(row)
         return row
 
@@ -150,16 +163,25 @@ def lists_figures(variant: Variant) -> dict:
         return {"bytes": 0, "homes": 0, "entries": 0, "longest_list": 0, "overflowed_homes": 0, "listed_share": 0.0}
     homes, kept = lists.home_cells()
     listed = lists.listed_points(variant.model, variant.state.positions, variant.solver.work.grid)
-    return {"bytes": int(lists.nbytes), "homes": int(len(homes)), "entries": lists.entries,
-            "longest_list": int(lists.list_count.numpy()[homes].max()), "overflowed_homes": int((~kept).sum()),
-            "listed_share": listed / lists.points}
+    return {
+        "bytes": int(lists.nbytes),
+        "homes": int(len(homes)),
+        "entries": lists.entries,
+        "longest_list": int(lists.list_count.numpy()[homes].max()),
+        "overflowed_homes": int((~kept).sum()),
+        "listed_share": listed / lists.points,
+    }
 
 
 def summarise(variant: Variant, phase: str) -> dict:
     rows = [r for r in variant.rows if r["phase"] == phase]
     iterations = sum(r["iterations"] for r in rows)
-    out = {"variant": variant.name, "phase": phase, "iterations": iterations,
-           "rebuilds_per_100": 100.0 * sum(r["rebuilds"] for r in rows) / max(iterations, 1)}
+    out = {
+        "variant": variant.name,
+        "phase": phase,
+        "iterations": iterations,
+        "rebuilds_per_100": 100.0 * sum(r["rebuilds"] for r in rows) / max(iterations, 1),
+    }
     for key in ("collision_cpu_s", "collision_wall_s", "upkeep_cpu_s", "step_cpu_s"):
         out[key] = statistics.median(r[key] for r in rows)
     out.update(lists_figures(variant))
@@ -172,17 +194,21 @@ def same_bits(variants: list[Variant]) -> bool:
 
 
 def markdown(result: dict) -> str:
-    lines = ["| state | variant | collision CPU ms/iter | collision wall ms/iter | of which lists' upkeep ms | "
-             "step CPU ms/iter | rebuilds per 100 iterations | homes (cells) | list entries | longest list | "
-             "lists MiB | lists over capacity | points on a list |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    lines = [
+        "| state | variant | collision CPU ms/iter | collision wall ms/iter | of which lists' upkeep ms | "
+        "step CPU ms/iter | rebuilds per 100 iterations | homes (cells) | list entries | longest list | "
+        "lists MiB | lists over capacity | points on a list |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
     for r in result["summary"]:
-        lines.append(f"| {r['phase']} | {r['variant']} | {1e3 * r['collision_cpu_s']:.1f} | "
-                     f"{1e3 * r['collision_wall_s']:.1f} | {1e3 * r['upkeep_cpu_s']:.1f} | "
-                     f"{1e3 * r['step_cpu_s']:.1f} | "
-                     f"{r['rebuilds_per_100']:.1f} | {r['homes']:,} | {r['entries']:,} | {r['longest_list']:,} | "
-                     f"{r['bytes'] / 2**20:.1f} | "
-                     f"{r['overflowed_homes']:,} | {100 * r['listed_share']:.0f}% |")
+        lines.append(
+            f"| {r['phase']} | {r['variant']} | {1e3 * r['collision_cpu_s']:.1f} | "
+            f"{1e3 * r['collision_wall_s']:.1f} | {1e3 * r['upkeep_cpu_s']:.1f} | "
+            f"{1e3 * r['step_cpu_s']:.1f} | "
+            f"{r['rebuilds_per_100']:.1f} | {r['homes']:,} | {r['entries']:,} | {r['longest_list']:,} | "
+            f"{r['bytes'] / 2**20:.1f} | "
+            f"{r['overflowed_homes']:,} | {100 * r['listed_share']:.0f}% |"
+        )
     lines.append("")
     same = ", ".join(f"{phase} {bits}" for phase, bits in result["same_bits"].items())
     lines.append(f"Positions the same bits in every variant at the end: {same}.")
@@ -193,8 +219,7 @@ def main(argv: list[str] | None = None) -> int:
     from benchmarks.provenance import machine
 
     provenance = machine("cpu")  # before the solver is imported: its digest is of the files on disk
-    parser = argparse.ArgumentParser(prog="python -m benchmarks.neighbour_lists",
-                                     description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(prog="python -m benchmarks.neighbour_lists", description=__doc__.split("\n\n")[0])
     parser.add_argument("--row", default="aquatic")
     parser.add_argument("--example", help="a gallery example (reduced) instead of a Table 1 row")
     parser.add_argument("--slices", type=int, help="override the scene's slice count")
@@ -236,8 +261,14 @@ def main(argv: list[str] | None = None) -> int:
             v.run(1, dt, "warm-up")
         return out
 
-    result = {"row": args.example or args.row, "slices": int(scene.options.slices), "machine": provenance,
-              "args": vars(args), "summary": [], "same_bits": {}}
+    result = {
+        "row": args.example or args.row,
+        "slices": int(scene.options.slices),
+        "machine": provenance,
+        "args": vars(args),
+        "summary": [],
+        "same_bits": {},
+    }
     model, state, layout = build_model(scene, device="cpu")
     result["points"] = int(model.boundary_vertices.shape[0] + model.probe_a.shape[0])
     early = variants_from(model, state)
@@ -262,7 +293,7 @@ def main(argv: list[str] | None = None) -> int:
 def late_phase(args, result: dict, scene, model, state, layout, variants_from, log) -> None:
     """The grown state: variants take turns, --rounds rounds of --iterations iterations."""
     from benchmarks.profile_iteration import grown_start, start_from_grown
-    from solver.step import Solver
+    from solver.run.step import Solver
 
     dt = scene.options.timestep
     grown = grown_start(scene, args.grown_from_slices, "cpu", log=log, cache=args.grown_cache)
@@ -277,8 +308,10 @@ def late_phase(args, result: dict, scene, model, state, layout, variants_from, l
     for r in range(args.rounds):
         for v in late:
             row = v.run(args.iterations, dt, "late")
-            log(f"round {r + 1} {v.name}: collision {1e3 * row['collision_cpu_s']:.1f} ms/iter CPU, "
-                f"{row['rebuilds']} rebuilds")
+            log(
+                f"round {r + 1} {v.name}: collision {1e3 * row['collision_cpu_s']:.1f} ms/iter CPU, "
+                f"{row['rebuilds']} rebuilds"
+            )
     result["summary"] += [summarise(v, "late") for v in late]
     result["same_bits"]["late"] = same_bits(late)
     result["rounds"] = {v.name: v.rows for v in late}

@@ -62,13 +62,23 @@ def scale_guides(scene, factor: float) -> None:
 def summary(result, seconds: float) -> dict:
     report, packing = result.report, result.packing
     crossing, size = report["crossing"], report["size_steadiness"]
-    return dict(iterations=packing.iterations, stop=packing.stop_reason, seconds=round(seconds, 1),
-                coverage=report["coverage"]["mean"], coverage_min=report["coverage"].get("min"),
-                overlap=report["overlap"]["max"], outside=report["containment"]["max"],
-                crossing=crossing["max"], crossing_frames=crossing["frames_over"], worst=crossing.get("worst"),
-                size=[size["median"], size["max"], size["worst"]], outside_share=report["outside"]["max"],
-                evenness=[report["evenness"]["mean_relative"]["mean"], report["evenness"]["cv"]["mean"]],
-                secondaries=sum(e.secondary for e in packing.elements), elements=len(packing.elements))
+    return dict(
+        iterations=packing.iterations,
+        stop=packing.stop_reason,
+        seconds=round(seconds, 1),
+        coverage=report["coverage"]["mean"],
+        coverage_min=report["coverage"].get("min"),
+        overlap=report["overlap"]["max"],
+        outside=report["containment"]["max"],
+        crossing=crossing["max"],
+        crossing_frames=crossing["frames_over"],
+        worst=crossing.get("worst"),
+        size=[size["median"], size["max"], size["worst"]],
+        outside_share=report["outside"]["max"],
+        evenness=[report["evenness"]["mean_relative"]["mean"], report["evenness"]["cv"]["mean"]],
+        secondaries=sum(e.secondary for e in packing.elements),
+        elements=len(packing.elements),
+    )
 
 
 def main(argv=None) -> int:
@@ -91,15 +101,24 @@ def main(argv=None) -> int:
     def progress(p):
         if p.iteration - last[0] >= 200 or p.iteration < last[0]:
             last[0] = p.iteration
-            print(f"{p.stage} {p.iteration} g {p.mean_scale:.3f}/{p.min_scale:.3f} open {p.open_slices}/"
-                  f"{p.slice_count} {p.iterations_per_second:.1f} it/s {p.elapsed_s:.0f} s", flush=True)
+            print(
+                f"{p.stage} {p.iteration} g {p.mean_scale:.3f}/{p.min_scale:.3f} open {p.open_slices}/"
+                f"{p.slice_count} {p.iterations_per_second:.1f} it/s {p.elapsed_s:.0f} s",
+                flush=True,
+            )
 
     with tempfile.TemporaryDirectory() as folder:
         out = args.out or folder
         os.makedirs(out, exist_ok=True)
         started = time.perf_counter()
-        result = run(scene, os.path.join(out, f"{args.scene}.usda"), measured=True, progress=progress,
-                     threads=args.threads, render_outputs=dict(strip=os.path.join(out, f"{args.scene}.png"), size=200))
+        result = run(
+            scene,
+            os.path.join(out, f"{args.scene}.usda"),
+            measured=True,
+            progress=progress,
+            threads=args.threads,
+            render_outputs=dict(strip=os.path.join(out, f"{args.scene}.png"), size=200),
+        )
         figures = summary(result, time.perf_counter() - started)
         with open(os.path.join(out, "summary.json"), "w") as f:
             json.dump(figures, f, default=str)

@@ -5,7 +5,7 @@
                                            [--json FILE]
 
 Runs `Solver.step` as the solver defines it, with timing wrappers put in for the duration: every
-`eval_*` function of solver.forces and every public function of solver.constraints (integrate,
+`eval_*` function of solver.kernels.forces and every public function of solver.kernels.constraints (integrate,
 apply_slice_constraints, grow, ...) is a stage, bracketed by wp.synchronize(); so is every wp.launch,
 wp.copy, wp.utils sort or scan, HashGrid.build and array zero_/fill_/numpy inside them, so a new force
 or a new grid shows up without editing this file. Each kernel's host-side launch cost (argument
@@ -89,9 +89,9 @@ STEP_TOTAL = "(step total)"
 def instrument(recorder: Recorder):
     """Wrap wp.launch, wp.copy, wp.utils sorts and scans, HashGrid.build, array.zero_/fill_/numpy and the
     solver's stage functions; undo on exit. An operation inside a timed one is not timed again."""
-    import solver.constraints as constraints
-    import solver.forces as forces
-    import solver.step as solver_mod
+    import solver.kernels.constraints as constraints
+    import solver.kernels.forces as forces
+    import solver.run.step as solver_mod
 
     undo = []
     busy = [False]
@@ -161,8 +161,10 @@ def instrument(recorder: Recorder):
     # Stage functions: every eval_* of forces (but not eval_forces, which only calls them) and every public
     # function defined in constraints; replaced wherever the solver's modules hold a reference to them.
     stages = {}
-    for module, predicate in ((forces, lambda n: n.startswith("eval_") and n != "eval_forces"),
-                              (constraints, lambda n: not n.startswith("_"))):
+    for module, predicate in (
+        (forces, lambda n: n.startswith("eval_") and n != "eval_forces"),
+        (constraints, lambda n: not n.startswith("_")),
+    ):
         for name, fn in vars(module).items():
             if inspect.isfunction(fn) and fn.__module__ == module.__name__ and predicate(name):
                 stages[fn] = stage_wrapper(name, fn)
@@ -181,19 +183,25 @@ def _median(values):
     return statistics.median(values) if values else 0.0
 
 
-def grown_start(scene, coarse_slices: int, device: str = "cpu", max_iterations: int | None = None,
-                log=None, cache: str | None = None) -> dict:
+def grown_start(
+    scene,
+    coarse_slices: int,
+    device: str = "cpu",
+    max_iterations: int | None = None,
+    log=None,
+    cache: str | None = None,
+) -> dict:
     """Pack the scene's own placement with only `coarse_slices` of its slices to its stop criterion
-    (the coarse stage of solver.coarse_to_fine, which is cheap) and return its last checkpoint,
+    (the coarse stage of solver.run.coarse_to_fine, which is cheap) and return its last checkpoint,
     from which the full model starts grown (`start_from_grown`)."""
     import os
     import tempfile
     from dataclasses import replace
 
-    from solver.checkpoint import load_checkpoint, save_checkpoint
-    from solver.coarse_to_fine import coarse_layout, coarse_options, coarse_slice_indices
     from solver.model_build import layout_scene
-    from solver.run import pack
+    from solver.run.checkpoint import load_checkpoint, save_checkpoint
+    from solver.run.coarse_to_fine import coarse_layout, coarse_options, coarse_slice_indices
+    from solver.run.loop import pack
 
     indices = coarse_slice_indices(scene.options.slices, int(coarse_slices))
     layout = coarse_layout(layout_scene(scene), indices)
@@ -212,8 +220,13 @@ def grown_start(scene, coarse_slices: int, device: str = "cpu", max_iterations: 
         cp = load_checkpoint(path)
     if log:
         log(f"grown at {coarse_slices} slices: {packing.iterations} iterations, {packing.stop_reason}, {seconds:.0f} s")
-    meta = {"iterations": packing.iterations, "stop_reason": packing.stop_reason, "seconds": seconds,
-            "slices": int(coarse_slices), "checkpoint_iteration": int(cp.iteration)}
+    meta = {
+        "iterations": packing.iterations,
+        "stop_reason": packing.stop_reason,
+        "seconds": seconds,
+        "slices": int(coarse_slices),
+        "checkpoint_iteration": int(cp.iteration),
+    }
     if cache:
         save_checkpoint(cache, cp)
         with open(cache + ".json", "w") as f:
@@ -222,20 +235,27 @@ def grown_start(scene, coarse_slices: int, device: str = "cpu", max_iterations: 
 
 
 def start_from_grown(state, layout, grown: dict) -> None:
-    """Set the full state to the coarse packing carried onto every slice (solver.coarse_to_fine), at rest."""
-    from solver.coarse_to_fine import lift_into
-    from solver.placement import BOX
+    """Set the full state to the coarse packing carried onto every slice (solver.run.coarse_to_fine), at rest."""
+    from solver.run.coarse_to_fine import lift_into
+    from solver.types import BOX
 
     cp = grown["checkpoint"]
     lift_into(state, grown["layout"], cp.positions, cp.slice_scale, layout, grown["indices"], BOX)
 
 
-def profile(scene, device: str = "cpu", repeat: int = 20, after: int = 5, check_every: int = 10,
-            grown: dict | None = None, clock: str | None = None) -> dict:
+def profile(
+    scene,
+    device: str = "cpu",
+    repeat: int = 20,
+    after: int = 5,
+    check_every: int = 10,
+    grown: dict | None = None,
+    clock: str | None = None,
+) -> dict:
     """Profile `repeat` iterations of the scene's solver after `after` plain iterations, from the initial
     configuration or, given `grown` (from grown_start), from that grown packing."""
     from solver.model_build import build_model
-    from solver.step import Solver
+    from solver.run.step import Solver
 
     clock = clock or ("cpu" if device == "cpu" else "wall")
     _clock[0] = CLOCKS[clock]
@@ -287,19 +307,30 @@ def profile(scene, device: str = "cpu", repeat: int = 20, after: int = 5, check_
         elif item == STEP_TOTAL:
             continue
         else:
-            kernel_rows.append({"stage": stage, "item": item, "median_s": seconds,
-                                "launches": recorder.launch_counts.get((stage, item), 0) // max(repeat, 1)})
+            kernel_rows.append(
+                {
+                    "stage": stage,
+                    "item": item,
+                    "median_s": seconds,
+                    "launches": recorder.launch_counts.get((stage, item), 0) // max(repeat, 1),
+                }
+            )
     # What a stage spends outside its timed operations: its own Python, and device work done some other way.
     for stage, seconds in stage_totals.items():
         inner = sum(r["median_s"] for r in kernel_rows if r["stage"] == stage)
         inner += sum(v for (st, item), v in medians.items() if st == stage and item.startswith("launch overhead: "))
-        kernel_rows.append({"stage": stage, "item": "(rest of the stage: host code, untimed work)",
-                            "median_s": max(seconds - inner, 0.0), "launches": 0})
+        kernel_rows.append(
+            {
+                "stage": stage,
+                "item": "(rest of the stage: host code, untimed work)",
+                "median_s": max(seconds - inner, 0.0),
+                "launches": 0,
+            }
+        )
     # Glue, per iteration: the profiled step less everything timed inside it at the top level.
     glue = []
     for it in recorder.iterations:
-        top = sum(v for (st, item), v in it.items()
-                  if (item == STAGE_TOTAL) or (st == OTHER and item != STEP_TOTAL))
+        top = sum(v for (st, item), v in it.items() if (item == STAGE_TOTAL) or (st == OTHER and item != STEP_TOTAL))
         glue.append(it.get((OTHER, STEP_TOTAL), 0.0) - top)
     glue_s = max(_median(glue), 0.0)
     profiled_step_s = _median([it.get((OTHER, STEP_TOTAL), 0.0) for it in recorder.iterations])
@@ -308,12 +339,25 @@ def profile(scene, device: str = "cpu", repeat: int = 20, after: int = 5, check_
         r["median_s"] = max(r["median_s"] - medians.get((r["stage"], f"launch overhead: {r['item']}"), 0.0), 0.0)
     bookkeeping_s = _median(checks) / check_every
     rows = sorted(kernel_rows, key=lambda r: -r["median_s"])
-    rows.append({"stage": "Python", "item": "launch overhead (argument packing, all launches)",
-                 "median_s": overhead_s, "launches": 0})
-    rows.append({"stage": "Python", "item": "glue (profiled step less its timed stages)", "median_s": glue_s,
-                 "launches": 0})
-    rows.append({"stage": "pack loop", "item": f"progress figures + last-good copy, every {check_every} iterations",
-                 "median_s": bookkeeping_s, "launches": 0})
+    rows.append(
+        {
+            "stage": "Python",
+            "item": "launch overhead (argument packing, all launches)",
+            "median_s": overhead_s,
+            "launches": 0,
+        }
+    )
+    rows.append(
+        {"stage": "Python", "item": "glue (profiled step less its timed stages)", "median_s": glue_s, "launches": 0}
+    )
+    rows.append(
+        {
+            "stage": "pack loop",
+            "item": f"progress figures + last-good copy, every {check_every} iterations",
+            "median_s": bookkeeping_s,
+            "launches": 0,
+        }
+    )
     total = sum(r["median_s"] for r in rows)
     for r in rows:
         r["share"] = r["median_s"] / total if total > 0 else 0.0
@@ -331,9 +375,9 @@ def profile(scene, device: str = "cpu", repeat: int = 20, after: int = 5, check_
         "slices": int(scene.options.slices),
         "repeat": repeat,
         "after": after,
-        "start": "initial configuration" if grown is None else
-                 f"grown packing ({grown['iterations']} iterations at {grown['slices']} slices, "
-                 f"{grown['stop_reason']})",
+        "start": "initial configuration"
+        if grown is None
+        else f"grown packing ({grown['iterations']} iterations at {grown['slices']} slices, {grown['stop_reason']})",
         "warmup_s": warmup_s,
         "step_s": step_s,
         "step_spread_s": [min(plain), max(plain)],
@@ -351,25 +395,31 @@ def markdown(result: dict, title: str = "") -> str:
     if title:
         lines.append(title)
         lines.append("")
-    lines.append(f"{result['vertices']:,} vertices, {result['springs']:,} springs, {result['triangles']:,} envelope "
-                 f"triangles, {result['elements']} elements x {result['slices']} slices, device {result['device']}, "
-                 f"{result['clock']} time; "
-                 f"medians of {result['repeat']} iterations after {result['after']}, from the {result['start']}. "
-                 f"Unprofiled step "
-                 f"{1e3 * result['step_s']:.2f} ms (range {1e3 * result['step_spread_s'][0]:.2f}-"
-                 f"{1e3 * result['step_spread_s'][1]:.2f}); profiled step {1e3 * result['profiled_step_s']:.2f} ms; "
-                 f"sum of the profiled parts "
-                 f"{1e3 * result['profiled_total_s']:.2f} ms.")
+    lines.append(
+        f"{result['vertices']:,} vertices, {result['springs']:,} springs, {result['triangles']:,} envelope "
+        f"triangles, {result['elements']} elements x {result['slices']} slices, device {result['device']}, "
+        f"{result['clock']} time; "
+        f"medians of {result['repeat']} iterations after {result['after']}, from the {result['start']}. "
+        f"Unprofiled step "
+        f"{1e3 * result['step_s']:.2f} ms (range {1e3 * result['step_spread_s'][0]:.2f}-"
+        f"{1e3 * result['step_spread_s'][1]:.2f}); profiled step {1e3 * result['profiled_step_s']:.2f} ms; "
+        f"sum of the profiled parts "
+        f"{1e3 * result['profiled_total_s']:.2f} ms."
+    )
     lines.append("")
     lines.append("| stage | kernel / operation | launches | median ms | share |")
     lines.append("|---|---|---|---|---|")
     for r in result["rows"]:
-        lines.append(f"| {r['stage']} | {r['item']} | {r['launches'] or ''} | {1e3 * r['median_s']:.3f} "
-                     f"| {100 * r['share']:.1f}% |")
+        lines.append(
+            f"| {r['stage']} | {r['item']} | {r['launches'] or ''} | {1e3 * r['median_s']:.3f} "
+            f"| {100 * r['share']:.1f}% |"
+        )
     lines.append("")
-    lines.append(f"Python overhead in all (launch argument packing, each stage's rest, glue): "
-                 f"{1e3 * result['python_overhead_s']:.2f} ms, "
-                 f"{100 * result['python_overhead_s'] / result['profiled_total_s']:.1f}% of the profiled step.")
+    lines.append(
+        f"Python overhead in all (launch argument packing, each stage's rest, glue): "
+        f"{1e3 * result['python_overhead_s']:.2f} ms, "
+        f"{100 * result['python_overhead_s'] / result['profiled_total_s']:.1f}% of the profiled step."
+    )
     lines.append("")
     lines.append("| stage | share |")
     lines.append("|---|---|")
@@ -384,22 +434,33 @@ def main(argv: list[str] | None = None) -> int:
 
     from benchmarks.scenes import ROWS, build_scene
 
-    parser = argparse.ArgumentParser(prog="python -m benchmarks.profile_iteration",
-                                     description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(
+        prog="python -m benchmarks.profile_iteration", description=__doc__.split("\n\n")[0]
+    )
     parser.add_argument("--row", default="lion", choices=list(ROWS))
     parser.add_argument("--device", default="cpu", choices=["cpu", "cuda"])
     parser.add_argument("--repeat", type=int, default=20)
     parser.add_argument("--after", type=int, default=5, help="plain iterations before profiling")
     parser.add_argument("--slices", type=int, help="override the row's slice count")
-    parser.add_argument("--clock", choices=sorted(CLOCKS), help="cpu (process CPU time; the default on the CPU "
-                                                                "device) or wall (the default on cuda)")
-    parser.add_argument("--grown-from-slices", type=int,
-                        help="start from a grown packing: pack the row at this many slices to its stop criterion, "
-                             "then carry it onto every slice (solver.coarse_to_fine)")
+    parser.add_argument(
+        "--clock",
+        choices=sorted(CLOCKS),
+        help="cpu (process CPU time; the default on the CPU device) or wall (the default on cuda)",
+    )
+    parser.add_argument(
+        "--grown-from-slices",
+        type=int,
+        help="start from a grown packing: pack the row at this many slices to its stop criterion, "
+        "then carry it onto every slice (solver.run.coarse_to_fine)",
+    )
     parser.add_argument("--grow-max-iterations", type=int, help="cap the growing pack")
     parser.add_argument("--grown-cache", metavar="NPZ", help="keep the grown packing here and reuse it next time")
-    parser.add_argument("--option", action="append", metavar="NAME=VALUE",
-                        help="override a scene option (e.g. timeProbes=0 for the cost without collision between slices)")
+    parser.add_argument(
+        "--option",
+        action="append",
+        metavar="NAME=VALUE",
+        help="override a scene option (e.g. timeProbes=0 for the cost without collision between slices)",
+    )
     parser.add_argument("--json", help="write the profile here")
     args = parser.parse_args(argv)
     from benchmarks.provenance import machine
@@ -413,8 +474,14 @@ def main(argv: list[str] | None = None) -> int:
     scene = replace(scene, options=replace(scene.options, **parse_option_overrides(args.option)))
     grown = None
     if args.grown_from_slices:
-        grown = grown_start(scene, args.grown_from_slices, args.device, args.grow_max_iterations,
-                            log=lambda m: print(m, file=sys.stderr, flush=True), cache=args.grown_cache)
+        grown = grown_start(
+            scene,
+            args.grown_from_slices,
+            args.device,
+            args.grow_max_iterations,
+            log=lambda m: print(m, file=sys.stderr, flush=True),
+            cache=args.grown_cache,
+        )
     result = profile(scene, device=args.device, repeat=args.repeat, after=args.after, grown=grown, clock=args.clock)
     result["row"] = args.row
     result["options_set"] = parse_option_overrides(args.option)

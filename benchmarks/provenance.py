@@ -29,8 +29,12 @@ def solver_digest() -> str:
 
 
 def machine(device: str) -> dict:
-    info = {"platform": platform.platform(), "python": platform.python_version(), "cpus": os.cpu_count(),
-            "device": device}
+    info = {
+        "platform": platform.platform(),
+        "python": platform.python_version(),
+        "cpus": os.cpu_count(),
+        "device": device,
+    }
     try:
         with open("/proc/cpuinfo") as f:
             for line in f:

@@ -1,6 +1,6 @@
 """Packing quality at slice times, from the element silhouettes (shapely), for the benchmark reports.
 
-Self-contained on purpose: it reads a `Packing` through `solver.frames.element_frame` only, so the
+Self-contained on purpose: it reads a `Packing` through `solver.result.frames.element_frame` only, so the
 benchmarks do not depend on a metrics module.
 
 * coverage: area of the union of the silhouettes inside the container / container area;
@@ -14,7 +14,7 @@ import numpy as np
 import shapely
 from shapely.geometry import Polygon
 
-from solver.frames import element_frame
+from solver.result.frames import element_frame
 
 
 def _silhouette(loops: list[np.ndarray]):

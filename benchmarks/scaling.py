@@ -35,7 +35,7 @@ def measure(scene, device: str = "cpu", iterations: int = 50, warmup: int = 5) -
     import warp as wp
 
     from solver.model_build import build_model
-    from solver.step import Solver
+    from solver.run.step import Solver
 
     wp.init()
     started = time.perf_counter()
@@ -110,8 +110,16 @@ def series_scenes(row: str, series: str, base_elements: int, base_slices: int):
         yield f, scene
 
 
-def run(row: str = "aquatic", device: str = "cpu", iterations: int = 50, warmup: int = 5, base_elements: int = 8,
-        base_slices: int = 50, series=("elements", "slices"), log=None) -> dict:
+def run(
+    row: str = "aquatic",
+    device: str = "cpu",
+    iterations: int = 50,
+    warmup: int = 5,
+    base_elements: int = 8,
+    base_slices: int = 50,
+    series=("elements", "slices"),
+    log=None,
+) -> dict:
     out = {"row": row, "device": device, "iterations": iterations, "warmup": warmup, "series": {}}
     for name in series:
         points = []
@@ -136,23 +144,31 @@ def run(row: str = "aquatic", device: str = "cpu", iterations: int = 50, warmup:
 
 
 def markdown(result: dict) -> str:
-    lines = ["| series | factor | elements | slices | vertices | springs | triangles | median s/iter "
-             "| median CPU s/iter | fastest 10% s/iter | mean s/iter (with bookkeeping) | build s | total s |",
-             "|" + "---|" * 13]
+    lines = [
+        "| series | factor | elements | slices | vertices | springs | triangles | median s/iter "
+        "| median CPU s/iter | fastest 10% s/iter | mean s/iter (with bookkeeping) | build s | total s |",
+        "|" + "---|" * 13,
+    ]
     for name, s in result["series"].items():
         for p in s["points"]:
-            lines.append(f"| {name} | {p['factor']}x | {p['elements']} | {p['slices']} | {p['vertices']:,} "
-                         f"| {p['springs']:,} | {p['triangles']:,} | {p['median_step_s']:.4f} "
-                         f"| {p['median_cpu_step_s']:.4f} | {p['p10_step_s']:.4f} | {p['mean_s_per_iteration']:.4f} "
-                         f"| {p['build_s']:.1f} "
-                         f"| {p['total_s']:.1f} |")
+            lines.append(
+                f"| {name} | {p['factor']}x | {p['elements']} | {p['slices']} | {p['vertices']:,} "
+                f"| {p['springs']:,} | {p['triangles']:,} | {p['median_step_s']:.4f} "
+                f"| {p['median_cpu_step_s']:.4f} | {p['p10_step_s']:.4f} | {p['mean_s_per_iteration']:.4f} "
+                f"| {p['build_s']:.1f} "
+                f"| {p['total_s']:.1f} |"
+            )
     lines.append("")
     for name, s in result["series"].items():
-        lines.append(f"- {name}: time per iteration ~ vertices^{s['exponent']:.2f} (CPU time: "
-                     f"^{s['exponent_cpu']:.2f}; fastest 10%: ^{s['exponent_p10']:.2f}; mean with bookkeeping: "
-                     f"^{s['exponent_mean']:.2f})")
-    lines.append(f"- all points: ^{result['exponent_all']:.2f} (CPU time: ^{result['exponent_all_cpu']:.2f}; "
-                 f"fastest 10%: ^{result['exponent_all_p10']:.2f})")
+        lines.append(
+            f"- {name}: time per iteration ~ vertices^{s['exponent']:.2f} (CPU time: "
+            f"^{s['exponent_cpu']:.2f}; fastest 10%: ^{s['exponent_p10']:.2f}; mean with bookkeeping: "
+            f"^{s['exponent_mean']:.2f})"
+        )
+    lines.append(
+        f"- all points: ^{result['exponent_all']:.2f} (CPU time: ^{result['exponent_all_cpu']:.2f}; "
+        f"fastest 10%: ^{result['exponent_all_p10']:.2f})"
+    )
     return "\n".join(lines)
 
 
@@ -174,8 +190,16 @@ def main(argv: list[str] | None = None) -> int:
     import warp as wp
 
     wp.config.log_level = wp.LOG_WARNING
-    result = run(args.row, args.device, args.iterations, args.warmup, args.base_elements, args.base_slices,
-                 args.series, log=lambda m: print(m, file=sys.stderr, flush=True))
+    result = run(
+        args.row,
+        args.device,
+        args.iterations,
+        args.warmup,
+        args.base_elements,
+        args.base_slices,
+        args.series,
+        log=lambda m: print(m, file=sys.stderr, flush=True),
+    )
     result["machine"] = provenance
     print(markdown(result))
     if args.json:

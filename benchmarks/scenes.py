@@ -4,7 +4,7 @@ Every row is built from `apak_scene.artwork` elements with `SceneBuilder`: the p
 count, 100 slices, the loop constraint on, animated unguided elements and two guided ones. The
 slice resolution (`apak:option:boundarySamples`, `apak:option:interiorSpacing`) is tuned per row so
 that vertices, springs and envelope triangles land within 15 % of the paper's row (checked with
-`solver.model.layout_scene(scene).sizes['total']`), with `autoBoundarySamples` off so that they stay where
+`solver.types.layout_scene(scene).sizes['total']`), with `autoBoundarySamples` off so that they stay where
 they were tuned. The artwork is not the paper's (there is no
 giraffe or lion mane here); the rows reproduce the model sizes, not the pictures.
 
@@ -20,8 +20,8 @@ import copy
 import os
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 
@@ -80,8 +80,12 @@ def half_ring(r_out: float, r_in: float, n_out: int = 48, n_in: int = 24) -> np.
     """The right half of a ring (a lion's half mane, Fig. 14b simulates only half): a C shape, CCW."""
     outer = np.radians(np.linspace(-90.0, 90.0, n_out))
     inner = np.radians(np.linspace(90.0, -90.0, n_in))
-    return np.vstack([np.column_stack([r_out * np.cos(outer), r_out * np.sin(outer)]),
-                      np.column_stack([r_in * np.cos(inner), r_in * np.sin(inner)])])
+    return np.vstack(
+        [
+            np.column_stack([r_out * np.cos(outer), r_out * np.sin(outer)]),
+            np.column_stack([r_in * np.cos(inner), r_in * np.sin(inner)]),
+        ]
+    )
 
 
 def _named(element: Element, name: str, **attrs) -> Element:
@@ -107,12 +111,22 @@ UPRIGHT = dict(orientation="preferred", preferred_angle=0.0)
 def aquatic(boundary_samples: int = 14, interior_spacing: float = 0.175, **options) -> Scene:
     """Fig. 1: fish, sharks, Pac-Man fish and stars in a disc; two penguins swap places."""
     b = SceneBuilder.from_container(artwork.circle_container(250.0))
-    for e, w in ((artwork.fish(), 3.0), (artwork.shark(), 1.0), (artwork.pacman_fish(), 2.0),
-                 (artwork.star(5, +1, name="star"), 1.0)):
+    for e, w in (
+        (artwork.fish(), 3.0),
+        (artwork.shark(), 1.0),
+        (artwork.pacman_fish(), 2.0),
+        (artwork.star(5, +1, name="star"), 1.0),
+    ):
         b.add_element(e, weight=w)
     _swap_pair(b, artwork.penguin(), 150.0, "penguin", **UPRIGHT)
-    b.set_options(element_count=35, k_boundary=40.0, boundary_samples=boundary_samples, auto_boundary_samples=False,
-                  interior_spacing=interior_spacing, **options)
+    b.set_options(
+        element_count=35,
+        k_boundary=40.0,
+        boundary_samples=boundary_samples,
+        auto_boundary_samples=False,
+        interior_spacing=interior_spacing,
+        **options,
+    )
     return b.build(validate=False)
 
 
@@ -123,8 +137,14 @@ def snake_bird(boundary_samples: int = 8, interior_spacing: float = 0.2, **optio
     b.add_element(artwork.snake())
     b.add_guide(artwork.snake(), arc_targets(170.0, 0.0, -360.0, 13), name="snake_lead")
     b.add_guide(artwork.bird(), arc_targets(170.0, 180.0, -360.0, 13), name="bird_lead")
-    b.set_options(element_count=35, k_boundary=40.0, boundary_samples=boundary_samples, auto_boundary_samples=False,
-                  interior_spacing=interior_spacing, **options)
+    b.set_options(
+        element_count=35,
+        k_boundary=40.0,
+        boundary_samples=boundary_samples,
+        auto_boundary_samples=False,
+        interior_spacing=interior_spacing,
+        **options,
+    )
     return b.build(validate=False)
 
 
@@ -134,8 +154,14 @@ def penguin_giraffe(boundary_samples: int = 22, interior_spacing: float = 0.14, 
     b.add_element(artwork.penguin(), torsion=True, **UPRIGHT)
     b.add_element(_named(artwork.shark(), "giraffe"), torsion=True, orientation="preferred", preferred_angle=90.0)
     _swap_pair(b, artwork.penguin(), 150.0, "penguin", torsion=True, **UPRIGHT)
-    b.set_options(element_count=31, k_boundary=40.0, boundary_samples=boundary_samples, auto_boundary_samples=False,
-                  interior_spacing=interior_spacing, **options)
+    b.set_options(
+        element_count=31,
+        k_boundary=40.0,
+        boundary_samples=boundary_samples,
+        auto_boundary_samples=False,
+        interior_spacing=interior_spacing,
+        **options,
+    )
     return b.build(validate=False)
 
 
@@ -147,20 +173,39 @@ def heart_stars(boundary_samples: int = 17, interior_spacing: float = 0.147, **o
     b.add_element(artwork.star(6, +1, name="star6_ccw", pulsate=True), **UPRIGHT)
     b.add_element(artwork.star(4, -1, name="star4_cw"), **UPRIGHT)
     _swap_pair(b, artwork.star(5, +1, name="lead_star"), 80.0, "star", centre=(0.0, -20.0), **UPRIGHT)
-    b.set_options(element_count=24, k_boundary=40.0, boundary_samples=boundary_samples, auto_boundary_samples=False,
-                  interior_spacing=interior_spacing, **options)
+    b.set_options(
+        element_count=24,
+        k_boundary=40.0,
+        boundary_samples=boundary_samples,
+        auto_boundary_samples=False,
+        interior_spacing=interior_spacing,
+        **options,
+    )
     return b.build(validate=False)
 
 
 def animals(boundary_samples: int = 10, interior_spacing: float = 0.16, **options) -> Scene:
     """Fig. 15b: a mixed bag of animals in a disc; two Pac-Man fish swap places."""
     b = SceneBuilder.from_container(artwork.circle_container(250.0))
-    for e in (artwork.fish(), artwork.shark(), artwork.pacman_fish(), artwork.penguin(), artwork.bird(),
-              artwork.snake(), artwork.star(5, +1, name="star")):
+    for e in (
+        artwork.fish(),
+        artwork.shark(),
+        artwork.pacman_fish(),
+        artwork.penguin(),
+        artwork.bird(),
+        artwork.snake(),
+        artwork.star(5, +1, name="star"),
+    ):
         b.add_element(e)
     _swap_pair(b, artwork.pacman_fish(), 150.0, "pacman")
-    b.set_options(element_count=32, k_boundary=40.0, boundary_samples=boundary_samples, auto_boundary_samples=False,
-                  interior_spacing=interior_spacing, **options)
+    b.set_options(
+        element_count=32,
+        k_boundary=40.0,
+        boundary_samples=boundary_samples,
+        auto_boundary_samples=False,
+        interior_spacing=interior_spacing,
+        **options,
+    )
     return b.build(validate=False)
 
 
@@ -172,8 +217,14 @@ def lion(boundary_samples: int = 13, interior_spacing: float = 0.14, **options) 
         b.add_element(e, torsion=True)
     b.add_guide(artwork.fish(), swing_targets(185.0, -60.0, -10.0), name="fish_low", torsion=True)
     b.add_guide(artwork.fish(), swing_targets(185.0, 60.0, 10.0), name="fish_high", torsion=True)
-    b.set_options(element_count=14, k_boundary=40.0, boundary_samples=boundary_samples, auto_boundary_samples=False,
-                  interior_spacing=interior_spacing, **options)
+    b.set_options(
+        element_count=14,
+        k_boundary=40.0,
+        boundary_samples=boundary_samples,
+        auto_boundary_samples=False,
+        interior_spacing=interior_spacing,
+        **options,
+    )
     return b.build(validate=False)
 
 
@@ -183,8 +234,17 @@ def tiny(boundary_samples: int = 10, interior_spacing: float = 0.3, **options) -
     b.add_element(artwork.fish())
     b.add_element(artwork.star(5, +1, name="star"))
     _swap_pair(b, artwork.penguin(), 150.0, "penguin", **UPRIGHT)
-    settings = dict(element_count=4, slices=8, frames=24, growth_rate=0.5, k_boundary=40.0,
-                    max_iterations=2000, boundary_samples=boundary_samples, auto_boundary_samples=False, interior_spacing=interior_spacing)
+    settings = dict(
+        element_count=4,
+        slices=8,
+        frames=24,
+        growth_rate=0.5,
+        k_boundary=40.0,
+        max_iterations=2000,
+        boundary_samples=boundary_samples,
+        auto_boundary_samples=False,
+        interior_spacing=interior_spacing,
+    )
     settings.update(options)
     b.set_options(**settings)
     return b.build(validate=False)
@@ -240,8 +300,9 @@ def _fmt_delta(x: float) -> str:
 
 
 def sizes_table(results: dict[str, dict]) -> str:
-    head = ("| row | elements (paper) | vertices (paper, Δ) | springs (paper, Δ) | triangles (paper, Δ) "
-            "| vertices/slice |")
+    head = (
+        "| row | elements (paper) | vertices (paper, Δ) | springs (paper, Δ) | triangles (paper, Δ) | vertices/slice |"
+    )
     lines = [head, "|---|---|---|---|---|---|"]
     for name, s in results.items():
         p = PAPER.get(name)
@@ -252,8 +313,10 @@ def sizes_table(results: dict[str, dict]) -> str:
                 return f"{s[key]:,}"
             return f"{s[key]:,} ({getattr(p, key):,}, {_fmt_delta(err[key])})"
 
-        lines.append(f"| {name} | {cell('elements')} | {cell('vertices')} | {cell('springs')} | {cell('triangles')} "
-                     f"| {s['vertices_per_slice']:.1f} |")
+        lines.append(
+            f"| {name} | {cell('elements')} | {cell('vertices')} | {cell('springs')} | {cell('triangles')} "
+            f"| {s['vertices_per_slice']:.1f} |"
+        )
     return "\n".join(lines)
 
 

@@ -7,7 +7,7 @@ built twice from the same seed: once with the drift limit off, once at the examp
 Each is stepped --warm iterations, so that the elements have grown off their seeds; then the two
 take turns, --rounds rounds of --iterations steps each, so that a change in the machine's load falls
 on both alike. Per run: the median over rounds of the time per step, and of it the drift limit
-(`solver.constraints.limit_slice_drift`, inside the slice constraints), one thread, CPU device.
+(`solver.kernels.constraints.limit_slice_drift`, inside the slice constraints), one thread, CPU device.
 """
 
 from __future__ import annotations
@@ -28,7 +28,7 @@ def prepared(max_slice_drift: float, slices: int, warm: int, clock: Clock):
     """A Solver and State of the reduced example with this drift limit, stepped `warm` times."""
     from apak_scene.examples import example_scenes
     from solver.model_build import build_model
-    from solver.step import Solver
+    from solver.run.step import Solver
 
     scene = example_scenes(reduced=True)[SCENE]
     scene = replace(scene, options=replace(scene.options, slices=slices, max_slice_drift=max_slice_drift))
@@ -44,7 +44,7 @@ def main(argv=None) -> int:
 
     import warp as wp
 
-    import solver.constraints as constraints
+    import solver.kernels.constraints as constraints
     from apak_scene.examples import example_scenes
 
     wp.config.quiet = True
@@ -52,12 +52,16 @@ def main(argv=None) -> int:
     # apply_slice_constraints calls it by the name its module holds.
     constraints.limit_slice_drift = clock.wrap(constraints.limit_slice_drift)
     limit = example_scenes(reduced=True)[SCENE].options.max_slice_drift
-    runs = {"off": prepared(0.0, args.slices, args.warm, clock), f"{limit:g}": prepared(limit, args.slices, args.warm,
-                                                                                     clock)}
+    runs = {
+        "off": prepared(0.0, args.slices, args.warm, clock),
+        f"{limit:g}": prepared(limit, args.slices, args.warm, clock),
+    }
     figures = take_turns(runs, {"drift limit": clock}, args.iterations, args.rounds)
     vertices = runs["off"][0].model.vertex_count
-    print(f"{SCENE} (reduced), {args.slices} slices, {vertices:,} vertices, {args.iterations} iterations x "
-          f"{args.rounds} rounds, ms per step (median):")
+    print(
+        f"{SCENE} (reduced), {args.slices} slices, {vertices:,} vertices, {args.iterations} iterations x "
+        f"{args.rounds} rounds, ms per step (median):"
+    )
     for name, f in figures.items():
         print(f"  maxSliceDrift {name:<4} step {f['step']:.3f}  drift limit {f['drift limit']:.3f}")
     if args.json:

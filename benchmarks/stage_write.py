@@ -26,7 +26,7 @@ sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 def short_packing(scene_path: str, iterations: int):
     from apak.api import load, with_options
-    from solver.run import pack
+    from solver.run.loop import pack
 
     packing = pack(with_options(load(scene_path), max_iterations=iterations, coarse_slices=0), threads=1)
     packing.wall_time_s = 0.0
@@ -35,7 +35,7 @@ def short_packing(scene_path: str, iterations: int):
 
 def timed_writes(packing, folder: str, repeat: int) -> dict:
     from exporters.usd_stage import write_packed_stage
-    from solver.frames import frames_from_packing
+    from solver.result.frames import frames_from_packing
 
     target = os.path.join(folder, "stage.usda")
     frames_s, write_s, digests = [], [], []
@@ -49,9 +49,17 @@ def timed_writes(packing, folder: str, repeat: int) -> dict:
         with open(target, "rb") as f:
             data = f.read()
         digests.append(hashlib.sha256(data).hexdigest()[:16])
-    return {"frames_s": frames_s, "write_s": write_s, "frames_median_s": statistics.median(frames_s),
-            "write_median_s": statistics.median(write_s), "bytes": len(data), "sha256": digests,
-            "frames": packing.frames, "elements": len(packing.elements), "path": target}
+    return {
+        "frames_s": frames_s,
+        "write_s": write_s,
+        "frames_median_s": statistics.median(frames_s),
+        "write_median_s": statistics.median(write_s),
+        "bytes": len(data),
+        "sha256": digests,
+        "frames": packing.frames,
+        "elements": len(packing.elements),
+        "path": target,
+    }
 
 
 def main(argv=None) -> int:
@@ -71,9 +79,11 @@ def main(argv=None) -> int:
     with tempfile.TemporaryDirectory() as scratch:
         result = timed_writes(packing, args.out or scratch, args.repeat)
     same = len(set(result["sha256"])) == 1
-    print(f"{result['elements']} elements, {result['frames']} frames: frames {result['frames_median_s']:.2f} s, "
-          f"write {result['write_median_s']:.2f} s (medians of {args.repeat}); {result['bytes']:,} bytes, "
-          f"sha256 {result['sha256'][0]}{'' if same else ' (DIFFERENT between writes)'}")
+    print(
+        f"{result['elements']} elements, {result['frames']} frames: frames {result['frames_median_s']:.2f} s, "
+        f"write {result['write_median_s']:.2f} s (medians of {args.repeat}); {result['bytes']:,} bytes, "
+        f"sha256 {result['sha256'][0]}{'' if same else ' (DIFFERENT between writes)'}"
+    )
     if args.json:
         with open(args.json, "w") as f:
             json.dump({"machine": machine("cpu"), "args": vars(args), **result}, f, indent=1)

@@ -76,12 +76,12 @@ def _scene_for(row: str, scenes_dir: str | None, slices: int | None, overrides: 
 
 
 def contact_timings(packing, device: str, frames: int = 4) -> dict:
-    """Issue 7's MuJoCo ratio: on the same frame geometry (`frames` frames at slice times), the solver's
-    overlap detection (solver.frame_contacts, the kernel's inside test) against MuJoCo's collision
-    detection (mj_collision on the prism model of solver.mujoco_reference); medians in ms."""
+    """The MuJoCo ratio: on the same frame geometry (`frames` frames at slice times), the solver's
+    overlap detection (solver.analysis.frame_contacts, the kernel's inside test) against MuJoCo's collision
+    detection (mj_collision on the prism model of solver.analysis.mujoco_reference); medians in ms."""
     from benchmarks.quality import quality_times
-    from solver.frames import Frame, container_shape, element_frame
-    from solver.frame_contacts import compare_overlaps
+    from solver.analysis.frame_contacts import compare_overlaps
+    from solver.result.frames import Frame, container_shape, element_frame
 
     container = container_shape(packing)
     picks = quality_times(packing, frames)
@@ -93,8 +93,13 @@ def contact_timings(packing, device: str, frames: int = 4) -> dict:
         mujoco_ms.append(result["timing_ms"]["mujoco_collision"])
         agreement.append(result["agreement"])
     solver, mujoco = statistics.median(solver_ms), statistics.median(mujoco_ms)
-    return {"frames": len(picks), "solver_detect_ms": solver, "mujoco_collision_ms": mujoco,
-            "ratio": solver / mujoco if mujoco > 0 else None, "agreement_min": min(agreement)}
+    return {
+        "frames": len(picks),
+        "solver_detect_ms": solver,
+        "mujoco_collision_ms": mujoco,
+        "ratio": solver / mujoco if mujoco > 0 else None,
+        "agreement_min": min(agreement),
+    }
 
 
 def growth_bound_iterations(options) -> int:
@@ -114,7 +119,7 @@ def run_worker(args) -> dict:
     from benchmarks.quality import packing_quality
     from benchmarks.scenes import build_scene
     from solver.model_build import layout_scene
-    from solver.run import pack
+    from solver.run.loop import pack
 
     wp.config.log_level = wp.LOG_WARNING
     wp.init()
@@ -130,18 +135,36 @@ def run_worker(args) -> dict:
 
     def progress(p):
         if p.iteration % args.trace_every == 0 or not trace:
-            trace.append({"iteration": p.iteration, "elapsed_s": round(p.elapsed_s, 3),
-                          "cpu_s": round(time.process_time(), 3),
-                          "mean_scale": round(p.mean_scale, 4), "min_scale": round(p.min_scale, 4),
-                          "open_slices": p.open_slices, "iterations_per_second": round(p.iterations_per_second, 3)})
+            trace.append(
+                {
+                    "iteration": p.iteration,
+                    "elapsed_s": round(p.elapsed_s, 3),
+                    "cpu_s": round(time.process_time(), 3),
+                    "mean_scale": round(p.mean_scale, 4),
+                    "min_scale": round(p.min_scale, 4),
+                    "open_slices": p.open_slices,
+                    "iterations_per_second": round(p.iterations_per_second, 3),
+                }
+            )
         elif p.iteration == args.max_iterations or p.iteration == p.max_iterations:
-            trace.append({"iteration": p.iteration, "elapsed_s": round(p.elapsed_s, 3),
-                          "cpu_s": round(time.process_time(), 3), "mean_scale": round(p.mean_scale, 4),
-                          "min_scale": round(p.min_scale, 4), "open_slices": p.open_slices,
-                          "iterations_per_second": round(p.iterations_per_second, 3)})
+            trace.append(
+                {
+                    "iteration": p.iteration,
+                    "elapsed_s": round(p.elapsed_s, 3),
+                    "cpu_s": round(time.process_time(), 3),
+                    "mean_scale": round(p.mean_scale, 4),
+                    "min_scale": round(p.min_scale, 4),
+                    "open_slices": p.open_slices,
+                    "iterations_per_second": round(p.iterations_per_second, 3),
+                }
+            )
         if args.verbose:
-            print(f"  [{args.worker}] it {p.iteration} g {p.mean_scale:.3f}/{p.min_scale:.3f} open {p.open_slices}"
-                  f"/{p.slice_count} {p.iterations_per_second:.2f} it/s", file=sys.stderr, flush=True)
+            print(
+                f"  [{args.worker}] it {p.iteration} g {p.mean_scale:.3f}/{p.min_scale:.3f} open {p.open_slices}"
+                f"/{p.slice_count} {p.iterations_per_second:.2f} it/s",
+                file=sys.stderr,
+                flush=True,
+            )
 
     call_started = time.perf_counter()
     packing = pack(scene, device=args.device, max_iterations=args.max_iterations, progress=progress)
@@ -156,8 +179,11 @@ def run_worker(args) -> dict:
     if len(trace) >= 2 and trace[-1]["iteration"] > trace[0]["iteration"]:
         cpu_per_iteration = (trace[-1]["cpu_s"] - trace[0]["cpu_s"]) / (trace[-1]["iteration"] - trace[0]["iteration"])
     # Not at its stop criterion: cut short by --max-iterations, or by the parent's --timeout (SIGTERM).
-    capped = (args.max_iterations is not None and packing.stop_reason == "max-iterations"
-              and packing.iterations >= args.max_iterations) or packing.stop_reason == "interrupted"
+    capped = (
+        args.max_iterations is not None
+        and packing.stop_reason == "max-iterations"
+        and packing.iterations >= args.max_iterations
+    ) or packing.stop_reason == "interrupted"
     return {
         "row": args.worker,
         "device": args.device,
@@ -190,10 +216,25 @@ def run_worker(args) -> dict:
 
 
 def _child_command(row: str, args, result_path: str) -> list[str]:
-    cmd = [sys.executable, "-m", "benchmarks.table1", "--worker", row, "--result", result_path,
-           "--device", args.device, "--trace-every", str(args.trace_every)]
-    for flag, value in (("--max-iterations", args.max_iterations), ("--scenes", args.scenes),
-                        ("--slices", args.slices), ("--quality-times", args.quality_times)):
+    cmd = [
+        sys.executable,
+        "-m",
+        "benchmarks.table1",
+        "--worker",
+        row,
+        "--result",
+        result_path,
+        "--device",
+        args.device,
+        "--trace-every",
+        str(args.trace_every),
+    ]
+    for flag, value in (
+        ("--max-iterations", args.max_iterations),
+        ("--scenes", args.scenes),
+        ("--slices", args.slices),
+        ("--quality-times", args.quality_times),
+    ):
         if value is not None:
             cmd += [flag, str(value)]
     for pair in args.option or []:
@@ -250,29 +291,43 @@ def estimates_from(path: str | None) -> dict[str, int]:
         return {}
     with open(path) as f:
         data = json.load(f)
-    return {r["row"]: int(r["iterations"]) for r in data.get("rows", [])
-            if "error" not in r and not r.get("capped")}
+    return {r["row"]: int(r["iterations"]) for r in data.get("rows", []) if "error" not in r and not r.get("capped")}
 
 
-def summarise(row: str, runs: list[dict], estimate_iterations: int | None,
-              estimated_by: str = "growth bound") -> dict:
+def summarise(row: str, runs: list[dict], estimate_iterations: int | None, estimated_by: str = "growth bound") -> dict:
     good = [r for r in runs if "error" not in r]
     paper = PAPER.get(row)
-    out = {"row": row, "repeats": len(runs), "runs": runs,
-           "paper": None if paper is None else {**paper.__dict__}}
+    out = {"row": row, "repeats": len(runs), "runs": runs, "paper": None if paper is None else {**paper.__dict__}}
     if not good:
         out.update(device=runs[0]["device"], error=runs[0]["error"])
         return out
     first = good[0]
-    out.update({k: first[k] for k in ("device", "elements", "slices", "vertices", "springs", "triangles",
-                                      "stop_reason", "capped", "growth_bound_iterations", "quality")})
+    out.update(
+        {
+            k: first[k]
+            for k in (
+                "device",
+                "elements",
+                "slices",
+                "vertices",
+                "springs",
+                "triangles",
+                "stop_reason",
+                "capped",
+                "growth_bound_iterations",
+                "quality",
+            )
+        }
+    )
     out["contacts"] = first.get("contacts")
     for key in ("iterations", "wall_s", "s_per_iteration", "setup_s", "peak_rss_mib"):
         out[key] = _median(good, key)
     cpu = [r["cpu_s_per_iteration"] for r in good if r.get("cpu_s_per_iteration") is not None]
     out["cpu_s_per_iteration"] = statistics.median(cpu) if cpu else None
-    out["repeat_spread_s_per_iteration"] = [min(r["s_per_iteration"] for r in good),
-                                            max(r["s_per_iteration"] for r in good)]
+    out["repeat_spread_s_per_iteration"] = [
+        min(r["s_per_iteration"] for r in good),
+        max(r["s_per_iteration"] for r in good),
+    ]
     out["estimated_iterations"] = out["estimated_total_s"] = out["estimated_by"] = None
     if out["capped"]:
         est = estimate_iterations or first["growth_bound_iterations"]
@@ -292,9 +347,11 @@ def clock(seconds: float | None) -> str:
 
 
 def markdown_table(rows: list[dict]) -> str:
-    head = ("| row | device | elements | vertices | springs | triangles | iterations | stop | wall | s/iter "
-            "| CPU s/iter | peak RSS MiB | coverage | overlap | containment | overlap test ms: solver / MuJoCo "
-            "| paper time | paper s/iter* |")
+    head = (
+        "| row | device | elements | vertices | springs | triangles | iterations | stop | wall | s/iter "
+        "| CPU s/iter | peak RSS MiB | coverage | overlap | containment | overlap test ms: solver / MuJoCo "
+        "| paper time | paper s/iter* |"
+    )
     lines = [head, "|" + "---|" * 18]
     for r in rows:
         p = r.get("paper")
@@ -317,8 +374,15 @@ def markdown_table(rows: list[dict]) -> str:
         cpu = "-" if r.get("cpu_s_per_iteration") is None else f"{r['cpu_s_per_iteration']:.4f}"
         paper_rate = "-" if p is None else f"{p['time_s'] / 28_000:.3f}"
         c = r.get("contacts")
-        contact = "-" if not c else (f"{c['solver_detect_ms']:.1f} / {c['mujoco_collision_ms']:.1f} "
-                                     f"({c['ratio']:.2f}x)" if c["ratio"] else "-")
+        contact = (
+            "-"
+            if not c
+            else (
+                f"{c['solver_detect_ms']:.1f} / {c['mujoco_collision_ms']:.1f} ({c['ratio']:.2f}x)"
+                if c["ratio"]
+                else "-"
+            )
+        )
         lines.append(
             f"| {r['row']} | {r['device']} | {with_paper('elements')} | {with_paper('vertices')} "
             f"| {with_paper('springs')} | {with_paper('triangles')} | {iterations} | {stop} | {wall} "
@@ -326,38 +390,55 @@ def markdown_table(rows: list[dict]) -> str:
             f"| {q['overlap_max']:.4f} | {q['containment_min']:.4f} | {contact} | {paper_time} | {paper_rate} |"
         )
     lines.append("")
-    lines.append("Our figures first, the paper's in brackets. wall: the pack loop's median wall time; `capped` rows "
-                 "stopped at --max-iterations and their total is an estimate (s/iter x est. iterations). CPU s/iter: "
-                 "the run's CPU time per iteration (Warp runs CPU kernels on one thread, so on a shared machine this "
-                 "is the steadier figure). coverage: mean over slice times; overlap: worst over slice times (share "
-                 "of the container covered twice); containment: worst share of element area inside the container. "
-                 "overlap test: on 4 frames at slice times, the solver's inside test (upload, kernel, read back) "
-                 "against MuJoCo's mj_collision on the same geometry, medians, and their ratio. "
-                 "*paper s/iter assumes ~28,000 iterations (paper-facts).")
+    lines.append(
+        "Our figures first, the paper's in brackets. wall: the pack loop's median wall time; `capped` rows "
+        "stopped at --max-iterations and their total is an estimate (s/iter x est. iterations). CPU s/iter: "
+        "the run's CPU time per iteration (Warp runs CPU kernels on one thread, so on a shared machine this "
+        "is the steadier figure). coverage: mean over slice times; overlap: worst over slice times (share "
+        "of the container covered twice); containment: worst share of element area inside the container. "
+        "overlap test: on 4 frames at slice times, the solver's inside test (upload, kernel, read back) "
+        "against MuJoCo's mj_collision on the same geometry, medians, and their ratio. "
+        "*paper s/iter assumes ~28,000 iterations (paper-facts)."
+    )
     return "\n".join(lines)
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m benchmarks.table1", description=__doc__.split("\n\n")[0])
-    parser.add_argument("--row", action="append", choices=list(ROWS),
-                        help="rows to run (repeatable); default: every paper row")
+    parser.add_argument(
+        "--row", action="append", choices=list(ROWS), help="rows to run (repeatable); default: every paper row"
+    )
     parser.add_argument("--device", default="cpu", choices=["cpu", "cuda"])
     parser.add_argument("--json", help="write the results (every run, with its progress trace) here")
-    parser.add_argument("--repeat", type=int, help=f"runs per row (default {SMALL_ROW_REPEATS} under "
-                                                   f"{SMALL_ROW_VERTICES:,} vertices, else 1)")
+    parser.add_argument(
+        "--repeat",
+        type=int,
+        help=f"runs per row (default {SMALL_ROW_REPEATS} under {SMALL_ROW_VERTICES:,} vertices, else 1)",
+    )
     parser.add_argument("--max-iterations", type=int, help="cap every pack at this many iterations")
-    parser.add_argument("--estimate-iterations", type=int,
-                        help="iterations a capped row would take to its stop criterion (default: growth bound)")
-    parser.add_argument("--estimate-from", metavar="JSON",
-                        help="a table1 JSON of finished runs (e.g. with --slices 10): their iterations per row "
-                             "are the estimates for capped rows")
+    parser.add_argument(
+        "--estimate-iterations",
+        type=int,
+        help="iterations a capped row would take to its stop criterion (default: growth bound)",
+    )
+    parser.add_argument(
+        "--estimate-from",
+        metavar="JSON",
+        help="a table1 JSON of finished runs (e.g. with --slices 10): their iterations per row "
+        "are the estimates for capped rows",
+    )
     parser.add_argument("--scenes", help="load DIR/<row>.usda (from benchmarks.scenes --out) instead of building")
     parser.add_argument("--slices", type=int, help="override the rows' slice count (not Table 1 scale)")
-    parser.add_argument("--option", action="append", metavar="NAME=VALUE",
-                        help="set an apak option on every row, e.g. coarseSlices=10 or stallWindow=200 (repeatable)")
+    parser.add_argument(
+        "--option",
+        action="append",
+        metavar="NAME=VALUE",
+        help="set an apak option on every row, e.g. coarseSlices=10 or stallWindow=200 (repeatable)",
+    )
     parser.add_argument("--quality-times", type=int, help="measure quality at this many slice times (default all)")
-    parser.add_argument("--timeout", type=float,
-                        help="stop a run after this many seconds (SIGTERM: it reports as 'interrupted')")
+    parser.add_argument(
+        "--timeout", type=float, help="stop a run after this many seconds (SIGTERM: it reports as 'interrupted')"
+    )
     parser.add_argument("--trace-every", type=int, default=100, help="keep a progress sample every N iterations")
     parser.add_argument("--verbose", action="store_true", help="progress lines from the runs on stderr")
     parser.add_argument("--worker", help=argparse.SUPPRESS)
@@ -393,8 +474,9 @@ def main(argv: list[str] | None = None) -> int:
     print(markdown_table(summaries))
     if args.json:
         with open(args.json, "w") as f:
-            json.dump({"argv": sys.argv[1:] if argv is None else argv, "rows": summaries,
-                       "machine": provenance}, f, indent=1)
+            json.dump(
+                {"argv": sys.argv[1:] if argv is None else argv, "rows": summaries, "machine": provenance}, f, indent=1
+            )
     return 0 if all("error" not in s for s in summaries) else 1
 
 

@@ -1,4 +1,4 @@
-"""Threaded CPU launches (issue 17): the same reduced pack with 1 and with 2 threads, side by side.
+"""Threaded CPU launches: the same reduced pack with 1 and with 2 threads, side by side.
 
     python -m benchmarks.threads [--scene aquatic] [--slices 16] [--iterations 300] [--repeat 3]
                                  [--threads 1,2] [--json benchmarks/results/threads.json]
@@ -46,22 +46,27 @@ def reduced_scene(name: str, slices: int, iterations: int):
     from apak_scene.examples import example_scenes
 
     scene = example_scenes(reduced=True)[name]
-    return replace(scene, options=replace(scene.options, slices=slices, max_iterations=iterations, coarse_slices=0,
-                                          stall_window=0))
+    return replace(
+        scene, options=replace(scene.options, slices=slices, max_iterations=iterations, coarse_slices=0, stall_window=0)
+    )
 
 
 def clocks() -> dict:
     """Wall, process CPU, main-thread CPU and each pool thread's CPU time, now (call on the main thread)."""
     pool = [t for t in threading.enumerate() if t.name.startswith("apak-launch")]
-    return {"wall": time.perf_counter(), "cpu": time.process_time(), "main": time.thread_time(),
-            "pool": [thread_cpu_s(t.native_id) for t in pool]}
+    return {
+        "wall": time.perf_counter(),
+        "cpu": time.process_time(),
+        "main": time.thread_time(),
+        "pool": [thread_cpu_s(t.native_id) for t in pool],
+    }
 
 
 def timed_pack(scene, threads: int) -> dict:
     """One pack: wall and CPU time of the whole of it, and of its stepping between the first and the
     last progress report (model building and the first check_every iterations left out), where the
     pool's threads still run and their CPU time can be read."""
-    from solver.run import pack
+    from solver.run.loop import pack
 
     reports = []
 
@@ -75,13 +80,22 @@ def timed_pack(scene, threads: int) -> dict:
     # A pool thread's CPU at the first report may be 0 ticks or a few; one list order for both reads.
     pool = sorted((after - before for before, after in zip(a["pool"], b["pool"])), reverse=True)
     step_main = b["main"] - a["main"]
-    return {"threads": threads, "iterations": packing.iterations, "stop_reason": packing.stop_reason,
-            "wall_s": wall, "cpu_s": cpu, "iterations_per_s": (last - first) / (b["wall"] - a["wall"]),
-            "stepped_iterations": last - first, "stepping_wall_s": b["wall"] - a["wall"],
-            "stepping_cpu_s": b["cpu"] - a["cpu"], "stepping_main_thread_cpu_s": step_main,
-            "stepping_pool_thread_cpu_s": pool, "critical_path_s": step_main + (pool[0] if pool else 0.0),
-            "vertices": sum(e.slice_vertices.shape[0] * e.slice_vertices.shape[1] for e in packing.elements),
-            "load_average": [round(x, 2) for x in os.getloadavg()]}
+    return {
+        "threads": threads,
+        "iterations": packing.iterations,
+        "stop_reason": packing.stop_reason,
+        "wall_s": wall,
+        "cpu_s": cpu,
+        "iterations_per_s": (last - first) / (b["wall"] - a["wall"]),
+        "stepped_iterations": last - first,
+        "stepping_wall_s": b["wall"] - a["wall"],
+        "stepping_cpu_s": b["cpu"] - a["cpu"],
+        "stepping_main_thread_cpu_s": step_main,
+        "stepping_pool_thread_cpu_s": pool,
+        "critical_path_s": step_main + (pool[0] if pool else 0.0),
+        "vertices": sum(e.slice_vertices.shape[0] * e.slice_vertices.shape[1] for e in packing.elements),
+        "load_average": [round(x, 2) for x in os.getloadavg()],
+    }
 
 
 def summary(runs: list[dict], counts: list[int]) -> dict:
@@ -99,14 +113,18 @@ def summary(runs: list[dict], counts: list[int]) -> dict:
 
 
 def markdown(medians: dict) -> str:
-    lines = ["| threads | pack wall s | iterations/s | pack CPU s | stepping CPU s | critical path s "
-             "| wall ratio | iterations/s ratio | CPU time ratio | critical path ratio |",
-             "|" + "---|" * 10]
+    lines = [
+        "| threads | pack wall s | iterations/s | pack CPU s | stepping CPU s | critical path s "
+        "| wall ratio | iterations/s ratio | CPU time ratio | critical path ratio |",
+        "|" + "---|" * 10,
+    ]
     for t, m in medians.items():
-        lines.append(f"| {t} | {m['wall_s']:.2f} | {m['iterations_per_s']:.1f} | {m['cpu_s']:.2f} "
-                     f"| {m['stepping_cpu_s']:.2f} | {m['critical_path_s']:.2f} | {m['speedup_wall']:.2f}x "
-                     f"| {m['speedup_iterations_per_s']:.2f}x | {m['cpu_ratio']:.2f} "
-                     f"| {m['speedup_critical_path']:.2f}x |")
+        lines.append(
+            f"| {t} | {m['wall_s']:.2f} | {m['iterations_per_s']:.1f} | {m['cpu_s']:.2f} "
+            f"| {m['stepping_cpu_s']:.2f} | {m['critical_path_s']:.2f} | {m['speedup_wall']:.2f}x "
+            f"| {m['speedup_iterations_per_s']:.2f}x | {m['cpu_ratio']:.2f} "
+            f"| {m['speedup_critical_path']:.2f}x |"
+        )
     return "\n".join(lines)
 
 
@@ -132,17 +150,31 @@ def main(argv: list[str] | None = None) -> int:
         for t in counts:
             runs.append(timed_pack(scene, t))
             r = runs[-1]
-            print(f"run {k + 1}, {t} threads: {r['wall_s']:.2f} s wall, {r['cpu_s']:.2f} s CPU, "
-                  f"{r['iterations_per_s']:.1f} it/s, critical path {r['critical_path_s']:.2f} s, "
-                  f"load {r['load_average'][0]}", file=sys.stderr, flush=True)
+            print(
+                f"run {k + 1}, {t} threads: {r['wall_s']:.2f} s wall, {r['cpu_s']:.2f} s CPU, "
+                f"{r['iterations_per_s']:.1f} it/s, critical path {r['critical_path_s']:.2f} s, "
+                f"load {r['load_average'][0]}",
+                file=sys.stderr,
+                flush=True,
+            )
     medians = summary(runs, counts)
     table = markdown(medians)
     print(table)
     if args.json:
         os.makedirs(os.path.dirname(os.path.abspath(args.json)), exist_ok=True)
         with open(args.json, "w") as f:
-            json.dump({"args": vars(args), "machine": info, "cpus_usable": len(os.sched_getaffinity(0)),
-                       "medians": {str(t): m for t, m in medians.items()}, "runs": runs, "table": table}, f, indent=1)
+            json.dump(
+                {
+                    "args": vars(args),
+                    "machine": info,
+                    "cpus_usable": len(os.sched_getaffinity(0)),
+                    "medians": {str(t): m for t, m in medians.items()},
+                    "runs": runs,
+                    "table": table,
+                },
+                f,
+                indent=1,
+            )
     return 0
 
 

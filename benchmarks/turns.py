@@ -27,6 +27,7 @@ class Clock:
             finally:
                 wp.synchronize()
                 self.seconds += time.perf_counter() - started
+
         return timed
 
     def take(self) -> float:

@@ -1,4 +1,4 @@
-"""An example packed as a user runs it (issue 17): `apak pack SCENE -o OUT --threads N --quiet` in a
+"""An example packed as a user runs it: `apak pack SCENE -o OUT --threads N --quiet` in a
 child process per run, for each thread count, alternating.
 
     python -m benchmarks.user_pack [examples/aquatic.usda] [--threads 1,2] [--repeat 1] [--json FILE]
@@ -46,18 +46,29 @@ def timed_run(scene: str, threads: int, folder: str) -> dict:
     wall = time.perf_counter() - start
     if os.waitstatus_to_exitcode(status) != 0:
         raise SystemExit(f"user_pack: {' '.join(command)} exited with {os.waitstatus_to_exitcode(status)}")
-    return {"threads": threads, "wall_s": round(wall, 2), "cpu_s": round(usage.ru_utime + usage.ru_stime, 2),
-            "peak_rss_mib": round(usage.ru_maxrss / 1024, 1), "stage": stage_digest(out),
-            "load": round(os.getloadavg()[0], 2)}
+    return {
+        "threads": threads,
+        "wall_s": round(wall, 2),
+        "cpu_s": round(usage.ru_utime + usage.ru_stime, 2),
+        "peak_rss_mib": round(usage.ru_maxrss / 1024, 1),
+        "stage": stage_digest(out),
+        "load": round(os.getloadavg()[0], 2),
+    }
 
 
 def summarise(runs: list[dict], counts: list[int]) -> list[dict]:
     rows = []
     for n in counts:
         mine = [r for r in runs if r["threads"] == n]
-        rows.append({"threads": n, "runs": len(mine), "wall_s": statistics.median(r["wall_s"] for r in mine),
-                     "cpu_s": statistics.median(r["cpu_s"] for r in mine),
-                     "peak_rss_mib": max(r["peak_rss_mib"] for r in mine)})
+        rows.append(
+            {
+                "threads": n,
+                "runs": len(mine),
+                "wall_s": statistics.median(r["wall_s"] for r in mine),
+                "cpu_s": statistics.median(r["cpu_s"] for r in mine),
+                "peak_rss_mib": max(r["peak_rss_mib"] for r in mine),
+            }
+        )
     for row in rows:
         row["speed"] = round(rows[0]["wall_s"] / row["wall_s"], 2)
     return rows
@@ -65,8 +76,11 @@ def summarise(runs: list[dict], counts: list[int]) -> list[dict]:
 
 def markdown(rows: list[dict]) -> str:
     lines = ["| threads | runs | wall s (median) | CPU s | peak RSS MiB | speed |", "|---|---|---|---|---|---|"]
-    lines += [f"| {r['threads']} | {r['runs']} | {r['wall_s']:.1f} | {r['cpu_s']:.1f} | {r['peak_rss_mib']:.0f} | "
-              f"{r['speed']:.2f}x |" for r in rows]
+    lines += [
+        f"| {r['threads']} | {r['runs']} | {r['wall_s']:.1f} | {r['cpu_s']:.1f} | {r['peak_rss_mib']:.0f} | "
+        f"{r['speed']:.2f}x |"
+        for r in rows
+    ]
     return "\n".join(lines)
 
 
@@ -84,17 +98,22 @@ def main(argv: list[str] | None = None) -> int:
         for round_ in range(args.repeat):
             for n in counts:
                 runs.append(timed_run(scene, n, folder))
-                print(f"run {round_ + 1}, {n} threads: {runs[-1]['wall_s']:.1f} s wall, {runs[-1]['cpu_s']:.1f} s CPU, "
-                      f"{runs[-1]['peak_rss_mib']:.0f} MiB, stage {runs[-1]['stage']}, load {runs[-1]['load']}",
-                      flush=True)
+                print(
+                    f"run {round_ + 1}, {n} threads: {runs[-1]['wall_s']:.1f} s wall, {runs[-1]['cpu_s']:.1f} s CPU, "
+                    f"{runs[-1]['peak_rss_mib']:.0f} MiB, stage {runs[-1]['stage']}, load {runs[-1]['load']}",
+                    flush=True,
+                )
     rows = summarise(runs, counts)
     same = len({r["stage"] for r in runs}) == 1
     print(markdown(rows))
     print("every run wrote the same packed stage" if same else "the packed stages DIFFER between runs")
     if args.json:
         with open(args.json, "w") as f:
-            json.dump({"scene": scene, "machine": machine("cpu"), "runs": runs, "medians": rows, "same_stage": same},
-                      f, indent=1)
+            json.dump(
+                {"scene": scene, "machine": machine("cpu"), "runs": runs, "medians": rows, "same_stage": same},
+                f,
+                indent=1,
+            )
     return 0 if same else 1
 
 

@@ -27,8 +27,9 @@ def main(out_dir: str = HERE) -> list[str]:
     scenes = example_scenes()
     # The library says the rate of the scenes that reference it: USD would rescale its time samples otherwise.
     (rate,) = {scene_rate(scenes[name]) for name in USES_LIBRARY}
-    written = [write_library(library_elements(), os.path.join(out_dir, "library", "animals.usda"),
-                             time_codes_per_second=rate)]
+    written = [
+        write_library(library_elements(), os.path.join(out_dir, "library", "animals.usda"), time_codes_per_second=rate)
+    ]
     for name, scene in scenes.items():
         lib = "library/animals.usda" if name in USES_LIBRARY else None
         written.append(write_scene(scene, os.path.join(out_dir, f"{name}.usda"), library_file=lib))

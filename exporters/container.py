@@ -15,8 +15,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from apak_scene.scene import ContainerKeys
-from solver.frames import ContainerShape, container_shape
-from solver.packing import Packing
+from solver.result.frames import ContainerShape, container_shape
+from solver.result.packing import Packing
 
 
 @dataclass

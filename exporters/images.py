@@ -13,16 +13,16 @@ from __future__ import annotations
 
 import os
 import tempfile
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 import numpy as np
 import OpenImageIO as oiio
 
 from apak_scene.atomic import atomic_path
 from apak_scene.errors import SceneError
-from solver.frames import ContainerShape, Frame
 from exporters.raster import DEFAULT_CONTAINER_COLOR, premultiply, rasterize_frame, to_uint8
+from solver.result.frames import ContainerShape, Frame
 
 SRGB_COLORSPACE = "srgb_rec709_scene"  # OIIO 3 name (the colour interop ID) for "sRGB"
 LINEAR_COLORSPACE = "lin_rec709_scene"  # linear Rec.709 primaries, OIIO's "linear"
@@ -99,11 +99,25 @@ def write_png_sequence(
     position in `frames`. Returns the paths written, in order.
     """
     out_dir = ensure_folder(folder)
-    return [write_image(out_dir / frame_name(i, "png", prefix), to_uint8(rgba, alpha=alpha, background=background),
-                        "uint8", SRGB_COLORSPACE)
-            for i, rgba in enumerate(_rasterized(frames, container, size, background=background,
-                                                 container_color=container_color, outlines=outlines,
-                                                 supersample=supersample))]
+    return [
+        write_image(
+            out_dir / frame_name(i, "png", prefix),
+            to_uint8(rgba, alpha=alpha, background=background),
+            "uint8",
+            SRGB_COLORSPACE,
+        )
+        for i, rgba in enumerate(
+            _rasterized(
+                frames,
+                container,
+                size,
+                background=background,
+                container_color=container_color,
+                outlines=outlines,
+                supersample=supersample,
+            )
+        )
+    ]
 
 
 def write_exr_sequence(
@@ -121,11 +135,26 @@ def write_exr_sequence(
     """Render every frame to `folder/frame_0000.exr`, ... : half float, linear Rec.709,
     RGBA premultiplied by alpha (the OpenEXR convention). Returns the paths written."""
     out_dir = ensure_folder(folder)
-    return [write_image(out_dir / frame_name(i, "exr", prefix), premultiply(rgba).astype(np.float16), "half",
-                        LINEAR_COLORSPACE, {"compression": compression})
-            for i, rgba in enumerate(_rasterized(frames, container, size, background=background,
-                                                 container_color=container_color, outlines=outlines,
-                                                 supersample=supersample))]
+    return [
+        write_image(
+            out_dir / frame_name(i, "exr", prefix),
+            premultiply(rgba).astype(np.float16),
+            "half",
+            LINEAR_COLORSPACE,
+            {"compression": compression},
+        )
+        for i, rgba in enumerate(
+            _rasterized(
+                frames,
+                container,
+                size,
+                background=background,
+                container_color=container_color,
+                outlines=outlines,
+                supersample=supersample,
+            )
+        )
+    ]
 
 
 def _rasterized(frames: Sequence[Frame], container: ContainerShape, size, **style):

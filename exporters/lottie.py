@@ -20,16 +20,16 @@ frame 0 again). All loops are straight-edged polygons: their bezier tangents are
 from __future__ import annotations
 
 import json
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 
-from solver.frames import ContainerShape, Frame
 from apak_scene.atomic import write_text_atomic
 from exporters.container import is_animated, shape_at
 from exporters.raster import DEFAULT_CONTAINER_COLOR, View, make_view
 from exporters.svg_animated import check_same_structure
 from exporters.svg_export import open_loop, srgb_color
+from solver.result.frames import ContainerShape, Frame
 
 LOTTIE_VERSION = "5.7.4"  # the bodymovin schema version whose fields this writer uses
 PIXEL_DECIMALS = 3  # vertex coordinates in pixels: a thousandth of a pixel is far below what shows
@@ -42,14 +42,27 @@ def _static(value) -> dict:
 
 def _transform_item() -> dict:
     """The identity transform that ends every shape group."""
-    return {"ty": "tr", "p": _static([0, 0]), "a": _static([0, 0]), "s": _static([100, 100]),
-            "r": _static(0), "o": _static(100), "sk": _static(0), "sa": _static(0)}
+    return {
+        "ty": "tr",
+        "p": _static([0, 0]),
+        "a": _static([0, 0]),
+        "s": _static([100, 100]),
+        "r": _static(0),
+        "o": _static(100),
+        "sk": _static(0),
+        "sa": _static(0),
+    }
 
 
 def _layer_transform() -> dict:
     """The identity transform of a layer: the shapes are in pixels already."""
-    return {"o": _static(100), "r": _static(0), "p": _static([0, 0, 0]), "a": _static([0, 0, 0]),
-            "s": _static([100, 100, 100])}
+    return {
+        "o": _static(100),
+        "r": _static(0),
+        "p": _static([0, 0, 0]),
+        "a": _static([0, 0, 0]),
+        "s": _static([100, 100, 100]),
+    }
 
 
 def _polygon(view: View, loop) -> dict:
@@ -71,14 +84,28 @@ def _group(name: str, shapes: list[dict], linear_rgb) -> dict:
 
 
 def _layer(index: int, name: str, groups: list[dict], frame_count: int) -> dict:
-    return {"ddd": 0, "ind": index, "ty": 4, "nm": name, "sr": 1, "ks": _layer_transform(), "ao": 0,
-            "shapes": groups, "ip": 0, "op": frame_count, "st": 0, "bm": 0}
+    return {
+        "ddd": 0,
+        "ind": index,
+        "ty": 4,
+        "nm": name,
+        "sr": 1,
+        "ks": _layer_transform(),
+        "ao": 0,
+        "shapes": groups,
+        "ip": 0,
+        "op": frame_count,
+        "st": 0,
+        "bm": 0,
+    }
 
 
 def _animated_loop(view: View, frames: Sequence[Frame], element: int, path: int, loop: int) -> dict:
     """One loop of one element path through the frames: a hold keyframe at every frame."""
-    keys = [{"t": k, "s": [_polygon(view, frame.elements[element].paths[path].loops[loop])], "h": 1}
-            for k, frame in enumerate(frames)]
+    keys = [
+        {"t": k, "s": [_polygon(view, frame.elements[element].paths[path].loops[loop])], "h": 1}
+        for k, frame in enumerate(frames)
+    ]
     return {"ty": "sh", "nm": f"loop {loop}", "ks": {"a": 1, "k": keys}}
 
 
@@ -86,13 +113,22 @@ def _container_loops(view: View, container: ContainerShape, frames: Sequence[Fra
     """The container's loops as shapes: static, or for an animated container a hold keyframe at
     every frame of the loop's shape at that frame's time."""
     if not is_animated(container):
-        return [{"ty": "sh", "nm": f"loop {k}", "ks": _static(_polygon(view, loop))}
-                for k, loop in enumerate([container.outer, *container.holes])]
+        return [
+            {"ty": "sh", "nm": f"loop {k}", "ks": _static(_polygon(view, loop))}
+            for k, loop in enumerate([container.outer, *container.holes])
+        ]
     shapes = [shape_at(container, frame.time) for frame in frames]
-    return [{"ty": "sh", "nm": f"loop {k}",
-             "ks": {"a": 1, "k": [{"t": f, "s": [_polygon(view, [s.outer, *s.holes][k])], "h": 1}
-                                  for f, s in enumerate(shapes)]}}
-            for k in range(1 + len(container.holes))]
+    return [
+        {
+            "ty": "sh",
+            "nm": f"loop {k}",
+            "ks": {
+                "a": 1,
+                "k": [{"t": f, "s": [_polygon(view, [s.outer, *s.holes][k])], "h": 1} for f, s in enumerate(shapes)],
+            },
+        }
+        for k in range(1 + len(container.holes))
+    ]
 
 
 def lottie_animation(
@@ -111,19 +147,32 @@ def lottie_animation(
     count = len(frames)
     layers = []
     for i, element in enumerate(frames[0].elements):
-        groups = [_group(f"path {j}", [_animated_loop(view, frames, i, j, k) for k in range(len(path.loops))],
-                       path.color) for j, path in enumerate(element.paths)]
+        groups = [
+            _group(f"path {j}", [_animated_loop(view, frames, i, j, k) for k in range(len(path.loops))], path.color)
+            for j, path in enumerate(element.paths)
+        ]
         layers.append(_layer(0, element.name, groups[::-1], count))
     container_shapes = _container_loops(view, container, frames)
     layers = layers[::-1] + [_layer(0, "container", [_group("container", container_shapes, container_color)], count)]
     for index, layer in enumerate(layers, start=1):
         layer["ind"] = index
-    return {"v": LOTTIE_VERSION, "fr": float(fps), "ip": 0, "op": count, "w": view.width, "h": view.height,
-            "nm": "AnimationPak packing", "ddd": 0, "assets": [], "layers": layers}
+    return {
+        "v": LOTTIE_VERSION,
+        "fr": float(fps),
+        "ip": 0,
+        "op": count,
+        "w": view.width,
+        "h": view.height,
+        "nm": "AnimationPak packing",
+        "ddd": 0,
+        "assets": [],
+        "layers": layers,
+    }
 
 
-def write_lottie(frames: Sequence[Frame], container: ContainerShape, path, fps: float, size,
-                 container_color=DEFAULT_CONTAINER_COLOR):
+def write_lottie(
+    frames: Sequence[Frame], container: ContainerShape, path, fps: float, size, container_color=DEFAULT_CONTAINER_COLOR
+):
     """Write `lottie_animation` to `path` as compact JSON, atomically. Returns the path."""
     document = lottie_animation(frames, container, fps, size, container_color)
     return write_text_atomic(path, json.dumps(document, separators=(",", ":")))

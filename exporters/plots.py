@@ -9,10 +9,10 @@ from __future__ import annotations
 import os
 
 import numpy as np
-
-from apak_scene.atomic import atomic_path
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+
+from apak_scene.atomic import atomic_path
 
 PLOT_NAMES = ("coverage", "overlap", "containment", "evenness", "crossing", "size_steadiness")
 MAX_LABELLED_BARS = 40  # beyond this many elements the bar labels would overprint each other
@@ -45,20 +45,37 @@ def _line_plot(report: dict, key: str, title: str, ylabel: str, percent: bool) -
     scale = 100.0 if percent else 1.0
     ax.plot(x, y * scale, color="tab:blue", linewidth=1.4, marker="." if len(y) <= 60 else None)
     if section.get("mean") is not None:
-        ax.axhline(section["mean"] * scale, color="tab:gray", linestyle="--", linewidth=0.8,
-                   label=f"mean {section['mean'] * scale:.3g}{' %' if percent else ''}")
+        ax.axhline(
+            section["mean"] * scale,
+            color="tab:gray",
+            linestyle="--",
+            linewidth=0.8,
+            label=f"mean {section['mean'] * scale:.3g}{' %' if percent else ''}",
+        )
         ax.legend(loc="best", fontsize=8)
     if key == "overlap":
         slices = (section.get("slices") or {}).get("frames") or []
         between = section.get("between")
         if between and slices and len(slices) < len(y):
             idx = np.asarray([k for k in slices if 0 <= k < len(y)], dtype=np.int64)
-            ax.plot(x[idx], y[idx] * scale, linestyle="none", marker="o", markersize=3, color="tab:red",
-                    label="slice frames")
+            ax.plot(
+                x[idx],
+                y[idx] * scale,
+                linestyle="none",
+                marker="o",
+                markersize=3,
+                color="tab:red",
+                label="slice frames",
+            )
             ax.legend(loc="best", fontsize=8)
     if key == "crossing" and section.get("threshold") is not None:
-        ax.axhline(section["threshold"] * scale, color="tab:red", linestyle=":", linewidth=1.0,
-                   label=f"threshold {section['threshold'] * scale:.3g} % ({section.get('frames_over', 0)} frames over)")
+        ax.axhline(
+            section["threshold"] * scale,
+            color="tab:red",
+            linestyle=":",
+            linewidth=1.0,
+            label=f"threshold {section['threshold'] * scale:.3g} % ({section.get('frames_over', 0)} frames over)",
+        )
         ax.legend(loc="best", fontsize=8)
     ax.set_title(title)
     ax.set_xlabel(xlabel)
@@ -98,8 +115,14 @@ def _size_plot(report: dict) -> Figure:
         if not mid > 0.0 or len(a) != len(x):
             continue
         worst = name == section.get("worst")
-        bottom.plot(x, a / mid, linewidth=1.6 if worst else 0.7, color="tab:red" if worst else None,
-                    alpha=1.0 if worst else 0.6, label=name if worst else None)
+        bottom.plot(
+            x,
+            a / mid,
+            linewidth=1.6 if worst else 0.7,
+            color="tab:red" if worst else None,
+            alpha=1.0 if worst else 0.6,
+            label=name if worst else None,
+        )
     bottom.set_xlabel(xlabel)
     bottom.set_ylabel("area / its median")
     bottom.grid(True, linewidth=0.4, alpha=0.5)
@@ -140,8 +163,9 @@ def write_metric_plots(report: dict, folder) -> list[str]:
         "overlap": _line_plot(report, "overlap", "Overlap", "pairwise overlap (% of container)", True),
         "containment": _line_plot(report, "containment", "Containment", "outside the container (% of container)", True),
         "evenness": _evenness_plot(report),
-        "crossing": _line_plot(report, "crossing", "Crossing: worst pair per frame", "overlap (% of the smaller element)",
-                               True),
+        "crossing": _line_plot(
+            report, "crossing", "Crossing: worst pair per frame", "overlap (% of the smaller element)", True
+        ),
         "size_steadiness": _size_plot(report),
     }
     return [_save(figures[name], os.path.join(target_dir, f"{name}.png")) for name in PLOT_NAMES]

@@ -28,8 +28,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from solver.frames import ContainerShape, Frame
 from exporters.container import shape_at
+from solver.result.frames import ContainerShape, Frame
 
 DEFAULT_CONTAINER_COLOR = (0.80, 0.80, 0.80)  # linear light grey
 DEFAULT_OUTLINE_COLOR = (0.0, 0.0, 0.0)

@@ -6,7 +6,7 @@ frame rate.
 
 With `meshes`, every raster output (PNG, EXR, GIF, MP4, strip) also shows what the solver
 simulated: each element's slice triangulation, interpolated at the frame's time exactly as
-`solver.frames.slice_vertices_at` does, drawn over the artwork; the spacetime envelopes of
+`solver.result.frames.slice_vertices_at` does, drawn over the artwork; the spacetime envelopes of
 the stage (`read_spacetime`) hold the slices.
 """
 
@@ -16,15 +16,15 @@ from collections.abc import Callable
 
 import numpy as np
 
-from solver.frames import slice_vertices_at
 from exporters.images import LINEAR_COLORSPACE, SRGB_COLORSPACE, ensure_folder, ensure_parent, frame_name, write_image
-from exporters.raster import SliceMesh, premultiply, rasterize_frame, to_uint8
 from exporters.lottie import write_lottie
+from exporters.raster import SliceMesh, premultiply, rasterize_frame, to_uint8
+from exporters.spacetime_view import render_spacetime_picture, write_envelope_mesh
 from exporters.svg_animated import write_animated_svg
 from exporters.svg_export import write_svg_sequence
-from exporters.spacetime_view import render_spacetime_picture, write_envelope_mesh
 from exporters.usd_stage import read_packed_stage, read_spacetime
 from exporters.video import write_gif, write_mp4
+from solver.result.frames import slice_vertices_at
 
 
 def pick_frames(frames: list, count: int | None) -> list:
@@ -54,8 +54,14 @@ def frame_meshes(frame, tubes: list | None) -> list[SliceMesh] | None:
     for k, tube in enumerate(tubes):
         art = frame.elements[k] if k < len(frame.elements) else None
         color = _mesh_color(art) if art is not None and art.name == tube.name else NO_COLOR
-        meshes.append(SliceMesh(vertices=slice_vertices_at(tube, frame.time), triangles=tube.triangles,
-                                boundary=tube.boundary, color=color))
+        meshes.append(
+            SliceMesh(
+                vertices=slice_vertices_at(tube, frame.time),
+                triangles=tube.triangles,
+                boundary=tube.boundary,
+                color=color,
+            )
+        )
     return meshes
 
 
@@ -71,20 +77,38 @@ def _mesh_color(art) -> tuple:
     return tuple(float(c) for c in shade)
 
 
-def write_strip(frames: list, container, path, size: int, count: int = 4, outlines: bool = False,
-                tubes: list | None = None) -> None:
+def write_strip(
+    frames: list, container, path, size: int, count: int = 4, outlines: bool = False, tubes: list | None = None
+) -> None:
     """`count` evenly spaced frames side by side in one PNG: a quick picture of the whole animation.
     With `tubes` (`read_spacetime`), each frame's slice meshes are drawn over it."""
     picks = pick_frames(frames, count)
-    tiles = [to_uint8(rasterize_frame(f, container, size, outlines=outlines, meshes=frame_meshes(f, tubes)),
-                      alpha=True) for f in picks]
+    tiles = [
+        to_uint8(rasterize_frame(f, container, size, outlines=outlines, meshes=frame_meshes(f, tubes)), alpha=True)
+        for f in picks
+    ]
     ensure_parent(path)
     write_image(path, np.concatenate(tiles, axis=1), "uint8", SRGB_COLORSPACE)
 
 
-def render_packed_stage(stage_path, png=None, exr=None, svg=None, gif=None, mp4=None, size=512, frames=None,
-                        outlines=False, strip=None, envelopes=None, spacetime=None, meshes=False, lottie=None,
-                        svg_animated=None, progress: Callable[[str, int, int], None] | None = None) -> dict:
+def render_packed_stage(
+    stage_path,
+    png=None,
+    exr=None,
+    svg=None,
+    gif=None,
+    mp4=None,
+    size=512,
+    frames=None,
+    outlines=False,
+    strip=None,
+    envelopes=None,
+    spacetime=None,
+    meshes=False,
+    lottie=None,
+    svg_animated=None,
+    progress: Callable[[str, int, int], None] | None = None,
+) -> dict:
     """Write the requested outputs; returns {what: where}. `meshes` draws the slice meshes over
     the raster outputs (not the vector ones: SVG, Lottie, animated SVG). `progress` is called
     as progress(what, done, total): after each rasterised frame ("frames", i, frames), and before
@@ -99,9 +123,20 @@ def render_packed_stage(stage_path, png=None, exr=None, svg=None, gif=None, mp4=
         if target:
             ensure_parent(target)
     written: dict[str, str] = {}
-    writers = [kind for kind, target in (("svg", svg), ("svg_animated", svg_animated), ("lottie", lottie),
-                                         ("gif", gif), ("mp4", mp4), ("strip", strip), ("envelopes", envelopes),
-                                         ("spacetime", spacetime)) if target]
+    writers = [
+        kind
+        for kind, target in (
+            ("svg", svg),
+            ("svg_animated", svg_animated),
+            ("lottie", lottie),
+            ("gif", gif),
+            ("mp4", mp4),
+            ("strip", strip),
+            ("envelopes", envelopes),
+            ("spacetime", spacetime),
+        )
+        if target
+    ]
 
     def writing(kind: str) -> None:
         if progress is not None:
@@ -115,8 +150,13 @@ def render_packed_stage(stage_path, png=None, exr=None, svg=None, gif=None, mp4=
         if png_dir:
             write_image(png_dir / frame_name(i, "png"), to_uint8(rgba, alpha=True), "uint8", SRGB_COLORSPACE)
         if exr_dir:
-            write_image(exr_dir / frame_name(i, "exr"), premultiply(rgba).astype(np.float16), "half",
-                        LINEAR_COLORSPACE, {"compression": "zip"})
+            write_image(
+                exr_dir / frame_name(i, "exr"),
+                premultiply(rgba).astype(np.float16),
+                "half",
+                LINEAR_COLORSPACE,
+                {"compression": "zip"},
+            )
         if gif or mp4:
             video_frames.append(to_uint8(rgba, alpha=False))
         if progress is not None:

@@ -15,17 +15,17 @@ slightly different shade so that neighbours stay apart.
 from __future__ import annotations
 
 import colorsys
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 import numpy as np
 import trimesh
 
-from solver.frames import ContainerShape
 from apak_scene.atomic import write_bytes_atomic
 from exporters.container import is_animated, shape_at
 from exporters.images import SRGB_COLORSPACE, ensure_parent, write_image
-from solver.packing import PackedElement
+from solver.result.frames import ContainerShape
+from solver.result.packing import PackedElement
 
 WALL_TIMES = 16  # time steps of an animated container's swept walls
 
@@ -141,7 +141,9 @@ def _tube_polygons(element: PackedElement, time_scale: float, max_slices: int, m
         return list(xyz[faces])
     ring = ring[_spread(len(ring), max_ring)]
     ks = _spread(len(times), max_slices)
-    pts = np.concatenate([sv[ks][:, ring, :], np.broadcast_to(times[ks][:, None, None], (len(ks), len(ring), 1))], axis=2)
+    pts = np.concatenate(
+        [sv[ks][:, ring, :], np.broadcast_to(times[ks][:, None, None], (len(ks), len(ring), 1))], axis=2
+    )
     a = pts[:-1]
     b = np.roll(pts[:-1], -1, axis=1)
     c = np.roll(pts[1:], -1, axis=1)
@@ -155,8 +157,9 @@ def _container_walls(container: ContainerShape, height: float, max_points: int =
     animated container swept through its shapes at WALL_TIMES + 1 even times, quads between
     consecutive times, so the walls lean and bulge as the container moves."""
     if not is_animated(container):
-        return [wall for loop in [container.outer, *container.holes]
-                for wall in _extruded_walls(loop, height, max_points)]
+        return [
+            wall for loop in [container.outer, *container.holes] for wall in _extruded_walls(loop, height, max_points)
+        ]
     times = np.linspace(0.0, 1.0, WALL_TIMES + 1)
     shapes = [shape_at(container, t) for t in times]
     walls = []
@@ -198,11 +201,13 @@ def _shade(polys: list[np.ndarray], base: np.ndarray, light=(-0.4, -0.5, 0.75)) 
 def _newell(poly: np.ndarray) -> np.ndarray:
     """The normal of a (possibly non-planar) polygon, Newell's method."""
     nxt = np.roll(poly, -1, axis=0)
-    return np.array([
-        np.sum((poly[:, 1] - nxt[:, 1]) * (poly[:, 2] + nxt[:, 2])),
-        np.sum((poly[:, 2] - nxt[:, 2]) * (poly[:, 0] + nxt[:, 0])),
-        np.sum((poly[:, 0] - nxt[:, 0]) * (poly[:, 1] + nxt[:, 1])),
-    ])
+    return np.array(
+        [
+            np.sum((poly[:, 1] - nxt[:, 1]) * (poly[:, 2] + nxt[:, 2])),
+            np.sum((poly[:, 2] - nxt[:, 2]) * (poly[:, 0] + nxt[:, 0])),
+            np.sum((poly[:, 0] - nxt[:, 0]) * (poly[:, 1] + nxt[:, 1])),
+        ]
+    )
 
 
 def render_spacetime_picture(

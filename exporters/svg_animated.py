@@ -15,14 +15,20 @@ frame 0 that the `d` attributes hold.
 
 from __future__ import annotations
 
-from typing import Sequence
+from collections.abc import Sequence
 
-from solver.frames import ContainerShape, Frame
 from apak_scene.atomic import write_text_atomic
-from exporters.raster import DEFAULT_CONTAINER_COLOR
 from exporters.container import is_animated
-from exporters.svg_export import (container_path_data, element_group_start, hex_color, path_data, svg_document_start,
-                                  svg_number)
+from exporters.raster import DEFAULT_CONTAINER_COLOR
+from exporters.svg_export import (
+    container_path_data,
+    element_group_start,
+    hex_color,
+    path_data,
+    svg_document_start,
+    svg_number,
+)
+from solver.result.frames import ContainerShape, Frame
 
 
 def check_same_structure(frames: Sequence[Frame]) -> None:
@@ -56,8 +62,14 @@ def animated_svg(
     if is_animated(container):
         values = [container_path_data(container, frame.time) for frame in frames]
         moving = _discrete_animation(values, duration)
-    lines = svg_document_start(container, f"{len(frames)} frames at {svg_number(fps)} fps",
-                               container_color, size_px, time=frames[0].time, container_animation=moving)
+    lines = svg_document_start(
+        container,
+        f"{len(frames)} frames at {svg_number(fps)} fps",
+        container_color,
+        size_px,
+        time=frames[0].time,
+        container_animation=moving,
+    )
     first = frames[0]
     for i, element in enumerate(first.elements):
         lines.append(element_group_start(i, element.name))
@@ -65,8 +77,10 @@ def animated_svg(
             values = [path_data(frame.elements[i].paths[j].loops) for frame in frames]
             if not any(values):
                 continue  # a path that encloses nothing in any frame draws nothing
-            lines.append(f'<path d="{values[0]}" fill="{hex_color(path.color)}" fill-rule="evenodd">'
-                         f'{_discrete_animation(values, duration)}</path>')
+            lines.append(
+                f'<path d="{values[0]}" fill="{hex_color(path.color)}" fill-rule="evenodd">'
+                f"{_discrete_animation(values, duration)}</path>"
+            )
         lines.append("</g>")
     lines.append("</svg>")
     return "\n".join(lines) + "\n"
@@ -74,11 +88,19 @@ def animated_svg(
 
 def _discrete_animation(values: Sequence[str], duration: str) -> str:
     """The `<animate>` of a path's `d` stepping through `values`, one a frame, looping."""
-    return (f'<animate attributeName="d" values="{";".join(values)}" dur="{duration}s" '
-            f'repeatCount="indefinite" calcMode="discrete"/>')
+    return (
+        f'<animate attributeName="d" values="{";".join(values)}" dur="{duration}s" '
+        f'repeatCount="indefinite" calcMode="discrete"/>'
+    )
 
 
-def write_animated_svg(frames: Sequence[Frame], container: ContainerShape, path, fps: float,
-                       size: int | None = None, container_color=DEFAULT_CONTAINER_COLOR):
+def write_animated_svg(
+    frames: Sequence[Frame],
+    container: ContainerShape,
+    path,
+    fps: float,
+    size: int | None = None,
+    container_color=DEFAULT_CONTAINER_COLOR,
+):
     """Write `animated_svg` to `path` atomically; `size` is the longer side in pixels. Returns the path."""
     return write_text_atomic(path, animated_svg(frames, container, fps, size, container_color))

@@ -4,22 +4,23 @@ Each element becomes a `<g>` of its paths, in paint order, every path one
 `<path d="M ... Z ..." fill="#rrggbb" fill-rule="evenodd"/>` whose subpaths are its loops;
 the container (at the frame's time, when it is animated) is the first path, drawn as the
 background with its holes. Scene y is up and SVG's is down, so y is negated and the viewBox is
-the container's bounds (over every time) in that flipped frame. Colours are linear RGB in the frames and sRGB in the file.
+the container's bounds (over every time) in that flipped frame. Colours are linear RGB in the frames and sRGB
+in the file.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 from xml.sax.saxutils import escape
 
 import numpy as np
 
-from solver.frames import ContainerShape, Frame
 from apak_scene.atomic import write_bytes_atomic
 from exporters.container import shape_at
 from exporters.images import ensure_folder, frame_name
 from exporters.raster import DEFAULT_CONTAINER_COLOR, linear_to_srgb
+from solver.result.frames import ContainerShape, Frame
 
 DIGITS = 6
 
@@ -118,8 +119,14 @@ def frame_to_svg(
     margin: float = 0.0,
 ) -> str:
     """One frame as an SVG document (see `svg_document_start` for the view and size)."""
-    lines = svg_document_start(container, f"frame {frame.index} (t = {svg_number(frame.time)})",
-                               container_color, size_px, margin, time=frame.time)
+    lines = svg_document_start(
+        container,
+        f"frame {frame.index} (t = {svg_number(frame.time)})",
+        container_color,
+        size_px,
+        margin,
+        time=frame.time,
+    )
     for i, element in enumerate(frame.elements):
         lines.append(element_group_start(i, element.name))
         for path in element.paths:

@@ -21,8 +21,9 @@ def star(points: int = 5, outer: float = 1.0, inner: float = 0.5) -> np.ndarray:
 
 
 def element(name: str, loop: np.ndarray, color=(0.8, 0.3, 0.2), **kw) -> Element:
-    path = VectorPath(name="body", prim_path=f"/Scene/Library/{name}/body", color=np.array(color),
-                      keys=[PathKey(t=0.0, loops=[loop])])
+    path = VectorPath(
+        name="body", prim_path=f"/Scene/Library/{name}/body", color=np.array(color), keys=[PathKey(t=0.0, loops=[loop])]
+    )
     return Element(name=name, prim_path=f"/Scene/Library/{name}", paths=[path], **kw)
 
 
@@ -47,6 +48,13 @@ def small_scene(count: int = 6, slices: int = 16, guided: bool = True, **options
             g.element.prim_path = f"/Scene/Guides/{g.name}"
     # Growth coupled along each tube rarely closes every gap at once: a stall window ends the pack once
     # growth is down to 1 % per 200 iterations (a test-sized tail).
-    base = Options(slices=slices, frames=24, element_count=count, growth_rate=0.2, max_iterations=3000,
-                   stall_window=200, stall_growth=0.01)
+    base = Options(
+        slices=slices,
+        frames=24,
+        element_count=count,
+        growth_rate=0.2,
+        max_iterations=3000,
+        stall_window=200,
+        stall_growth=0.01,
+    )
     return Scene(path="", container=container, library=library, guides=guides, options=replace(base, **options))

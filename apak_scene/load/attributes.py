@@ -25,18 +25,20 @@ from .stage import LoadContext
 MAX_COORDINATE = 1e9
 
 # Authored type names accepted for each schema type (the schema's own first).
-COMPATIBLE_TYPES = MappingProxyType({
-    "double": frozenset({"double", "float", "half"}),
-    "float": frozenset({"float", "double", "half"}),
-    "int": frozenset({"int", "int64"}),
-    "bool": frozenset({"bool"}),
-    "token": frozenset({"token", "string"}),
-    "asset": frozenset({"asset"}),
-    "float3[]": frozenset({"float3[]", "double3[]", "point3f[]", "point3d[]", "vector3f[]", "vector3d[]"}),
-    "float[]": frozenset({"float[]", "double[]"}),
-    "float2[]": frozenset({"float2[]", "double2[]", "half2[]"}),
-    "int2": frozenset({"int2"}),
-})
+COMPATIBLE_TYPES = MappingProxyType(
+    {
+        "double": frozenset({"double", "float", "half"}),
+        "float": frozenset({"float", "double", "half"}),
+        "int": frozenset({"int", "int64"}),
+        "bool": frozenset({"bool"}),
+        "token": frozenset({"token", "string"}),
+        "asset": frozenset({"asset"}),
+        "float3[]": frozenset({"float3[]", "double3[]", "point3f[]", "point3d[]", "vector3f[]", "vector3d[]"}),
+        "float[]": frozenset({"float[]", "double[]"}),
+        "float2[]": frozenset({"float2[]", "double2[]", "half2[]"}),
+        "int2": frozenset({"int2"}),
+    }
+)
 
 
 def is_finite(a) -> bool:
@@ -58,8 +60,7 @@ def check_magnitude(ctx: LoadContext, a: np.ndarray, prim, attribute: str, when:
     a = np.asarray(a, dtype=np.float64)
     big = float(np.max(np.abs(a))) if a.size else 0.0
     if not big <= MAX_COORDINATE:
-        raise ctx.error(f"has values beyond {MAX_COORDINATE:g} in magnitude{when} (largest {big:.3g})", prim,
-                        attribute)
+        raise ctx.error(f"has values beyond {MAX_COORDINATE:g} in magnitude{when} (largest {big:.3g})", prim, attribute)
 
 
 def check_type(ctx: LoadContext, prim: Usd.Prim, name: str, allowed: tuple[str, ...]) -> None:

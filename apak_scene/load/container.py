@@ -67,8 +67,15 @@ def read_container(ctx: LoadContext, prims: list[Usd.Prim], options: Options) ->
         keys = container_keys(ctx, prim, codes, shapes, periodic=options.loop)
         outer, holes = keys.at(0.0)
     field, grid = read_orientation_field(ctx, prim)
-    return Container(prim_path=str(prim.GetPath()), outer=outer, holes=holes, mask_asset=mask,
-                     orientation_field=field, orientation_grid=grid, keys=keys)
+    return Container(
+        prim_path=str(prim.GetPath()),
+        outer=outer,
+        holes=holes,
+        mask_asset=mask,
+        orientation_field=field,
+        orientation_grid=grid,
+        keys=keys,
+    )
 
 
 def container_prim(ctx: LoadContext, prims: list[Usd.Prim]) -> tuple[Usd.Prim, str | None]:
@@ -83,10 +90,13 @@ def container_prim(ctx: LoadContext, prims: list[Usd.Prim]) -> tuple[Usd.Prim, s
     if v is not None and getattr(v, "path", ""):
         mask = v.resolvedPath or v.path
     if not prim.IsA(UsdGeom.BasisCurves):
-        hint = (" (trace the mask into curves first: apak import-svg --container MASK.png)"
-                if mask else "")
-        raise ctx.error(f"{CONTAINER_API} must be applied to a BasisCurves prim, not a "
-                        f"'{prim.GetTypeName() or 'typeless'}' prim{hint}", prim, "apiSchemas")
+        hint = " (trace the mask into curves first: apak import-svg --container MASK.png)" if mask else ""
+        raise ctx.error(
+            f"{CONTAINER_API} must be applied to a BasisCurves prim, not a "
+            f"'{prim.GetTypeName() or 'typeless'}' prim{hint}",
+            prim,
+            "apiSchemas",
+        )
     return prim, mask
 
 
@@ -94,14 +104,19 @@ def read_shapes(ctx: LoadContext, prim: Usd.Prim) -> tuple[list[float] | None, l
     """The container's loops in world space at each sample's time code (codes None: not sampled)."""
     curves = UsdGeom.BasisCurves(prim)
     if curves.GetCurveVertexCountsAttr().GetNumTimeSamples():
-        raise ctx.error("must not be animated: a container keeps its point counts (animate its points)",
-                        prim, "curveVertexCounts")
+        raise ctx.error(
+            "must not be animated: a container keeps its point counts (animate its points)", prim, "curveVertexCounts"
+        )
     points = curves.GetPointsAttr()
     if ctx.has_range:  # without one, read_curves says time samples need a range
         for code in points.GetTimeSamples():
             if not ctx.start <= code <= ctx.end:
-                raise ctx.error(f"has a time sample at time code {code:g}, outside the stage's time range "
-                                f"({ctx.start:g} to {ctx.end:g})", prim, "points")
+                raise ctx.error(
+                    f"has a time sample at time code {code:g}, outside the stage's time range "
+                    f"({ctx.start:g} to {ctx.end:g})",
+                    prim,
+                    "points",
+                )
     keys = read_curves(ctx, prim, animated=True)
     codes = ctx.sample_codes(points, prim)
     shapes = [loops for _, loops in keys]
@@ -120,8 +135,9 @@ def same_shape(a: list[np.ndarray], b: list[np.ndarray], atol: float = 0.0) -> b
     return all(np.allclose(p, q, rtol=0.0, atol=atol) for p, q in zip(a, b))
 
 
-def close_loop(ctx: LoadContext, prim: Usd.Prim, codes: list[float],
-               shapes: list[list[np.ndarray]]) -> tuple[list[float], list[list[np.ndarray]]]:
+def close_loop(
+    ctx: LoadContext, prim: Usd.Prim, codes: list[float], shapes: list[list[np.ndarray]]
+) -> tuple[list[float], list[list[np.ndarray]]]:
     """A looping scene's samples without the closing one at the end time code, which must match the start.
 
     The closing sample is required: USD holds the last sample up to the end time code, so without
@@ -132,22 +148,30 @@ def close_loop(ctx: LoadContext, prim: Usd.Prim, codes: list[float],
     if len(codes) < 2:
         return codes, shapes
     if codes[-1] != ctx.end:
-        raise ctx.error(f"the container's animation must loop: the scene loops (apak:option:loop), so its points "
-                        f"need a closing sample at the end time code {ctx.end:g} equal to the one at time code "
-                        f"{ctx.start:g} (the last sample is at {codes[-1]:g})", prim, "points")
+        raise ctx.error(
+            f"the container's animation must loop: the scene loops (apak:option:loop), so its points "
+            f"need a closing sample at the end time code {ctx.end:g} equal to the one at time code "
+            f"{ctx.start:g} (the last sample is at {codes[-1]:g})",
+            prim,
+            "points",
+        )
     size = float(np.ptp(np.vstack(shapes[0]), axis=0).max())
     if not same_shape(shapes[-1], shapes[0], LOOP_TOLERANCE * size):
         gap = max(float(np.abs(p - q).max()) for p, q in zip(shapes[-1], shapes[0]))
-        raise ctx.error(f"the container's animation must loop: points at time code {ctx.end:g} differ from "
-                        f"time code {ctx.start:g} (by up to {gap:.3g}; the scene loops, apak:option:loop)",
-                        prim, "points")
+        raise ctx.error(
+            f"the container's animation must loop: points at time code {ctx.end:g} differ from "
+            f"time code {ctx.start:g} (by up to {gap:.3g}; the scene loops, apak:option:loop)",
+            prim,
+            "points",
+        )
     if codes[0] == ctx.start:
         return codes[:-1], shapes[:-1]
     return [ctx.start] + codes[:-1], [shapes[0]] + shapes[:-1]
 
 
-def container_keys(ctx: LoadContext, prim: Usd.Prim, codes: list[float], shapes: list[list[np.ndarray]],
-                   periodic: bool) -> ContainerKeys:
+def container_keys(
+    ctx: LoadContext, prim: Usd.Prim, codes: list[float], shapes: list[list[np.ndarray]], periodic: bool
+) -> ContainerKeys:
     """The keys of an animated container, checked at every key and halfway between keys."""
     order = check_shape(ctx, prim, shapes[0], f" at time code {codes[0]:g}")
     signs = np.sign([signed_area(lp) for lp in shapes[0]])
@@ -156,16 +180,21 @@ def container_keys(ctx: LoadContext, prim: Usd.Prim, codes: list[float], shapes:
         for k, lp in enumerate(loops):
             if np.sign(signed_area(lp)) != signs[k]:
                 # signs[k] is the first key's direction; this time runs the other way.
-                now, first = ("clockwise", "counter-clockwise")[::int(signs[k])]
-                raise ctx.error(f"curve {k} runs {now}{when}, but {first} at time code {codes[0]:g}: a curve "
-                                "must keep its direction", prim, "points")
+                now, first = ("clockwise", "counter-clockwise")[:: int(signs[k])]
+                raise ctx.error(
+                    f"curve {k} runs {now}{when}, but {first} at time code {codes[0]:g}: a curve "
+                    "must keep its direction",
+                    prim,
+                    "points",
+                )
     flipped = flips(shapes[0], order)
     per_key = [oriented(loops, order, flipped) for loops in shapes]
-    return ContainerKeys(times=np.array([ctx.animation_time(c) for c in codes], dtype=np.float64),
-                         outer=np.ascontiguousarray(np.stack([s[0] for s in per_key])),
-                         holes=[np.ascontiguousarray(np.stack([s[h] for s in per_key]))
-                                for h in range(1, len(order))],
-                         periodic=periodic)
+    return ContainerKeys(
+        times=np.array([ctx.animation_time(c) for c in codes], dtype=np.float64),
+        outer=np.ascontiguousarray(np.stack([s[0] for s in per_key])),
+        holes=[np.ascontiguousarray(np.stack([s[h] for s in per_key])) for h in range(1, len(order))],
+        periodic=periodic,
+    )
 
 
 def checked_times(ctx: LoadContext, codes: list[float], shapes: list[list[np.ndarray]], periodic: bool):
@@ -178,14 +207,16 @@ def checked_times(ctx: LoadContext, codes: list[float], shapes: list[list[np.nda
     for k in range(count if periodic else count - 1):
         j = (k + 1) % count
         to = codes[j] + (ctx.end - ctx.start if j == 0 else 0.0)
-        yield (f" between time codes {codes[k]:g} and {to:g}",
-               [0.5 * (p + q) for p, q in zip(shapes[k], shapes[j])])
+        yield (f" between time codes {codes[k]:g} and {to:g}", [0.5 * (p + q) for p, q in zip(shapes[k], shapes[j])])
 
 
 def read_orientation_field(ctx: LoadContext, prim: Usd.Prim) -> tuple[str, np.ndarray | None]:
     """apak:container:orientationField and, with "grid", the (rows, cols, 2) grid."""
-    fname, gname, sname = ("apak:container:orientationField", "apak:container:orientationGrid",
-                           "apak:container:orientationGridSize")
+    fname, gname, sname = (
+        "apak:container:orientationField",
+        "apak:container:orientationGrid",
+        "apak:container:orientationGridSize",
+    )
     field = choice(ctx, prim, fname, ORIENTATION_FIELDS)
     raw = typed_value(ctx, prim, gname)
     vec = np.array(raw if raw is not None else [], dtype=np.float64).reshape(-1, 2)
@@ -194,34 +225,44 @@ def read_orientation_field(ctx: LoadContext, prim: Usd.Prim) -> tuple[str, np.nd
     if field != "grid":
         if len(vec) or (rows, cols) != (0, 0):
             which = gname if len(vec) else sname
-            raise ctx.error(f"is set but orientationField is '{field}'; set orientationField to \"grid\" "
-                            "or remove the grid", prim, which)
+            raise ctx.error(
+                f"is set but orientationField is '{field}'; set orientationField to \"grid\" or remove the grid",
+                prim,
+                which,
+            )
         return str(field), None
     if len(vec) == 0:
-        raise ctx.error("orientationField \"grid\" needs a grid: rows * cols direction vectors (x, y), "
-                        "with orientationGridSize = (rows, cols)", prim, gname)
+        raise ctx.error(
+            'orientationField "grid" needs a grid: rows * cols direction vectors (x, y), '
+            "with orientationGridSize = (rows, cols)",
+            prim,
+            gname,
+        )
     if (rows, cols) == (0, 0):
-        raise ctx.error(f"is unset, but orientationGrid has {len(vec)} vectors; set it to (rows, cols)",
-                        prim, sname)
+        raise ctx.error(f"is unset, but orientationGrid has {len(vec)} vectors; set it to (rows, cols)", prim, sname)
     if rows < 2 or cols < 2:
         raise ctx.error(f"must be at least (2, 2) (rows, cols), got ({rows}, {cols})", prim, sname)
     if rows * cols != len(vec):
-        raise ctx.error(f"has {len(vec)} vectors, but orientationGridSize ({rows}, {cols}) needs "
-                        f"{rows * cols}", prim, gname)
+        raise ctx.error(
+            f"has {len(vec)} vectors, but orientationGridSize ({rows}, {cols}) needs {rows * cols}", prim, gname
+        )
     if not is_finite(vec):
         k = int(np.argmax(~np.all(np.isfinite(vec), axis=1)))
-        raise ctx.error(f"has NaN or infinite values (vector {k}, row {k // cols}, column {k % cols})",
-                        prim, gname)
+        raise ctx.error(f"has NaN or infinite values (vector {k}, row {k // cols}, column {k % cols})", prim, gname)
     norm = np.hypot(vec[:, 0], vec[:, 1])
     if np.any(norm <= 1e-12 * max(float(norm.max()), 1e-300)):
         k = int(np.argmin(norm))
-        raise ctx.error(f"has a zero vector (vector {k}, row {k // cols}, column {k % cols}); every sample "
-                        "needs a direction", prim, gname)
+        raise ctx.error(
+            f"has a zero vector (vector {k}, row {k // cols}, column {k % cols}); every sample needs a direction",
+            prim,
+            gname,
+        )
     return "grid", vec.reshape(rows, cols, 2)
 
 
-def check_shape(ctx: LoadContext, prim: Usd.Prim, loops: list[np.ndarray], when: str,
-                order: list[int] | None = None) -> list[int]:
+def check_shape(
+    ctx: LoadContext, prim: Usd.Prim, loops: list[np.ndarray], when: str, order: list[int] | None = None
+) -> list[int]:
     """The curve indices, outer loop first then the holes by decreasing area, of a valid shape.
 
     Each curve simple with non-zero area; the holes inside the outer loop, apart from one another.
@@ -247,8 +288,7 @@ def check_shape(ctx: LoadContext, prim: Usd.Prim, loops: list[np.ndarray], when:
     holes: list[int] = []
     for k in order[1:]:
         if not polys[outer_k].contains(polys[k]):
-            raise ctx.error(f"hole (curve {k}) is not inside the outer loop (curve {outer_k}){when}", prim,
-                            "points")
+            raise ctx.error(f"hole (curve {k}) is not inside the outer loop (curve {outer_k}){when}", prim, "points")
         for j in holes:
             if polys[k].intersects(polys[j]):
                 raise ctx.error(f"holes (curves {j} and {k}) intersect{when}", prim, "points")
@@ -272,18 +312,27 @@ def check_mirror(ctx: LoadContext, container: Container, options: Options, setti
     if options.mirror == "none":
         return
     if container.animated:
-        raise ctx.error(f"is '{options.mirror}', but the container {container.prim_path} is animated: a mirrored "
-                        "packing needs a static container (set apak:option:mirror to \"none\")",
-                        settings_prim, "apak:option:mirror")
+        raise ctx.error(
+            f"is '{options.mirror}', but the container {container.prim_path} is animated: a mirrored "
+            'packing needs a static container (set apak:option:mirror to "none")',
+            settings_prim,
+            "apak:option:mirror",
+        )
     lo, hi = container.outer.min(axis=0), container.outer.max(axis=0)
     centre = (lo + hi) / 2
     diff = mirror_difference(container.outer, container.holes, options.mirror, centre)
     if diff >= 1e-6:
-        line = (f"the vertical line x = {centre[0]:g}" if options.mirror == "x"
-                else f"the horizontal line y = {centre[1]:g}")
-        raise ctx.error(f"is '{options.mirror}', but the container {container.prim_path} is not mirror-"
-                        f"symmetric about {line} (its reflection differs by {diff:.3g} of its area)",
-                        settings_prim, "apak:option:mirror")
+        line = (
+            f"the vertical line x = {centre[0]:g}"
+            if options.mirror == "x"
+            else f"the horizontal line y = {centre[1]:g}"
+        )
+        raise ctx.error(
+            f"is '{options.mirror}', but the container {container.prim_path} is not mirror-"
+            f"symmetric about {line} (its reflection differs by {diff:.3g} of its area)",
+            settings_prim,
+            "apak:option:mirror",
+        )
 
 
 def mirror_difference(outer: np.ndarray, holes: list[np.ndarray], mirror: str, centre: np.ndarray) -> float:

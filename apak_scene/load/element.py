@@ -36,8 +36,18 @@ ELEMENT_ORIENTATIONS = ("random", "preferred", "field")
 
 DEFAULT_COLOR = (0.5, 0.5, 0.5)
 # Authored type names accepted for primvars:displayColor (the schema's own first); a single colour is read too.
-COLOR_TYPES = ("color3f[]", "color3d[]", "color3h[]", "float3[]", "double3[]", "half3[]", "color3f", "color3d",
-               "float3", "double3")
+COLOR_TYPES = (
+    "color3f[]",
+    "color3d[]",
+    "color3h[]",
+    "float3[]",
+    "double3[]",
+    "half3[]",
+    "color3f",
+    "color3d",
+    "float3",
+    "double3",
+)
 
 # The order an element's xformOps must come in.
 OP_ORDER = ("translate", "rotate", "scale")
@@ -147,8 +157,9 @@ def read_transform(ctx: LoadContext, prim: Usd.Prim) -> TransformKeys:
         found[role] = read_op_keys(ctx, prim, op, role)
         order.append(role)
     if [OP_ORDER.index(r) for r in order] != sorted(OP_ORDER.index(r) for r in order):
-        raise ctx.error(f"xformOps in order {order}; an element's ops must come as translate, rotate, scale",
-                        prim, "xformOpOrder")
+        raise ctx.error(
+            f"xformOps in order {order}; an element's ops must come as translate, rotate, scale", prim, "xformOpOrder"
+        )
     tk = TransformKeys()
     for role, arr in found.items():
         setattr(tk, role, arr)
@@ -164,8 +175,9 @@ def op_role(ctx: LoadContext, prim: Usd.Prim, op: UsdGeom.XformOp) -> str | None
     if kind == T.TypeTranslate and suffix == ["pivot"]:
         return None  # the transform is always about the rest centroid
     if suffix:
-        raise ctx.error(f"unsupported xformOp '{name}': use xformOp:translate, xformOp:rotateZ and "
-                        "xformOp:scale", prim, name)
+        raise ctx.error(
+            f"unsupported xformOp '{name}': use xformOp:translate, xformOp:rotateZ and xformOp:scale", prim, name
+        )
     if op.IsInverseOp():
         raise ctx.error(f"unsupported inverse xformOp '{name}'", prim, "xformOpOrder")
     if kind == T.TypeTranslate:
@@ -174,8 +186,12 @@ def op_role(ctx: LoadContext, prim: Usd.Prim, op: UsdGeom.XformOp) -> str | None
         return "rotate"
     if kind == T.TypeScale:
         return "scale"
-    raise ctx.error(f"unsupported xformOp '{name}': an element's animation is 2D; use "
-                    "xformOp:translate, xformOp:rotateZ and xformOp:scale", prim, name)
+    raise ctx.error(
+        f"unsupported xformOp '{name}': an element's animation is 2D; use "
+        "xformOp:translate, xformOp:rotateZ and xformOp:scale",
+        prim,
+        name,
+    )
 
 
 def read_op_keys(ctx: LoadContext, prim: Usd.Prim, op: UsdGeom.XformOp, role: str) -> np.ndarray:

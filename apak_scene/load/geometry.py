@@ -14,8 +14,7 @@ from .attributes import authored_specs, check_magnitude, check_type, is_finite
 from .stage import LoadContext
 
 # Authored type names accepted for the UsdGeom attributes the loader reads (the schema's own first).
-POINTS_TYPES = ("point3f[]", "point3d[]", "point3h[]", "float3[]", "double3[]", "half3[]", "vector3f[]",
-                "vector3d[]")
+POINTS_TYPES = ("point3f[]", "point3d[]", "point3h[]", "float3[]", "double3[]", "half3[]", "vector3f[]", "vector3d[]")
 COUNTS_TYPES = ("int[]", "int64[]")
 TOKEN_TYPES = ("token", "string")
 SCALAR_OP_TYPES = ("double", "float", "half")
@@ -32,7 +31,7 @@ def check_xform_ops(ctx: LoadContext, prim: Usd.Prim) -> None:
         entry = str(entry)
         if entry == "!resetXformStack!":
             continue
-        name = entry[len("!invert!"):] if entry.startswith("!invert!") else entry
+        name = entry[len("!invert!") :] if entry.startswith("!invert!") else entry
         if not prim.HasAttribute(name) or not authored_specs(prim, name):
             raise ctx.error(f"names {name}, which is not authored on the prim", prim, "xformOpOrder")
         parts = name.split(":")
@@ -93,7 +92,7 @@ def read_curves(ctx: LoadContext, prim: Usd.Prim, *, animated: bool, min_points:
             raise ctx.error("has no points", prim, "points")
         a = np.array(pts, dtype=np.float64).reshape(-1, 3)[:, :2]
         if len(a) != sum(counts):
-            msg = (f"has {len(a)} points{when}, but curveVertexCounts adds up to {sum(counts)}")
+            msg = f"has {len(a)} points{when}, but curveVertexCounts adds up to {sum(counts)}"
             if code is not None:
                 msg = "keyframes with differing point counts: " + msg
             raise ctx.error(msg, prim, "points")
@@ -104,27 +103,31 @@ def read_curves(ctx: LoadContext, prim: Usd.Prim, *, animated: bool, min_points:
     return keys
 
 
-def split_loops(ctx: LoadContext, prim: Usd.Prim, a: np.ndarray, counts: list[int], wrap: str, when: str,
-                min_points: int) -> list[np.ndarray]:
+def split_loops(
+    ctx: LoadContext, prim: Usd.Prim, a: np.ndarray, counts: list[int], wrap: str, when: str, min_points: int
+) -> list[np.ndarray]:
     """The closed loops of one key's points `a`, one per curve of `counts` vertices."""
     loops, i = [], 0
     scale = float(np.ptp(a, axis=0).max()) if len(a) else 0.0
     for k, n in enumerate(counts):
         if n < 0:
             raise ctx.error(f"curve {k} has a negative vertex count", prim, "curveVertexCounts")
-        loop = a[i:i + n]
+        loop = a[i : i + n]
         i += n
         if wrap != "periodic":
             if n < 2 or not np.allclose(loop[0], loop[-1], rtol=0, atol=1e-9 * max(scale, 1.0)):
                 raise ctx.error(
-                    f"curve {k} is open{when}: set wrap = \"periodic\" or repeat the first point at the end",
+                    f'curve {k} is open{when}: set wrap = "periodic" or repeat the first point at the end',
                     prim,
                     "wrap",
                 )
             loop = loop[:-1]
         if len(loop) < min_points:
-            raise ctx.error(f"curve {k} has {len(loop)} distinct points; a closed outline needs at least "
-                            f"{min_points}", prim, "points")
+            raise ctx.error(
+                f"curve {k} has {len(loop)} distinct points; a closed outline needs at least {min_points}",
+                prim,
+                "points",
+            )
         loops.append(loop.copy())
     return loops
 
@@ -145,8 +148,9 @@ def relative_transform(ctx: LoadContext, prim: Usd.Prim, top: Usd.Prim | None, w
             continue
         check_xform_ops(ctx, p)
         if x.TransformMightBeTimeVarying():
-            raise ctx.error(f"{what} must not be animated by xformOps; animate the element prim or the points",
-                            p, "xformOpOrder")
+            raise ctx.error(
+                f"{what} must not be animated by xformOps; animate the element prim or the points", p, "xformOpOrder"
+            )
         local = x.GetLocalTransformation(Usd.TimeCode.Default())
         local = np.array(local, dtype=np.float64)
         if not is_finite(local):
@@ -168,4 +172,3 @@ def apply_transform(loops: list[np.ndarray], m: np.ndarray) -> list[np.ndarray]:
     """Loops mapped by a 3x2 affine map from `relative_transform` (an overflow checked by the caller)."""
     with np.errstate(all="ignore"):
         return [lp @ m[:2] + m[2] for lp in loops]
-

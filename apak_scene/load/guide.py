@@ -61,8 +61,7 @@ def keys_translate(prim: Usd.Prim) -> bool:
     return bool(ops) and ops[0].GetNumTimeSamples() > 0
 
 
-def read_path(ctx: LoadContext, prim: Usd.Prim, element: Element,
-              container: Container) -> tuple[Element, np.ndarray]:
+def read_path(ctx: LoadContext, prim: Usd.Prim, element: Element, container: Container) -> tuple[Element, np.ndarray]:
     """The guide's targets, from apak:guide:targets or from its translate keys (the module
     docstring); with the latter, the element without them as its own translate animation."""
     tv = typed_value(ctx, prim, TARGETS)
@@ -70,23 +69,25 @@ def read_path(ctx: LoadContext, prim: Usd.Prim, element: Element,
     if not keys_translate(prim):
         return element, check_targets(ctx, prim, container, targets, TARGETS)
     if len(targets):
-        raise ctx.error(f"is authored and {TRANSLATE} is time-sampled too: a guide's path is one or the "
-                        "other; remove the targets to follow the translate keys, or the keys to follow the "
-                        "targets", prim, TARGETS)
+        raise ctx.error(
+            f"is authored and {TRANSLATE} is time-sampled too: a guide's path is one or the "
+            "other; remove the targets to follow the translate keys, or the keys to follow the "
+            "targets",
+            prim,
+            TARGETS,
+        )
     # read_element read the keys as (t, x, y) rows, clamped to the time range.
     keyed = element.transform.translate[:, [1, 2, 0]].copy()
     element = replace(element, transform=replace(element.transform, translate=np.zeros((0, 3))))
     return element, check_targets(ctx, prim, container, keyed, TRANSLATE)
 
 
-def check_targets(ctx: LoadContext, prim: Usd.Prim, container: Container, targets: np.ndarray,
-                  name: str) -> np.ndarray:
+def check_targets(ctx: LoadContext, prim: Usd.Prim, container: Container, targets: np.ndarray, name: str) -> np.ndarray:
     """(n, 3) rows (x, y, t) checked, t snapped to exactly 0 and 1 at the ends; errors name `name`."""
     from shapely.geometry import Point, Polygon
 
     if len(targets) == 0:
-        raise ctx.error("a guided element needs targets (x, y, t): at least one at t = 0 and one at t = 1",
-                        prim, name)
+        raise ctx.error("a guided element needs targets (x, y, t): at least one at t = 0 and one at t = 1", prim, name)
     if not is_finite(targets):
         raise ctx.error("has NaN or infinite values", prim, name)
     t = targets[:, 2]
@@ -99,16 +100,18 @@ def check_targets(ctx: LoadContext, prim: Usd.Prim, container: Container, target
     d = np.diff(t)
     if np.any(d <= 0):
         k = int(np.argmax(d <= 0))
-        raise ctx.error(f"t must be strictly increasing; target {k + 1} has t = {t[k + 1]:g} after "
-                        f"t = {t[k]:g}", prim, name)
+        raise ctx.error(
+            f"t must be strictly increasing; target {k + 1} has t = {t[k + 1]:g} after t = {t[k]:g}", prim, name
+        )
     targets[0, 2], targets[-1, 2] = 0.0, 1.0
     for k, (x, y, tt) in enumerate(targets):
         # An animated container is tested where it is at the target's own time.
         outer, holes = container.at(tt)
         tol = 1e-6 * max(float(np.ptp(outer, axis=0).max()), 1e-300)
         if not Polygon(outer, holes).buffer(tol).covers(Point(x, y)):
-            raise ctx.error(f"target {k} ({x:g}, {y:g}) at t = {tt:g} is outside the container "
-                            f"{container.prim_path}", prim, name)
+            raise ctx.error(
+                f"target {k} ({x:g}, {y:g}) at t = {tt:g} is outside the container {container.prim_path}", prim, name
+            )
     return targets
 
 
@@ -119,8 +122,7 @@ def per_target(ctx: LoadContext, prim: Usd.Prim, attr: str, n_targets: int) -> n
     if len(a) == 0:
         return None
     if len(a) != n_targets:
-        raise ctx.error(f"has {len(a)} values for {n_targets} targets; give one per target or none",
-                        prim, attr)
+        raise ctx.error(f"has {len(a)} values for {n_targets} targets; give one per target or none", prim, attr)
     if not is_finite(a):
         raise ctx.error("has NaN or infinite values", prim, attr)
     return a
@@ -146,13 +148,12 @@ def check_loops(ctx: LoadContext, prims: list[Usd.Prim], guides: list[Guide], op
         partner = by_path.get(target)
         if partner is None:
             tp = ctx.stage.GetPrimAtPath(target)
-            what = ("does not exist" if not tp else
-                    f"is not a guided element (needs {ELEMENT_API} and {GUIDE_API})")
+            what = "does not exist" if not tp else f"is not a guided element (needs {ELEMENT_API} and {GUIDE_API})"
             raise ctx.error(f"target {target} {what}", p, name)
         if partner.name in partner_of:
             raise ctx.error(
-                f"loops to {partner.name}, as {partner_of[partner.name]} does; loops must be one-to-one",
-                p, name)
+                f"loops to {partner.name}, as {partner_of[partner.name]} does; loops must be one-to-one", p, name
+            )
         partner_of[partner.name] = g.name
         g.loop_to = partner.name
         set_on.append(g)
@@ -162,4 +163,6 @@ def check_loops(ctx: LoadContext, prims: list[Usd.Prim], guides: list[Guide], op
                 raise ctx.error(
                     "has no loopTo while other guides do: with the loop option, set loopTo on every guide "
                     "(to itself to loop alone) so the loops form a permutation",
-                    p, name)
+                    p,
+                    name,
+                )

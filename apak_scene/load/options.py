@@ -62,27 +62,36 @@ def check_options(o: Options, file: str = "", prim: str = "") -> None:
         raise bad("slices", f"must be >= 1 (1 is a static packing), got {o.slices}")
     if o.slices > MAX_SLICES:
         est = o.slices * 26 * BYTES_PER_VERTEX
-        raise bad("slices", f"{o.slices} slices would need about {est / 2**20:.0f} MiB per element; "
-                            f"the limit is {MAX_SLICES}")
+        raise bad(
+            "slices", f"{o.slices} slices would need about {est / 2**20:.0f} MiB per element; the limit is {MAX_SLICES}"
+        )
     if o.frames < 1:
         raise bad("frames", f"must be >= 1, got {o.frames}")
     if o.frames > MAX_FRAMES:
-        raise bad("frames", f"{o.frames} frames would need about {o.frames * 26 * 16 / 2**20:.0f} MiB of "
-                            f"rendered positions per element; the limit is {MAX_FRAMES}")
+        raise bad(
+            "frames",
+            f"{o.frames} frames would need about {o.frames * 26 * 16 / 2**20:.0f} MiB of "
+            f"rendered positions per element; the limit is {MAX_FRAMES}",
+        )
     if o.max_iterations < 1:
         raise bad("max_iterations", f"must be >= 1, got {o.max_iterations}")
     if o.coarse_slices < AUTO_COARSE or o.coarse_slices == 1 or (o.slices > 1 and o.coarse_slices >= o.slices):
-        raise bad("coarse_slices", f"must be -1 (automatic), 0 (off) or from 2 to slices - 1 = {o.slices - 1}, "
-                                   f"got {o.coarse_slices}")
+        raise bad(
+            "coarse_slices",
+            f"must be -1 (automatic), 0 (off) or from 2 to slices - 1 = {o.slices - 1}, got {o.coarse_slices}",
+        )
     if o.stall_window < 0:
         raise bad("stall_window", f"must be >= 0 (0 is off), got {o.stall_window}")
     if o.secondary_elements < -1:
-        raise bad("secondary_elements", f"must be -1 (every tube found), 0 (off) or a count, got {o.secondary_elements}")
+        raise bad(
+            "secondary_elements", f"must be -1 (every tube found), 0 (off) or a count, got {o.secondary_elements}"
+        )
     if not 0 <= o.time_probes <= MAX_TIME_PROBES:
         raise bad("time_probes", f"must be from 0 (slice vertices only) to {MAX_TIME_PROBES}, got {o.time_probes}")
     if not 0 <= o.outline_probes <= MAX_OUTLINE_PROBES:
-        raise bad("outline_probes", f"must be from 0 (outline vertices only) to {MAX_OUTLINE_PROBES}, "
-                                    f"got {o.outline_probes}")
+        raise bad(
+            "outline_probes", f"must be from 0 (outline vertices only) to {MAX_OUTLINE_PROBES}, got {o.outline_probes}"
+        )
     if o.refine_iterations < 1:
         raise bad("refine_iterations", f"must be >= 1, got {o.refine_iterations}")
     if o.seed < 0:
@@ -95,12 +104,27 @@ def check_options(o: Options, file: str = "", prim: str = "") -> None:
         raise bad("boundary_samples", f"must be >= 3, got {o.boundary_samples}")
     if o.boundary_samples > 10_000:
         raise bad("boundary_samples", f"must be <= 10000, got {o.boundary_samples}")
-    for fname in ("timestep", "velocity_cap", "initial_scale", "max_scale", "cell_size", "interior_spacing",
-                  "frames_per_second", "repulsion_softness"):
+    for fname in (
+        "timestep",
+        "velocity_cap",
+        "initial_scale",
+        "max_scale",
+        "cell_size",
+        "interior_spacing",
+        "frames_per_second",
+        "repulsion_softness",
+    ):
         if getattr(o, fname) <= 0:
             raise bad(fname, f"must be > 0, got {getattr(o, fname)}")
-    for fname in ("growth_rate", "growth_threshold", "stop_distance", "density", "stall_growth", "growth_spread",
-                  "max_slice_drift"):
+    for fname in (
+        "growth_rate",
+        "growth_threshold",
+        "stop_distance",
+        "density",
+        "stall_growth",
+        "growth_spread",
+        "max_slice_drift",
+    ):
         if getattr(o, fname) < 0:
             raise bad(fname, f"must be >= 0, got {getattr(o, fname)}")
     for f in fields(Options):
@@ -109,8 +133,10 @@ def check_options(o: Options, file: str = "", prim: str = "") -> None:
     if o.interior_spacing < 1e-3:
         square = o.interior_spacing * o.interior_spacing  # float ** raises OverflowError; * underflows to 0
         per_slice = 1 / square if square > 0 else math.inf
-        raise bad("interior_spacing", f"must be >= 0.001 (about {per_slice:.0f} interior vertices per slice "
-                                      f"otherwise), got {o.interior_spacing}")
+        raise bad(
+            "interior_spacing",
+            f"must be >= 0.001 (about {per_slice:.0f} interior vertices per slice otherwise), got {o.interior_spacing}",
+        )
     if not re.fullmatch(r"cpu|cuda(:\d+)?", o.device):
         raise bad("device", f"must be 'cpu', 'cuda' or 'cuda:N', got {o.device!r}")
     if o.mirror not in MIRRORS:
@@ -154,8 +180,12 @@ def stage_timing(ctx: LoadContext, prim: Usd.Prim | None) -> dict:
     if ctx.has_range and not authored(FRAMES):
         frames = frames_of_time_range(ctx.start, ctx.end)
         if frames > MAX_FRAMES:
-            raise ctx.error(f"the time range {ctx.start:g} .. {ctx.end:g} gives {frames} frames (one per time "
-                            f"code), more than the limit {MAX_FRAMES}; author {FRAMES}", "/", "endTimeCode")
+            raise ctx.error(
+                f"the time range {ctx.start:g} .. {ctx.end:g} gives {frames} frames (one per time "
+                f"code), more than the limit {MAX_FRAMES}; author {FRAMES}",
+                "/",
+                "endTimeCode",
+            )
         out["frames"] = frames
     if ctx.has_rate and not authored(FRAMES_PER_SECOND):
         out["frames_per_second"] = ctx.time_codes_per_second
@@ -198,8 +228,7 @@ def check_budget(ctx: LoadContext, scene: Scene) -> None:
         drawn = o.density * area
         if drawn > MAX_ELEMENTS:
             raise ctx.error(
-                f"density {o.density} x container area {area:.4g} = {drawn:.3g} elements; the limit is "
-                f"{MAX_ELEMENTS}",
+                f"density {o.density} x container area {area:.4g} = {drawn:.3g} elements; the limit is {MAX_ELEMENTS}",
                 scene.settings_prim,
                 "apak:option:density",
             )

@@ -79,8 +79,11 @@ def check_field_orientations(ctx: LoadContext, container: Container, elements: l
     if container.orientation_field == "none":
         for e in elements:
             if e.orientation == "field":
-                raise ctx.error(f"is \"field\", but the container {container.prim_path} has no "
-                                "apak:container:orientationField", e.prim_path, "apak:element:orientation")
+                raise ctx.error(
+                    f'is "field", but the container {container.prim_path} has no apak:container:orientationField',
+                    e.prim_path,
+                    "apak:element:orientation",
+                )
 
 
 def check_library_drawable(ctx: LoadContext, scene: Scene) -> None:
@@ -97,6 +100,7 @@ def check_library_drawable(ctx: LoadContext, scene: Scene) -> None:
             )
         if sum(e.weight for e in library) <= 0:
             raise ctx.error(
-                "every library element has weight 0, so none can be drawn", library[0].prim_path,
+                "every library element has weight 0, so none can be drawn",
+                library[0].prim_path,
                 "apak:element:weight",
             )

@@ -194,5 +194,9 @@ def stage_metadata(ctx: LoadContext) -> dict:
     authored = {name for name in ("metersPerUnit", "upAxis") if stage.HasAuthoredMetadata(name)}
     if ctx.has_rate:
         authored.add("timeCodesPerSecond")
-    return dict(meters_per_unit=meters, up_axis=axis, time_codes_per_second=ctx.time_codes_per_second,
-                authored_metadata=frozenset(authored))
+    return dict(
+        meters_per_unit=meters,
+        up_axis=axis,
+        time_codes_per_second=ctx.time_codes_per_second,
+        authored_metadata=frozenset(authored),
+    )

@@ -224,7 +224,6 @@ def _arc_centre(p0, rx, ry, phi_deg, large, sweep, p1):
     return ("A", cx, cy, rx, ry, phi, th1, dth, p1)
 
 
-
 def rect_subpaths(x, y, w, h, rx, ry) -> list[Subpath]:
     """A w x h rectangle (both positive), its corners rounded by rx, ry (None or negative: auto)."""
     if rx is not None and rx < 0:

@@ -144,7 +144,11 @@ def _filled_regions(path: str, root, tolerance: float | None) -> _Drawing:
             if total_points > _MAX_POINTS:
                 raise SceneError(
                     f"more than {_MAX_POINTS} outline points after flattening curves (a larger tolerance, or "
-                    "simpler artwork)", file=path, prim=shape.elem_id or shape.tag, attribute=shape.attribute)
+                    "simpler artwork)",
+                    file=path,
+                    prim=shape.elem_id or shape.tag,
+                    attribute=shape.attribute,
+                )
             pts = np.column_stack([pts[:, 0], flip - pts[:, 1]])
             pts = clean_loop(pts)
             if pts is not None:
@@ -162,7 +166,9 @@ def _filled_regions(path: str, root, tolerance: float | None) -> _Drawing:
 
 def _check_coordinates(pts: np.ndarray, path: str, shape: Shape) -> None:
     if not np.all(np.isfinite(pts)):
-        raise SceneError("non-finite coordinates", file=path, prim=shape.elem_id or shape.tag, attribute=shape.attribute)
+        raise SceneError(
+            "non-finite coordinates", file=path, prim=shape.elem_id or shape.tag, attribute=shape.attribute
+        )
     if len(pts) and float(np.max(np.abs(pts))) > MAX_COORDINATE:
         raise SceneError(
             f"coordinates beyond {MAX_COORDINATE:g} after transforms (largest {float(np.max(np.abs(pts))):.3g})",
@@ -179,5 +185,3 @@ def _identifier(text: str, fallback: str) -> str:
     if name[0].isdigit():
         name = "_" + name
     return name
-
-

@@ -10,10 +10,21 @@ NUMBER = r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?"
 NUMBER_RE = re.compile(NUMBER)
 WHITESPACE = " \t\r\n\f"
 # CSS absolute units in px (96 per inch); font-relative units at the 16 px browser default.
-_UNIT_PX = MappingProxyType({
-    "": 1.0, "px": 1.0, "in": 96.0, "cm": 96.0 / 2.54, "mm": 96.0 / 25.4, "q": 96.0 / 101.6,
-    "pt": 96.0 / 72.0, "pc": 16.0, "em": 16.0, "rem": 16.0, "ex": 8.0,
-})
+_UNIT_PX = MappingProxyType(
+    {
+        "": 1.0,
+        "px": 1.0,
+        "in": 96.0,
+        "cm": 96.0 / 2.54,
+        "mm": 96.0 / 25.4,
+        "q": 96.0 / 101.6,
+        "pt": 96.0 / 72.0,
+        "pc": 16.0,
+        "em": 16.0,
+        "rem": 16.0,
+        "ex": 8.0,
+    }
+)
 _LENGTH_RE = re.compile(rf"^\s*({NUMBER})\s*([A-Za-z]*|%)\s*$")
 
 

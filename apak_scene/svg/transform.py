@@ -82,7 +82,9 @@ def parse_transform(text: str) -> np.ndarray:
         if not all(math.isfinite(v) for v in args):  # 1e400 reads as inf; cos(inf) raises
             raise ParseError(f"a number in {name}() is out of range", m.end())
         if len(args) not in _TRANSFORM_ARITY[name]:
-            raise ParseError(f"{name}() takes {' or '.join(map(str, _TRANSFORM_ARITY[name]))} numbers, not {len(args)}", m.end())
+            raise ParseError(
+                f"{name}() takes {' or '.join(map(str, _TRANSFORM_ARITY[name]))} numbers, not {len(args)}", m.end()
+            )
         m_total = m_total @ _transform_function(name, args)
         i = close + 1
         first = False

@@ -31,11 +31,35 @@ _MAX_NESTING = 150  # element nesting depth the tree walk follows (Python's recu
 _CONTAINERS = frozenset({"g", "a"})
 _SHAPES = frozenset({"path", "rect", "circle", "ellipse", "polygon", "polyline", "line"})
 # Drawn only when referenced by <use> (or not at all).
-_NOT_RENDERED = frozenset({
-    "defs", "clipPath", "mask", "symbol", "marker", "pattern", "linearGradient", "radialGradient",
-    "style", "script", "title", "desc", "metadata", "filter", "font", "font-face", "foreignObject",
-    "text", "image", "cursor", "view", "animate", "animateTransform", "animateMotion", "set",
-})
+_NOT_RENDERED = frozenset(
+    {
+        "defs",
+        "clipPath",
+        "mask",
+        "symbol",
+        "marker",
+        "pattern",
+        "linearGradient",
+        "radialGradient",
+        "style",
+        "script",
+        "title",
+        "desc",
+        "metadata",
+        "filter",
+        "font",
+        "font-face",
+        "foreignObject",
+        "text",
+        "image",
+        "cursor",
+        "view",
+        "animate",
+        "animateTransform",
+        "animateMotion",
+        "set",
+    }
+)
 
 
 @dataclass

@@ -25,9 +25,9 @@ def main(argv: list[str] | None = None) -> int:
 
     from benchmarks.profile_iteration import grown_start, start_from_grown
     from benchmarks.scenes import ROWS, build_scene
-    from solver.forces import eval_collision_forces
+    from solver.kernels.forces import eval_collision_forces
     from solver.model_build import build_model
-    from solver.step import Solver
+    from solver.run.step import Solver
 
     parser = argparse.ArgumentParser(prog="python -m benchmarks.experiments.overlap_check")
     parser.add_argument("--row", default="lion", choices=list(ROWS))
@@ -58,13 +58,13 @@ def main(argv: list[str] | None = None) -> int:
         for e, p in enumerate(layout.placed):
             st = p.spacetime
             base = int(layout.vertex_base[e]) + i * st.vertices_per_slice
-            polygons.append(Polygon(positions[base: base + st.boundary_count, :2]).buffer(0))
+            polygons.append(Polygon(positions[base : base + st.boundary_count, :2]).buffer(0))
             blocks.append((base, st.boundary_count))
         for e, (base, nb) in enumerate(blocks):
             others = shapely.union_all([q for k, q in enumerate(polygons) if k != e])
-            xy = positions[base: base + nb, :2]
+            xy = positions[base : base + nb, :2]
             inside = shapely.contains_xy(others, xy[:, 0], xy[:, 1])
-            flagged = flags[base: base + nb] == 1
+            flagged = flags[base : base + nb] == 1
             boundary += nb
             agree_inside += int((flagged & inside).sum())
             false_flag += int((flagged & ~inside).sum())
@@ -77,8 +77,10 @@ def main(argv: list[str] | None = None) -> int:
     print(f"inside another slice but not flagged: {missed:,}")
     if false_depth:
         d = np.asarray(false_depth)
-        print(f"distance of the falsely flagged to the nearest other outline (box units): median {np.median(d):.1f}, "
-              f"p90 {np.percentile(d, 90):.1f}, max {d.max():.1f}")
+        print(
+            f"distance of the falsely flagged to the nearest other outline (box units): median {np.median(d):.1f}, "
+            f"p90 {np.percentile(d, 90):.1f}, max {d.max():.1f}"
+        )
     return 0
 
 

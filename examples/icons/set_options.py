@@ -12,8 +12,9 @@ from __future__ import annotations
 
 import sys
 
-import apak_scene  # noqa: F401  (registers the schema before any stage is opened)
 from pxr import Gf, Sdf, Usd, UsdGeom
+
+import apak_scene  # noqa: F401  (registers the schema before any stage is opened)
 
 OPTIONS = {
     "apak:option:slices": (Sdf.ValueTypeNames.Int, 10),
@@ -22,9 +23,20 @@ OPTIONS = {
 }
 
 PALETTE = [  # linear RGB
-    (0.80, 0.18, 0.12), (0.90, 0.55, 0.05), (0.62, 0.62, 0.02), (0.20, 0.55, 0.12), (0.04, 0.45, 0.40),
-    (0.05, 0.30, 0.70), (0.30, 0.15, 0.65), (0.60, 0.10, 0.50), (0.35, 0.22, 0.10), (0.15, 0.15, 0.15),
-    (0.85, 0.30, 0.45), (0.10, 0.60, 0.75), (0.45, 0.70, 0.10), (0.70, 0.40, 0.20),
+    (0.80, 0.18, 0.12),
+    (0.90, 0.55, 0.05),
+    (0.62, 0.62, 0.02),
+    (0.20, 0.55, 0.12),
+    (0.04, 0.45, 0.40),
+    (0.05, 0.30, 0.70),
+    (0.30, 0.15, 0.65),
+    (0.60, 0.10, 0.50),
+    (0.35, 0.22, 0.10),
+    (0.15, 0.15, 0.15),
+    (0.85, 0.30, 0.45),
+    (0.10, 0.60, 0.75),
+    (0.45, 0.70, 0.10),
+    (0.70, 0.40, 0.20),
 ]
 
 

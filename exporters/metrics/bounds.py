@@ -7,17 +7,21 @@ from collections.abc import Mapping, Sequence
 from types import MappingProxyType
 
 # name -> (what it bounds, "max" for an upper bound, "min" for a lower one)
-BOUNDS = MappingProxyType({
-    "crossing": ("max over frames of the crossing figure", "max"),
-    "crossing_frames": ("number of frames whose crossing is over its threshold", "max"),
-    "overlap": ("max over frames of the overlap (share of the container)", "max"),
-    "containment": ("max over frames of the containment figure", "max"),
-    "outside": ("max over frames and elements of the share of an element's area outside its frame's container",
-                "max"),
-    "size": ("median size steadiness over elements", "max"),
-    "size_max": ("max size steadiness over elements", "max"),
-    "coverage": ("mean coverage (a lower bound)", "min"),
-})
+BOUNDS = MappingProxyType(
+    {
+        "crossing": ("max over frames of the crossing figure", "max"),
+        "crossing_frames": ("number of frames whose crossing is over its threshold", "max"),
+        "overlap": ("max over frames of the overlap (share of the container)", "max"),
+        "containment": ("max over frames of the containment figure", "max"),
+        "outside": (
+            "max over frames and elements of the share of an element's area outside its frame's container",
+            "max",
+        ),
+        "size": ("median size steadiness over elements", "max"),
+        "size_max": ("max size steadiness over elements", "max"),
+        "coverage": ("mean coverage (a lower bound)", "min"),
+    }
+)
 
 
 def parse_bounds(text: str) -> dict[str, float]:

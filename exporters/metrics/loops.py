@@ -7,8 +7,8 @@ from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
 
-from solver.frames import ElementFrame, Frame
-from solver.packing import PackedElement
+from solver.result.frames import ElementFrame, Frame
+from solver.result.packing import PackedElement
 
 from .values import _provenance_mapping
 
@@ -24,8 +24,9 @@ def _max_distance(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.max(np.linalg.norm(a - b, axis=1))) if len(a) else 0.0
 
 
-def _nearest_starts(ends: Sequence[np.ndarray], starts: Sequence[np.ndarray],
-                    fits: Callable[[np.ndarray, np.ndarray], bool]) -> list[int]:
+def _nearest_starts(
+    ends: Sequence[np.ndarray], starts: Sequence[np.ndarray], fits: Callable[[np.ndarray, np.ndarray], bool]
+) -> list[int]:
     """For each start state's element, the index of the start state nearest its end state
     (largest point distance) among those the end `fits` point for point; its own index on a
     tie, or when none fits."""
@@ -42,8 +43,9 @@ def _nearest_starts(ends: Sequence[np.ndarray], starts: Sequence[np.ndarray],
     return partners
 
 
-def loop_partners(frames: Sequence[Frame], names: Sequence[str], info: Mapping | None,
-                  closing_frame: Frame | None = None) -> tuple[list[int], str]:
+def loop_partners(
+    frames: Sequence[Frame], names: Sequence[str], info: Mapping | None, closing_frame: Frame | None = None
+) -> tuple[list[int], str]:
     """For each element, the element whose frame 0 its t = 1 state must meet, and how that was found.
 
     Guides may loop onto each other (`apak:guide:loopTo`: two penguins that swap places), so
@@ -79,8 +81,13 @@ def loop_partners(frames: Sequence[Frame], names: Sequence[str], info: Mapping |
     return _nearest_starts(ends, starts, lambda end, start: len(end) == len(start) and len(end) > 0), "matched"
 
 
-def loop_error(frames: Sequence[Frame], scale: float, loop: bool, closing_frame: Frame | None = None,
-               partners: Sequence[int] | None = None) -> dict:
+def loop_error(
+    frames: Sequence[Frame],
+    scale: float,
+    loop: bool,
+    closing_frame: Frame | None = None,
+    partners: Sequence[int] | None = None,
+) -> dict:
     """How far the animation is from closing its loop, in container sizes.
 
     Compared are all corresponding points of an element (its fill points, then its silhouette
@@ -129,16 +136,18 @@ def loop_error(frames: Sequence[Frame], scale: float, loop: bool, closing_frame:
         if not own.shape[1] or p0.shape != own.shape[1:]:
             continue
         inside = np.linalg.norm(own[2:] - 2.0 * own[1:-1] + own[:-2], axis=2).max(axis=0)
-        seam = np.maximum(np.linalg.norm(p0 - 2.0 * own[-1] + own[-2], axis=1),
-                          np.linalg.norm(p1 - 2.0 * p0 + own[-1], axis=1))
+        seam = np.maximum(
+            np.linalg.norm(p0 - 2.0 * own[-1] + own[-2], axis=1), np.linalg.norm(p1 - 2.0 * p0 + own[-1], axis=1)
+        )
         worst = max(worst, float(np.max(np.maximum(0.0, seam - inside))))
     # Equal differences carry rounding; below this they are no jolt.
     value = worst / scale
     return {"value": 0.0 if value < 1e-12 else value, "method": "estimate", "units": units}
 
 
-def slice_loop_error(elements: Sequence[PackedElement], scale: float,
-                     partners: Sequence[int] | None = None) -> dict | None:
+def slice_loop_error(
+    elements: Sequence[PackedElement], scale: float, partners: Sequence[int] | None = None
+) -> dict | None:
     """The exact loop error of a packed stage, from its spacetime slices (`read_spacetime`).
 
     value = max over elements and slice vertices of |v(t = 1) - v'(t = 0)| / L, v' the loop

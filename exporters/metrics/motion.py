@@ -9,14 +9,21 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 
 from apak_scene.polygon import even_odd_shape
-from solver.frames import ElementFrame, Frame
+from solver.result.frames import ElementFrame, Frame
 
 from .shapes import _shape_points
 from .values import _as_array, _f, _provenance_mapping, _stats
 
 
-def temporal_coherence(frames: Sequence[Frame], names: Sequence[str], scale: float, fps: float, loop: bool,
-                       centroids: np.ndarray, partners: Sequence[int] | None = None) -> dict:
+def temporal_coherence(
+    frames: Sequence[Frame],
+    names: Sequence[str],
+    scale: float,
+    fps: float,
+    loop: bool,
+    centroids: np.ndarray,
+    partners: Sequence[int] | None = None,
+) -> dict:
     """Per element: centroid acceleration and rate of shape change.
 
     With c_k the area centroid of the element's shape at frame k, q_k its fill points (the
@@ -95,8 +102,13 @@ def _anchor_position(element: ElementFrame, anchor) -> np.ndarray:
     return bary @ corners
 
 
-def guide_distances(frames: Sequence[Frame], names: Sequence[str], info: Mapping | None, scale: float,
-                    partners: Sequence[int] | None = None) -> dict:
+def guide_distances(
+    frames: Sequence[Frame],
+    names: Sequence[str],
+    info: Mapping | None,
+    scale: float,
+    partners: Sequence[int] | None = None,
+) -> dict:
     """Distance of each guided element's anchor to its targets at the target times.
 
     Needs info["provenance"]["guides"] = {element name: {"targets": [[x, y, t], ...] (scene
@@ -151,8 +163,9 @@ def guide_distances(frames: Sequence[Frame], names: Sequence[str], info: Mapping
     }
 
 
-def _interpolate(values: Sequence[np.ndarray], times: np.ndarray, t: float, loop: bool,
-                 wrap: np.ndarray | None = None) -> np.ndarray:
+def _interpolate(
+    values: Sequence[np.ndarray], times: np.ndarray, t: float, loop: bool, wrap: np.ndarray | None = None
+) -> np.ndarray:
     """values at time t, linearly between frames; for a loop, `wrap` (default values[0]) is the value at t = 1."""
     n = len(times)
     exact = np.nonzero(np.abs(times - t) <= 1e-9)[0]

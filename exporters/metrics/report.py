@@ -9,14 +9,13 @@ import numpy as np
 import shapely
 
 from apak_scene.errors import SceneError
-from solver.frames import ContainerShape, Frame, element_keys
 from exporters.container import is_animated, shape_at
+from solver.result.frames import ContainerShape, Frame, element_keys
 
 from .crosscheck import mujoco_check
 from .loops import loop_error, loop_partners, slice_loop_error
 from .motion import guide_distances, temporal_coherence
-from .shapes import (DEFAULT_EVENNESS_SPACING, _crossing_section, _evenness_grid, _measure_areas,
-                     container_polygon)
+from .shapes import DEFAULT_EVENNESS_SPACING, _crossing_section, _evenness_grid, _measure_areas, container_polygon
 from .sizes import deformation, size_steadiness
 from .values import _as_array, _stats, _summary
 
@@ -65,8 +64,7 @@ def slice_frame_indices(frames: Sequence[Frame], info: Mapping | None) -> list[i
         return None
     times = _as_array(times).reshape(-1)
     return [
-        k for k, f in enumerate(frames)
-        if len(times) and float(np.min(np.abs(times - f.time))) <= SLICE_TIME_TOLERANCE
+        k for k, f in enumerate(frames) if len(times) and float(np.min(np.abs(times - f.time))) <= SLICE_TIME_TOLERANCE
     ]
 
 
@@ -198,8 +196,13 @@ def _stage_loop_error(file: str, frames: Sequence[Frame], report: dict) -> dict 
     }
 
 
-def check_packed_stage(path, mujoco: bool | Callable = False, mujoco_frames=None,
-                       progress: Callable[[str, int, int], None] | None = None, **options) -> dict:
+def check_packed_stage(
+    path,
+    mujoco: bool | Callable = False,
+    mujoco_frames=None,
+    progress: Callable[[str, int, int], None] | None = None,
+    **options,
+) -> dict:
     """The report of a packed stage (read with `exporters.usd_stage.read_packed_stage`).
 
     Adds "file" (the absolute path), and with `mujoco` a "mujoco" section (`mujoco_check`:
@@ -218,6 +221,7 @@ def check_packed_stage(path, mujoco: bool | Callable = False, mujoco_frames=None
     if mujoco:
         if progress is not None:
             progress("mujoco", 0, 1)
-        report["mujoco"] = mujoco_check(container, frames, report, mujoco_frames,
-                                        overlaps=mujoco if callable(mujoco) else None)
+        report["mujoco"] = mujoco_check(
+            container, frames, report, mujoco_frames, overlaps=mujoco if callable(mujoco) else None
+        )
     return report

@@ -12,7 +12,7 @@ import shapely
 from shapely.geometry import Polygon
 
 from apak_scene.polygon import areal, even_odd_shape
-from solver.frames import ContainerShape, ElementFrame, Frame
+from solver.result.frames import ContainerShape, ElementFrame, Frame
 
 from .values import _summary
 
@@ -95,8 +95,13 @@ def _frame_crossing(pairs: Sequence[tuple[int, int, float]], areas: Sequence[flo
 
 def _crossing_section(per_frame: Sequence[float], worst: dict | None) -> dict:
     over = [k for k, v in enumerate(per_frame) if v > CROSSING_THRESHOLD]
-    return {**_summary(per_frame), "worst": worst, "threshold": CROSSING_THRESHOLD,
-            "frames_over": len(over), "frames_over_list": over}
+    return {
+        **_summary(per_frame),
+        "worst": worst,
+        "threshold": CROSSING_THRESHOLD,
+        "frames_over": len(over),
+        "frames_over_list": over,
+    }
 
 
 @dataclass
@@ -121,8 +126,9 @@ class _AreaFigures:
     centroids: np.ndarray  # (frames, elements, 2)
 
 
-def _measure_areas(frames: Sequence[Frame], names: Sequence[str], boxes: Sequence[shapely.Geometry],
-                   grids: Sequence[np.ndarray]) -> _AreaFigures:
+def _measure_areas(
+    frames: Sequence[Frame], names: Sequence[str], boxes: Sequence[shapely.Geometry], grids: Sequence[np.ndarray]
+) -> _AreaFigures:
     """Coverage, overlap, containment, outside share, crossing and evenness of every frame in
     its container (`boxes`, one a frame: a static container is one polygon repeated), with each
     shape's area and area centroid; `grids` from `_evenness_grid`, one a frame likewise."""
@@ -145,26 +151,47 @@ def _measure_areas(frames: Sequence[Frame], names: Sequence[str], boxes: Sequenc
         pairs_per_frame.append([{"a": names[i], "b": names[j], "ia": i, "ib": j, "area": a} for i, j, a in geo.pairs])
         for i, j, a in geo.pairs:
             if worst_pair is None or a > worst_pair["area"]:
-                worst_pair = {"frame": f, "time": float(frame.time), "a": names[i], "b": names[j], "area": a,
-                              "fraction": a / area}
+                worst_pair = {
+                    "frame": f,
+                    "time": float(frame.time),
+                    "a": names[i],
+                    "b": names[j],
+                    "area": a,
+                    "fraction": a / area,
+                }
         shape_areas[f] = [float(shape.area) for shape in geo.shapes]
         value, pair = _frame_crossing(geo.pairs, shape_areas[f])
         crossing.append(value)
         if pair is not None and (worst_crossing is None or value > worst_crossing["fraction"]):
-            worst_crossing = {"frame": f, "time": float(frame.time), "a": names[pair[0]], "b": names[pair[1]],
-                              "fraction": value}
+            worst_crossing = {
+                "frame": f,
+                "time": float(frame.time),
+                "a": names[pair[0]],
+                "b": names[pair[1]],
+                "fraction": value,
+            }
         outside, frame_share = 0.0, 0.0
         for k, shape in enumerate(geo.shapes):
             out_area = float(shapely.area(shapely.difference(shape, box))) if not shape.is_empty else 0.0
             outside += out_area
             if out_area > 0.0 and (worst_out is None or out_area > worst_out["area"]):
-                worst_out = {"frame": f, "time": float(frame.time), "name": names[k], "area": out_area,
-                             "fraction": out_area / area}
+                worst_out = {
+                    "frame": f,
+                    "time": float(frame.time),
+                    "name": names[k],
+                    "area": out_area,
+                    "fraction": out_area / area,
+                }
             share = out_area / shape_areas[f, k] if shape_areas[f, k] > 0.0 else 0.0
             frame_share = max(frame_share, share)
             if share > 0.0 and (worst_share is None or share > worst_share["share"]):
-                worst_share = {"frame": f, "time": float(frame.time), "name": names[k], "area": out_area,
-                               "share": share}
+                worst_share = {
+                    "frame": f,
+                    "time": float(frame.time),
+                    "name": names[k],
+                    "area": out_area,
+                    "share": share,
+                }
             if shape.is_empty:
                 pts = _shape_points(frame.elements[k])
                 centroids[f, k] = pts.mean(axis=0) if len(pts) else 0.0
@@ -177,8 +204,21 @@ def _measure_areas(frames: Sequence[Frame], names: Sequence[str], boxes: Sequenc
         even_mean.append(m)
         even_cv.append(cv)
         even_points.append(count)
-    return _AreaFigures(coverage=coverage, overlap=overlap, containment=containment, outside=outside_share,
-                        worst_outside=worst_share, container_areas=[float(b.area) for b in boxes], crossing=crossing,
-                        even_mean=even_mean, even_cv=even_cv, even_points=even_points,
-                        pairs_per_frame=pairs_per_frame, worst_pair=worst_pair, worst_out=worst_out,
-                        worst_crossing=worst_crossing, shape_areas=shape_areas, centroids=centroids)
+    return _AreaFigures(
+        coverage=coverage,
+        overlap=overlap,
+        containment=containment,
+        outside=outside_share,
+        worst_outside=worst_share,
+        container_areas=[float(b.area) for b in boxes],
+        crossing=crossing,
+        even_mean=even_mean,
+        even_cv=even_cv,
+        even_points=even_points,
+        pairs_per_frame=pairs_per_frame,
+        worst_pair=worst_pair,
+        worst_out=worst_out,
+        worst_crossing=worst_crossing,
+        shape_areas=shape_areas,
+        centroids=centroids,
+    )

@@ -6,7 +6,7 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from solver.frames import Frame
+from solver.result.frames import Frame
 
 from .values import _as_array, _f, _provenance_mapping, _stats
 
@@ -29,8 +29,7 @@ def _scripted_ratio(entry) -> float | None:
         return None
 
 
-def size_steadiness(frames: Sequence[Frame], names: Sequence[str], info: Mapping | None,
-                    areas: np.ndarray) -> dict:
+def size_steadiness(frames: Sequence[Frame], names: Sequence[str], info: Mapping | None, areas: np.ndarray) -> dict:
     """How much each element's size swings over the frames beyond what its script does.
 
     areas: (frames, elements) shape areas. packed_ratio = max / min of the element's areas;
@@ -120,9 +119,7 @@ def deformation(frames: Sequence[Frame], names: Sequence[str], info: Mapping | N
             "mean": _f(np.mean(means)) if means else None,
             "max": _f(np.max(maxes)) if maxes else None,
         }
-    frame_means = [
-        _f(np.nanmean(row)) if np.any(np.isfinite(row)) else None for row in per_frame
-    ]
+    frame_means = [_f(np.nanmean(row)) if np.any(np.isfinite(row)) else None for row in per_frame]
     return {
         "reference": "rest" if used_rest else "first-frame",
         "elements": per_element,

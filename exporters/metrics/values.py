@@ -28,8 +28,6 @@ def _summary(per_frame: Sequence) -> dict:
     return {"per_frame": [_f(v) for v in per_frame], **_stats(per_frame)}
 
 
-
-
 def _as_array(value, dtype=np.float64) -> np.ndarray:
     """Provenance values come back from USD customData as lists, or as JSON text for nested lists."""
     if isinstance(value, str):

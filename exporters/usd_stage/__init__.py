@@ -25,12 +25,35 @@ upAxis = "Z", so a Z-up app's top view shows it as authored.
 
 import apak_scene  # noqa: F401  (registers the schema before pxr is used)
 from exporters.usd_stage.layout import (
-    CAMERA, CONTAINER, CONTAINER_MESH, ELEMENTS, MATERIALS, ROOT, SPACETIME, UP_AXIS, USD_EXTENSIONS,
+    CAMERA,
+    CONTAINER,
+    CONTAINER_MESH,
+    ELEMENTS,
+    MATERIALS,
+    ROOT,
+    SPACETIME,
+    UP_AXIS,
+    USD_EXTENSIONS,
 )
 from exporters.usd_stage.read import read_packed_stage, read_spacetime, validate_stage, validate_stage_report
 from exporters.usd_stage.values import unique_identifiers, usd_dict
 from exporters.usd_stage.write import write_packed_stage
 
-__all__ = ["CAMERA", "CONTAINER", "CONTAINER_MESH", "ELEMENTS", "MATERIALS", "ROOT", "SPACETIME", "UP_AXIS",
-           "USD_EXTENSIONS", "read_packed_stage", "read_spacetime", "unique_identifiers", "usd_dict",
-           "validate_stage", "validate_stage_report", "write_packed_stage"]
+__all__ = [
+    "CAMERA",
+    "CONTAINER",
+    "CONTAINER_MESH",
+    "ELEMENTS",
+    "MATERIALS",
+    "ROOT",
+    "SPACETIME",
+    "UP_AXIS",
+    "USD_EXTENSIONS",
+    "read_packed_stage",
+    "read_spacetime",
+    "unique_identifiers",
+    "usd_dict",
+    "validate_stage",
+    "validate_stage_report",
+    "write_packed_stage",
+]

@@ -98,8 +98,9 @@ class Materials:
         binding.SetMaterialBindSubsetsFamilyType(UsdGeom.Tokens.partition)
 
 
-def author_container_mesh(stage: Usd.Stage, outer: np.ndarray, holes: list[np.ndarray], side: float,
-                          materials: Materials, samples=None) -> UsdGeom.Mesh:
+def author_container_mesh(
+    stage: Usd.Stage, outer: np.ndarray, holes: list[np.ndarray], side: float, materials: Materials, samples=None
+) -> UsdGeom.Mesh:
     """The container's region (holes left out) as a triangle mesh a renderer can fill, a little
     below z = 0 (CONTAINER_MESH_DEPTH of its larger side) so the elements at z = 0 draw over it.
 
@@ -132,10 +133,12 @@ def triangulate_region(outer: np.ndarray, holes: list[np.ndarray]) -> tuple[np.n
     triangles (M, 3))."""
     loops = [np.asarray(lp, dtype=np.float64).reshape(-1, 2) for lp in (outer, *holes)]
     starts = np.cumsum([0] + [len(lp) for lp in loops[:-1]])
-    segments = np.vstack([
-        np.column_stack([start + np.arange(len(lp)), start + (np.arange(len(lp)) + 1) % len(lp)])
-        for start, lp in zip(starts, loops)
-    ])
+    segments = np.vstack(
+        [
+            np.column_stack([start + np.arange(len(lp)), start + (np.arange(len(lp)) + 1) % len(lp)])
+            for start, lp in zip(starts, loops)
+        ]
+    )
     out = tr.triangulate({"vertices": np.vstack(loops), "segments": segments}, "pQ")
     points = np.asarray(out["vertices"], dtype=np.float64)
     triangles = np.asarray(out.get("triangles", np.zeros((0, 3))), dtype=np.int64).reshape(-1, 3)

@@ -35,6 +35,6 @@ CONTAINER_MESH_DEPTH = 1e-3
 
 def codes_per_loop(count: int, loop: bool) -> int:
     """Time codes per unit of loop time t in a stage of `count` frames: frame k sits at time code
-    k and at the frame time of `solver.frames.frame_times`, k / count when looping (t = 1 is time
+    k and at the frame time of `solver.result.frames.frame_times`, k / count when looping (t = 1 is time
     code `count`, one past the last frame, since it is frame 0 again), k / (count - 1) otherwise."""
     return count if loop else max(count - 1, 1)

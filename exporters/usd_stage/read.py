@@ -12,11 +12,12 @@ from apak_scene.load import open_stage as open_file_stage  # isort: skip
 from pxr import Sdf, Tf, Usd, UsdGeom  # isort: skip
 
 from apak_scene.scene import ContainerKeys
-from solver.frames import ContainerShape, ElementFrame, Frame, PathFrame, frame_times
-from solver.packing import BoundFill, BoundPoints, PackedElement
 from exporters.container import AnimatedContainerShape, animated_container
-from exporters.usd_stage.layout import CONTAINER, ELEMENTS, ROOT, SPACETIME, FALLBACK_COLOR, codes_per_loop
+from exporters.usd_stage.layout import CONTAINER, ELEMENTS, FALLBACK_COLOR, ROOT, SPACETIME, codes_per_loop
 from exporters.usd_stage.values import authored_custom_data, plain, site_name, tf_message, xy
+from solver.elements.bound_art import BoundFill, BoundPoints
+from solver.result.frames import ContainerShape, ElementFrame, Frame, PathFrame, frame_times
+from solver.result.packing import PackedElement
 
 KEY_TIME_TOLERANCE = 1.0e-9  # a container sample this close to t = 1 is a periodic animation's closing one
 
@@ -40,17 +41,28 @@ def read_spacetime(path) -> tuple[ContainerShape, list[PackedElement]]:
         points = np.asarray(UsdGeom.Mesh(prim).GetPointsAttr().Get(), dtype=np.float64).reshape(-1, 3)
         faces = np.asarray(UsdGeom.Mesh(prim).GetFaceVertexIndicesAttr().Get(), dtype=np.int64).reshape(-1, 3)
         if nv < 3 or nb < 3 or len(points) % nv:
-            raise SceneError("the envelope does not say its vertices per slice and boundary count", file=file,
-                             prim=str(prim.GetPath()), attribute="customData:verticesPerSlice")
+            raise SceneError(
+                "the envelope does not say its vertices per slice and boundary count",
+                file=file,
+                prim=str(prim.GetPath()),
+                attribute="customData:verticesPerSlice",
+            )
         slices = points.reshape(-1, nv, 3)
-        elements.append(PackedElement(
-            name=str(data.get("elementName", prim.GetName())), source_prim="", guided=bool(data.get("guided", False)),
-            slice_times=slices[:, 0, 2] / scale, slice_vertices=slices[:, :, :2],
-            triangles=_read_slice_triangles(prim, data, nv, file), boundary=np.arange(nb, dtype=np.int64),
-            paths=[], silhouette=[],
-            fill=BoundFill(points=empty, faces=np.zeros((0, 3), np.int64), face_colors=np.zeros((0, 3))),
-            envelope_faces=faces,
-        ))
+        elements.append(
+            PackedElement(
+                name=str(data.get("elementName", prim.GetName())),
+                source_prim="",
+                guided=bool(data.get("guided", False)),
+                slice_times=slices[:, 0, 2] / scale,
+                slice_vertices=slices[:, :, :2],
+                triangles=_read_slice_triangles(prim, data, nv, file),
+                boundary=np.arange(nb, dtype=np.int64),
+                paths=[],
+                silhouette=[],
+                fill=BoundFill(points=empty, faces=np.zeros((0, 3), np.int64), face_colors=np.zeros((0, 3))),
+                envelope_faces=faces,
+            )
+        )
     return container, elements
 
 
@@ -61,8 +73,12 @@ def _read_slice_triangles(prim: Usd.Prim, data: dict, nv: int, file: str) -> np.
         return np.zeros((0, 3), np.int64)
     flat = np.asarray(list(value), dtype=np.int64)
     if len(flat) % 3 or (len(flat) and (flat.min() < 0 or flat.max() >= nv)):
-        raise SceneError(f"{len(flat)} indices: not whole triangles into the {nv} vertices of a slice",
-                         file=file, prim=str(prim.GetPath()), attribute="customData:sliceTriangles")
+        raise SceneError(
+            f"{len(flat)} indices: not whole triangles into the {nv} vertices of a slice",
+            file=file,
+            prim=str(prim.GetPath()),
+            attribute="customData:sliceTriangles",
+        )
     return flat.reshape(-1, 3)
 
 
@@ -71,7 +87,8 @@ def read_packed_stage(path) -> tuple[ContainerShape, list[Frame], dict]:
 
     Returns (container, frames, info) with info = {frames, fps, loop, provenance, ...}, provenance
     being /Packing's customData as plain Python values; the container is an
-    `exporters.container.AnimatedContainerShape` where its points are time-sampled. A file that is not a packed stage raises
+    `exporters.container.AnimatedContainerShape` where its points are time-sampled. A file that is not a packed stage
+    raises
     SceneError naming the file, prim and attribute.
     """
     file = os.path.abspath(os.fspath(path))
@@ -91,7 +108,9 @@ def read_packed_stage(path) -> tuple[ContainerShape, list[Frame], dict]:
     if declared is not None and declared != count:
         raise SceneError(
             f"customData says {declared} frames, the time codes {start:g} .. {end:g} make {count}",
-            file=file, prim=ROOT, attribute="customData:frames",
+            file=file,
+            prim=ROOT,
+            attribute="customData:frames",
         )
     codes = [start + i for i in range(count)]
     layer = stage.GetRootLayer()
@@ -133,7 +152,11 @@ def _read_container(stage: Usd.Stage, file: str) -> ContainerShape:
     if not prim:
         raise SceneError("not a packed stage: there is no Container prim", file=file, prim=CONTAINER)
     if not prim.IsA(UsdGeom.BasisCurves):
-        raise SceneError(f"the container must be a BasisCurves prim, not {prim.GetTypeName() or 'typeless'}", file=file, prim=CONTAINER)
+        raise SceneError(
+            f"the container must be a BasisCurves prim, not {prim.GetTypeName() or 'typeless'}",
+            file=file,
+            prim=CONTAINER,
+        )
     curves = UsdGeom.BasisCurves(prim)
     counts = _static_counts(curves.GetCurveVertexCountsAttr(), file)
     attr = curves.GetPointsAttr()
@@ -149,8 +172,9 @@ def _read_container(stage: Usd.Stage, file: str) -> ContainerShape:
     return ContainerShape(outer=loops[0], holes=loops[1:])
 
 
-def _read_animated_container(stage: Usd.Stage, prim: Usd.Prim, attr: Usd.Attribute, samples: list[float],
-                             counts: list[int], file: str) -> AnimatedContainerShape:
+def _read_animated_container(
+    stage: Usd.Stage, prim: Usd.Prim, attr: Usd.Attribute, samples: list[float], counts: list[int], file: str
+) -> AnimatedContainerShape:
     """A container whose points are time-sampled, as `write_packed_stage` writes an animated one:
     a sample at every key, time code = start + t * `codes_per_loop`; a periodic animation
     (customData periodic, by default the stage's loop) ends with its closing sample at t = 1,
@@ -166,8 +190,12 @@ def _read_animated_container(stage: Usd.Stage, prim: Usd.Prim, attr: Usd.Attribu
     if periodic and times[-1] >= 1.0 - KEY_TIME_TOLERANCE:
         times, loops = times[:-1], loops[:-1]
     if periodic and (times[0] < 0.0 or times[-1] >= 1.0):
-        raise SceneError(f"a periodic container's samples must lie in one loop, time codes {start:g} .. "
-                         f"{start + per_loop:g}", file=file, prim=CONTAINER, attribute="points")
+        raise SceneError(
+            f"a periodic container's samples must lie in one loop, time codes {start:g} .. {start + per_loop:g}",
+            file=file,
+            prim=CONTAINER,
+            attribute="points",
+        )
     keys = ContainerKeys(
         times=times,
         outer=np.stack([lp[0] for lp in loops]),
@@ -224,7 +252,9 @@ def _read_fill(prim: Usd.Prim, file: str, codes: list[float]):
     where = str(prim.GetPath())
     counts = _static_counts(mesh.GetFaceVertexCountsAttr(), file)
     if any(c != 3 for c in counts):
-        raise SceneError("the fill must be triangles: every face count 3", file=file, prim=where, attribute="faceVertexCounts")
+        raise SceneError(
+            "the fill must be triangles: every face count 3", file=file, prim=where, attribute="faceVertexCounts"
+        )
     indices = _static_counts(mesh.GetFaceVertexIndicesAttr(), file)
     if len(indices) != 3 * len(counts):
         raise SceneError(
@@ -252,7 +282,9 @@ def _read_color(gprim: UsdGeom.Gprim, count: int, file: str) -> np.ndarray:
         return np.tile(colors, (count, 1))
     raise SceneError(
         f"{len(colors)} colours for {count} {'faces' if count != 1 else 'curve set'}",
-        file=file, prim=str(gprim.GetPath()), attribute="primvars:displayColor",
+        file=file,
+        prim=str(gprim.GetPath()),
+        attribute="primvars:displayColor",
     )
 
 
@@ -276,7 +308,9 @@ def _sampled(attr: Usd.Attribute, file: str, codes: list[float], length: int | N
             raise SceneError(
                 f"has {len(samples)} time samples, the stage has {len(codes)} frames "
                 f"(time codes {codes[0]:g} .. {codes[-1]:g})",
-                file=file, prim=where, attribute=name,
+                file=file,
+                prim=where,
+                attribute=name,
             )
         values = [attr.Get(Usd.TimeCode(c)) for c in codes]
     else:
@@ -290,7 +324,9 @@ def _sampled(attr: Usd.Attribute, file: str, codes: list[float], length: int | N
     if sizes != {expected}:
         raise SceneError(
             f"point counts {sorted(sizes)} across frames, expected {expected} at every frame",
-            file=file, prim=where, attribute=name,
+            file=file,
+            prim=where,
+            attribute=name,
         )
     return out
 
@@ -298,7 +334,10 @@ def _sampled(attr: Usd.Attribute, file: str, codes: list[float], length: int | N
 def _split(points: np.ndarray, counts: list[int], file: str, prim: str, attribute: str) -> list[np.ndarray]:
     if sum(counts) != len(points):
         raise SceneError(
-            f"{len(points)} points for curve vertex counts totalling {sum(counts)}", file=file, prim=prim, attribute=attribute
+            f"{len(points)} points for curve vertex counts totalling {sum(counts)}",
+            file=file,
+            prim=prim,
+            attribute=attribute,
         )
     ends = np.cumsum(counts)[:-1] if counts else []
     return [part.copy() for part in np.split(points, ends)] if counts else []

@@ -15,7 +15,6 @@ from apak_scene.names import unique_name
 from exporters.usd_stage.layout import FALLBACK_COLOR
 
 
-
 def site_name(site) -> str:
     if site.IsProperty():
         return str(site.GetProperty().GetPath())
@@ -84,7 +83,10 @@ def usd_value(value):
                     return Vt.IntArray(ints)
                 if all(-(2**63) <= v < 2**63 for v in ints):
                     return Vt.Int64Array(ints)
-            if all(isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, (bool, np.bool_)) for v in items):
+            if all(
+                isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, (bool, np.bool_))
+                for v in items
+            ):
                 return Vt.DoubleArray([float(v) for v in items])
             if all(isinstance(v, str) for v in items):
                 return Vt.StringArray(items)
@@ -173,8 +175,14 @@ def _bounds(points: np.ndarray, sizes: np.ndarray, width: float) -> np.ndarray:
     return boxes
 
 
-def set_point_samples(points_attr: Usd.Attribute, extent_attr: Usd.Attribute, per_code: Sequence[Sequence],
-                      codes: Sequence[float] | None, width: float, z: float = 0.0) -> None:
+def set_point_samples(
+    points_attr: Usd.Attribute,
+    extent_attr: Usd.Attribute,
+    per_code: Sequence[Sequence],
+    codes: Sequence[float] | None,
+    width: float,
+    z: float = 0.0,
+) -> None:
     """Points and their extents (padded by width / 2, as `extent`) at each time code of `codes`:
     per_code[k] is the loops (each (N, 2)) of code k, end to end at height z. `codes` None: one
     entry, the attributes' default values.
@@ -197,7 +205,7 @@ def set_point_samples(points_attr: Usd.Attribute, extent_attr: Usd.Attribute, pe
     points_path, extent_path = points_attr.GetPath(), extent_attr.GetPath()
     with Sdf.ChangeBlock():
         for k, code in enumerate(codes):
-            layer.SetTimeSample(points_path, float(code), Vt.Vec3fArray.FromNumpy(points[starts[k]:ends[k]]))
+            layer.SetTimeSample(points_path, float(code), Vt.Vec3fArray.FromNumpy(points[starts[k] : ends[k]]))
             layer.SetTimeSample(extent_path, float(code), Vt.Vec3fArray.FromNumpy(boxes[k]))
 
 

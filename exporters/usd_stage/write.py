@@ -12,13 +12,33 @@ from apak_scene.atomic import atomic_path  # isort: skip
 from apak_scene.errors import SceneError  # isort: skip
 from pxr import Sdf, Tf, Usd, UsdGeom, Vt  # isort: skip
 
-from solver.frames import ElementFrame, Frame, element_keys, frame_times, frames_from_packing
-from solver.packing import Packing
 from exporters.container import packing_container
 from exporters.usd_stage.dcc import Materials, author_camera, author_container_mesh, author_kinds
-from exporters.usd_stage.layout import CAMERA, CONTAINER, CURVE_WIDTH_FRACTION, ELEMENTS, ROOT, SPACETIME, UP_AXIS, USD_EXTENSIONS, CONTAINER_COLOR, OUTLINE_COLOR, codes_per_loop
-from exporters.usd_stage.values import (extent, mean_fill_color, set_point_samples, signed_mesh_area, tf_message,
-                                        tool_version, unique_identifiers, usd_dict)
+from exporters.usd_stage.layout import (
+    CAMERA,
+    CONTAINER,
+    CONTAINER_COLOR,
+    CURVE_WIDTH_FRACTION,
+    ELEMENTS,
+    OUTLINE_COLOR,
+    ROOT,
+    SPACETIME,
+    UP_AXIS,
+    USD_EXTENSIONS,
+    codes_per_loop,
+)
+from exporters.usd_stage.values import (
+    extent,
+    mean_fill_color,
+    set_point_samples,
+    signed_mesh_area,
+    tf_message,
+    tool_version,
+    unique_identifiers,
+    usd_dict,
+)
+from solver.result.frames import ElementFrame, Frame, element_keys, frame_times, frames_from_packing
+from solver.result.packing import Packing
 
 
 def write_packed_stage(
@@ -41,7 +61,9 @@ def write_packed_stage(
     folder, base = os.path.split(target)
     ext = os.path.splitext(base)[1].lower()
     if ext not in USD_EXTENSIONS:
-        raise SceneError(f"cannot write a stage with extension {ext or '(none)'!r}: use .usda, .usdc or .usd", file=target)
+        raise SceneError(
+            f"cannot write a stage with extension {ext or '(none)'!r}: use .usda, .usdc or .usd", file=target
+        )
     if not os.path.isdir(folder):
         raise SceneError(f"output folder {folder} does not exist", file=target)
     if not os.access(folder, os.W_OK | os.X_OK):
@@ -49,10 +71,12 @@ def write_packed_stage(
     if os.path.isdir(target):
         raise SceneError("the output path is a folder", file=target)
 
-    fps = _positive_number(packing.frames_per_second if frames_per_second is None else frames_per_second,
-                           "frames per second", target)
-    mpu = _positive_number(packing.meters_per_unit if meters_per_unit is None else meters_per_unit,
-                           "metersPerUnit", target)
+    fps = _positive_number(
+        packing.frames_per_second if frames_per_second is None else frames_per_second, "frames per second", target
+    )
+    mpu = _positive_number(
+        packing.meters_per_unit if meters_per_unit is None else meters_per_unit, "metersPerUnit", target
+    )
 
     if frames is None:
         frames = frames_from_packing(packing)
@@ -87,8 +111,10 @@ def _check_frames(packing: Packing, frames: list[Frame]) -> None:
         # The container's samples sit at the time codes of these times: other frames would leave it out of step.
         expected = frame_times(len(frames), packing.loop)
         if not np.allclose([f.time for f in frames], expected, rtol=0.0, atol=1e-9):
-            raise SceneError(f"an animated container needs the {len(frames)} frames at the evenly spaced frame "
-                             "times (solver.frames.frame_times), not at other times")
+            raise SceneError(
+                f"an animated container needs the {len(frames)} frames at the evenly spaced frame "
+                "times (solver.result.frames.frame_times), not at other times"
+            )
     first = frames[0]
     for i, frame in enumerate(frames):
         got = [e.name for e in frame.elements]
@@ -163,7 +189,8 @@ def _build_stage(packing: Packing, frames: list[Frame], fps: float, mpu: float, 
         "guides": {name: {"targets": json.dumps(g["targets"])} for name, g in packing.guides.items()},
         "loopTo": dict(packing.loop_partners),
         "sliceTimes": [float(t) for t in np.mean([e.slice_times for e in packing.elements], axis=0)]
-        if packing.elements else [],
+        if packing.elements
+        else [],
         "scriptedArea": _scripted_area_provenance(packing, frames),
     }
     root.GetPrim().SetCustomData(usd_dict(provenance))
@@ -185,8 +212,9 @@ def _build_stage(packing: Packing, frames: list[Frame], fps: float, mpu: float, 
     )
 
     materials = Materials(stage)
-    author_container_mesh(stage, packing.container_outer, list(packing.container_holes), time_scale, materials,
-                          samples=container_samples)
+    author_container_mesh(
+        stage, packing.container_outer, list(packing.container_holes), time_scale, materials, samples=container_samples
+    )
     author_camera(stage, lo, hi, time_scale)
 
     prim_names = unique_identifiers([e.name for e in packing.elements], fallback="element")
@@ -212,11 +240,11 @@ def _container_samples(packing: Packing, count: int) -> list[tuple[float, list[n
 
 
 def _scripted_area_provenance(packing: Packing, frames: list[Frame]) -> dict | None:
-    """{element name: JSON text of its scripted area at each frame} (`solver.frames.scripted_areas`),
+    """{element name: JSON text of its scripted area at each frame} (`solver.result.frames.scripted_areas`),
     what the size-steadiness metric judges the packed areas against; only elements that kept
     their rest slices; None when none did. Keyed as the metrics name elements (a repeated name
     gets "#2", ...), so two elements of one name keep one entry each."""
-    from solver.frames import scripted_areas
+    from solver.result.frames import scripted_areas
 
     times = [float(f.time) for f in frames]
     out = {}
@@ -227,8 +255,9 @@ def _scripted_area_provenance(packing: Packing, frames: list[Frame]) -> dict | N
     return out or None
 
 
-def _author_element(stage: Usd.Stage, prim_path: str, element, per_frame: list[ElementFrame], width: float,
-                    materials: Materials) -> None:
+def _author_element(
+    stage: Usd.Stage, prim_path: str, element, per_frame: list[ElementFrame], width: float, materials: Materials
+) -> None:
     xform = UsdGeom.Xform.Define(stage, prim_path)
     xform.GetPrim().SetCustomData(
         {"elementName": str(element.name), "sourcePrim": str(element.source_prim), "guided": bool(element.guided)}
@@ -253,8 +282,9 @@ def _author_element(stage: Usd.Stage, prim_path: str, element, per_frame: list[E
     color_var = mesh.CreateDisplayColorPrimvar(UsdGeom.Tokens.uniform)
     color_var.Set(Vt.Vec3fArray.FromNumpy(colors.astype(np.float32)))
     materials.bind_fill(mesh, colors, mean_fill_color(colors))
-    set_point_samples(mesh.CreatePointsAttr(), mesh.CreateExtentAttr(), [[ef.fill_points] for ef in per_frame],
-                      times, 0.0)
+    set_point_samples(
+        mesh.CreatePointsAttr(), mesh.CreateExtentAttr(), [[ef.fill_points] for ef in per_frame], times, 0.0
+    )
 
     paths_prim = UsdGeom.Xform.Define(stage, f"{prim_path}/Paths")
     # The paths repeat what Fill shows; they are data for redrawing the artwork, hidden by default.
@@ -289,14 +319,16 @@ def _author_spacetime(stage: Usd.Stage, prim_path: str, element, first: ElementF
     mesh.CreateExtentAttr(extent(pts, 0.0))
     color = mean_fill_color(first.fill_colors)
     mesh.CreateDisplayColorPrimvar(UsdGeom.Tokens.constant).Set(Vt.Vec3fArray([tuple(map(float, color))]))
-    mesh.GetPrim().SetCustomData({
-        "elementName": str(element.name),
-        "timeScale": time_scale,
-        "verticesPerSlice": int(nv),
-        "boundaryCount": int(len(element.boundary)),
-        "guided": bool(element.guided),
-        **_slice_triangles_data(element),
-    })
+    mesh.GetPrim().SetCustomData(
+        {
+            "elementName": str(element.name),
+            "timeScale": time_scale,
+            "verticesPerSlice": int(nv),
+            "boundaryCount": int(len(element.boundary)),
+            "guided": bool(element.guided),
+            **_slice_triangles_data(element),
+        }
+    )
 
 
 def _slice_triangles_data(element) -> dict:

@@ -1,4 +1,4 @@
-"""Building a packing's Model (solver.model) from a scene: placement (`layout_scene`), one builder
+"""Building a packing's Model (solver.types) from a scene: placement (`layout_scene`), one builder
 of host arrays per topic (vertices, slices, springs, triangles, targets, loops, probes, container,
 field), and one upload to the simulation device (`upload`)."""
 

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 from apak_scene.scene import Scene
-from solver.model import Layout, Model, State
 from solver.model_build.container import container_arrays
 from solver.model_build.field import field_arrays
 from solver.model_build.layout import layout_scene, time_extent
@@ -15,10 +14,12 @@ from solver.model_build.targets import target_arrays
 from solver.model_build.triangles import envelope_arrays, slice_triangle_arrays
 from solver.model_build.upload import initial_state, upload
 from solver.model_build.vertices import vertex_arrays
+from solver.types import Layout, Model, State
 
 
-def build_model(scene: Scene, device: str = "cpu", seed: int | None = None,
-                layout: Layout | None = None) -> tuple[Model, State, Layout]:
+def build_model(
+    scene: Scene, device: str = "cpu", seed: int | None = None, layout: Layout | None = None
+) -> tuple[Model, State, Layout]:
     """The Model and initial State of a scene; `layout` (default: `layout_scene`'s) fixes the instances."""
     if layout is None:
         layout = layout_scene(scene, seed)

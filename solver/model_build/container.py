@@ -8,14 +8,9 @@ import shapely
 from shapely.geometry import Polygon
 
 from apak_scene.scene import Container, Scene
-from solver.model import CLEARANCE_CELL, CLEARANCE_ORIGIN
 from solver.model_build.layout import simulated_container, time_extent
-from solver.placement import BOX, BoxFrame, container_key_segments, container_polygon, container_segments
-
-# How far element edges keep clear of the container's reflex corners (box units, 0.4 % of the box):
-# frames between slices interpolate both, and an edge that only touched the heart's cusp at two
-# slices cut it in between (1.6 % of a star outside at full resolution, at no margin).
-REFLEX_MARGIN = 2.0
+from solver.model_build.placement import container_key_segments, container_polygon, container_segments
+from solver.types import BOX, CLEARANCE_CELL, CLEARANCE_ORIGIN, REFLEX_MARGIN, BoxFrame
 
 
 def _clearance_centres() -> np.ndarray:
@@ -125,8 +120,9 @@ def container_corners(loops_per_key: list[list[np.ndarray]], frame: BoxFrame) ->
     the wall, though all its vertices are inside: an edge spanning a notch (the heart's cusp, the
     lobes' sides beside it). Reflex corners jut into the room the elements fill, and frames between
     slices interpolate the two, so an edge keeps the margin clear of them."""
-    turns = np.any([np.concatenate([_right_turns(frame.to_box(loop)) for loop in loops]) for loops in loops_per_key],
-                   axis=0)
+    turns = np.any(
+        [np.concatenate([_right_turns(frame.to_box(loop)) for loop in loops]) for loops in loops_per_key], axis=0
+    )
     points = np.stack([np.concatenate([frame.to_box(loop) for loop in loops]) for loops in loops_per_key])
     return points, np.where(turns, REFLEX_MARGIN, 0.0)
 

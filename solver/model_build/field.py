@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 
 from apak_scene.scene import Scene
-from solver.placement import BoxFrame, field_directions
+from solver.model_build.placement import field_directions
+from solver.types import BoxFrame
 
 # Samples per side of the orientation-field grid the torsion kernel reads.
 FIELD_GRID = 64

@@ -9,12 +9,9 @@ from dataclasses import replace
 import numpy as np
 
 from apak_scene.scene import Container, Options, Scene
-from solver.budget import check_budget
-from solver.model import Layout
-from solver.placement import (
-    BOX,
-    BoxFrame,
-    PlacedElement,
+from solver.elements.budget import check_budget
+from solver.elements.spacetime import SpacetimeElement, element_sizes, extrude, slice_times, total_sizes
+from solver.model_build.placement import (
     PlacementError,
     assign_loops,
     check_initial_configuration,
@@ -24,7 +21,7 @@ from solver.placement import (
     slice_container_polygons,
     unguided_count,
 )
-from solver.spacetime import SpacetimeElement, element_sizes, extrude, slice_times, total_sizes
+from solver.types import BOX, BoxFrame, Layout, PlacedElement
 
 # A static packing (slices = 1) simulates a thin slab of two identical slices this far apart in t,
 # closed by the loop constraint, so that the spacetime forces act as RepulsionPak's 2D ones.
@@ -49,11 +46,11 @@ def simulated_container(scene: Scene) -> Container:
 
 def _extrude(element, o: Options) -> SpacetimeElement:
     if not is_static(o):
-        return extrude(element, o.slices, o.boundary_samples, o.interior_spacing, o.auto_boundary_samples,
-                       o.boundary_sampling)
+        return extrude(
+            element, o.slices, o.boundary_samples, o.interior_spacing, o.auto_boundary_samples, o.boundary_sampling
+        )
     # A static packing: two copies of the t = 0 shape.
-    st = extrude(element, 2, o.boundary_samples, o.interior_spacing, o.auto_boundary_samples,
-                 o.boundary_sampling)
+    st = extrude(element, 2, o.boundary_samples, o.interior_spacing, o.auto_boundary_samples, o.boundary_sampling)
     st.rest_slices[1] = st.rest_slices[0]
     return st
 
@@ -81,11 +78,13 @@ def layout_scene(scene: Scene, seed: int | None = None) -> Layout:
     count = unguided_count(scene, area / frame.scale**2)
     check_budget(scene, count + len(scene.guides))
     library, guided_st = build_spacetime_elements(scene)
-    # Secondary elements wait for the secondary pass (solver.secondary).
+    # Secondary elements wait for the secondary pass (solver.run.secondary).
     library = [st for st in library if not st.element.secondary]
     if count and not library:
-        raise PlacementError("every library element is apak:element:secondary: the main pack has none to seed; "
-                             "unmark one, or set apak:option:elementCount to 0")
+        raise PlacementError(
+            "every library element is apak:element:secondary: the main pack has none to seed; "
+            "unmark one, or set apak:option:elementCount to 0"
+        )
     guided = [place_guided(g, st, frame, size) for g, st in zip(scene.guides, guided_st)]
     unguided = place_unguided(scene, frame, library, region, size, guided, count, rng)
     placed = guided + unguided

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from solver.model import Layout
 from solver.model_build.layout import instances
+from solver.types import Layout
 
 
 def loop_arrays(layout: Layout) -> dict[str, np.ndarray]:

@@ -7,9 +7,9 @@ import numpy as np
 from shapely.geometry import Polygon
 
 from apak_scene.scene import Options
-from solver.model import Layout
 from solver.model_build.csr import csr
 from solver.model_build.layout import instances
+from solver.types import Layout
 
 # Time-edge probes: at most this far apart along an element's fastest step between two slices (box
 # units, half a collision cell), and at most this many per edge.
@@ -42,7 +42,9 @@ def time_edge_probes(base: int, n_s: int, nv: int, nb: int, per_edge: int) -> tu
     return probes_on_edges(a, a + nv, per_edge)
 
 
-def outline_edge_probes(base: int, n_s: int, nv: int, nb: int, per_edge: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def outline_edge_probes(
+    base: int, n_s: int, nv: int, nb: int, per_edge: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """`per_edge` evenly spaced probes on each edge of every slice outline of one element (boundary
     vertex i of slice j to vertex i + 1, the last to the first): their two end vertices (global
     indices) and the weight of the second. A thin slice (a snake, a fitted fish) is narrower than
@@ -56,7 +58,7 @@ def outline_edge_probes(base: int, n_s: int, nv: int, nb: int, per_edge: int) ->
 
 def outline_rings(layout: Layout) -> list[np.ndarray]:
     """Every instance's slice-0 outline at the initial scale (box units)."""
-    return [p.positions[0, :p.spacetime.boundary_count] for p in layout.placed]
+    return [p.positions[0, : p.spacetime.boundary_count] for p in layout.placed]
 
 
 # An instance is thin where opening its outline by half the longest edge (erosion, then dilation

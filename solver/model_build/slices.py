@@ -6,9 +6,9 @@ from __future__ import annotations
 import numpy as np
 
 from apak_scene.scene import Scene
-from solver.model import NOT_IN_FIELD, Layout, SliceKind
 from solver.model_build.field import field_angles
 from solver.model_build.layout import instances, slice_first_vertices, slice_rest_times
+from solver.types import NOT_IN_FIELD, Layout, SliceKind
 
 
 def slice_kinds(slices: int) -> np.ndarray:
@@ -26,12 +26,14 @@ def slice_drift_limit(layout: Layout, max_slice_drift: float) -> float:
     """How far neighbouring slices' offsets from their scripted path may differ (box units): the
     option (0 keeps it off), but never below DRIFT_PER_GUIDE_STEP times the fastest step of a guided
     element's anchor between two slices. A guide that sweeps past the crowd faster than the limit
-    lets a slice step aside would drag its element through its neighbours (snake_bird's once round
-    the ring moves 11 box units a slice; aquatic's penguins half way, 5)."""
+    lets a slice step aside would drag its element through its neighbours."""
     if max_slice_drift <= 0.0:
         return 0.0
-    steps = [np.linalg.norm(np.diff(p.positions[:, p.anchor], axis=0), axis=1).max()
-             for p in layout.placed if p.guide is not None and len(p.positions) > 1]
+    steps = [
+        np.linalg.norm(np.diff(p.positions[:, p.anchor], axis=0), axis=1).max()
+        for p in layout.placed
+        if p.guide is not None and len(p.positions) > 1
+    ]
     return float(max([max_slice_drift, *(DRIFT_PER_GUIDE_STEP * s for s in steps)]))
 
 
@@ -72,8 +74,11 @@ def slice_orientation_arrays(scene: Scene, layout: Layout) -> dict[str, np.ndarr
         centroids = p.positions.mean(axis=1)
         centroid.append(centroids)
         torsion.append(np.full(slices, int(element.torsion)))
-        field_angle.append(field_angles(scene, layout.frame, centroids) if element.orientation == "field"
-                           else np.full(slices, NOT_IN_FIELD))
+        field_angle.append(
+            field_angles(scene, layout.frame, centroids)
+            if element.orientation == "field"
+            else np.full(slices, NOT_IN_FIELD)
+        )
     return {
         "slice_reference_centroid": np.concatenate(centroid),
         "slice_torsion": np.concatenate(torsion),

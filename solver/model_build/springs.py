@@ -4,9 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from solver.model import Layout, SpringClass
+from solver.elements.spacetime import SpringClass
 from solver.model_build.csr import csr
 from solver.model_build.layout import instances
+from solver.types import Layout
 
 
 def spring_arrays(layout: Layout) -> dict[str, np.ndarray]:

@@ -6,8 +6,8 @@ from __future__ import annotations
 import numpy as np
 
 from apak_scene.scene import Options
-from solver.model import Layout
 from solver.model_build.layout import instances, slice_first_vertices, slice_rest_times
+from solver.types import Layout
 
 
 def target_arrays(layout: Layout, options: Options) -> dict[str, np.ndarray]:
@@ -23,5 +23,8 @@ def target_arrays(layout: Layout, options: Options) -> dict[str, np.ndarray]:
         anchor_vertices = np.concatenate(anchors)
         vertex_target[anchor_vertices] = np.arange(len(anchor_vertices), dtype=np.int32)
         target_points = np.concatenate(points)
-    return {"vertex_target": vertex_target, "target_points": target_points.reshape(-1, 3),
-            "guided_elements": np.asarray(guided, dtype=np.int32)}
+    return {
+        "vertex_target": vertex_target,
+        "target_points": target_points.reshape(-1, 3),
+        "guided_elements": np.asarray(guided, dtype=np.int32),
+    }

@@ -5,9 +5,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from solver.model import Layout
 from solver.model_build.csr import csr
 from solver.model_build.layout import instances, slice_first_vertices
+from solver.types import Layout
 
 
 def slice_triangle_arrays(layout: Layout) -> dict[str, np.ndarray]:

@@ -7,7 +7,7 @@ from dataclasses import fields
 import numpy as np
 import warp as wp
 
-from solver.model import Model, State
+from solver.types import Model, State
 
 # Warp dtypes whose host arrays are int32; every other Model array is float32 on the host.
 INTEGER_DTYPES = (wp.int32, wp.vec3i)
@@ -15,7 +15,7 @@ INTEGER_DTYPES = (wp.int32, wp.vec3i)
 
 def upload(host: dict, device: str) -> Model:
     """The Model from `host`, which holds every Model field by name: numpy arrays for the fields that
-    `solver.model.device_array` / `device_vector` mark, made Warp arrays / vectors of their dtype on
+    `solver.types.device_array` / `device_vector` mark, made Warp arrays / vectors of their dtype on
     `device`; plain values for the rest."""
     names = {f.name for f in fields(Model)} - {"device"}
     if host.keys() != names:

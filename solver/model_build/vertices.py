@@ -6,8 +6,8 @@ from __future__ import annotations
 import numpy as np
 
 from apak_scene.scene import Options
-from solver.model import Layout
 from solver.model_build.layout import instances, slice_rest_times
+from solver.types import Layout
 
 
 def vertex_arrays(layout: Layout, options: Options) -> dict[str, np.ndarray | int]:

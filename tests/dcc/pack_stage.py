@@ -13,9 +13,10 @@ import sys
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))  # tests/, for scenes
 
-from apak.pipeline import quiet_warp, run  # noqa: E402
 from pxr import Usd, UsdGeom, UsdShade  # noqa: E402
 from scenes import small_scene  # noqa: E402
+
+from apak.pipeline import quiet_warp, run  # noqa: E402
 
 
 def describe(path: str) -> dict:
@@ -27,23 +28,27 @@ def describe(path: str) -> dict:
         material, _ = UsdShade.MaterialBindingAPI(fill).ComputeBoundMaterial()
         shader = UsdShade.Shader(material.GetPrim().GetChild("PreviewSurface"))
         points = UsdGeom.Mesh(fill).GetPointsAttr()
-        elements.append({
-            "name": prim.GetName(),
-            "fill": str(fill.GetPath()),
-            "material": material.GetPrim().GetName(),
-            "color": list(shader.GetInput("diffuseColor").Get()),
-            "pointSamples": points.GetTimeSamples(),
-            "points": {str(int(t)): [list(p) for p in points.Get(t)] for t in points.GetTimeSamples()},
-        })
+        elements.append(
+            {
+                "name": prim.GetName(),
+                "fill": str(fill.GetPath()),
+                "material": material.GetPrim().GetName(),
+                "color": list(shader.GetInput("diffuseColor").Get()),
+                "pointSamples": points.GetTimeSamples(),
+                "points": {str(int(t)): [list(p) for p in points.Get(t)] for t in points.GetTimeSamples()},
+            }
+        )
     return {
         "stage": os.path.abspath(path),
         "startTimeCode": stage.GetStartTimeCode(),
         "endTimeCode": stage.GetEndTimeCode(),
         "framesPerSecond": stage.GetFramesPerSecond(),
         "upAxis": UsdGeom.GetStageUpAxis(stage),
-        "camera": {"projection": camera.GetProjectionAttr().Get(),
-                   "horizontalAperture": camera.GetHorizontalApertureAttr().Get(),
-                   "verticalAperture": camera.GetVerticalApertureAttr().Get()},
+        "camera": {
+            "projection": camera.GetProjectionAttr().Get(),
+            "horizontalAperture": camera.GetHorizontalApertureAttr().Get(),
+            "verticalAperture": camera.GetVerticalApertureAttr().Get(),
+        },
         "elements": elements,
     }
 

@@ -34,8 +34,14 @@ def stage(tmp_path_factory):
     if not os.path.exists(PYTHON):
         pytest.fail(f"no project Python at {PYTHON}: run `make install` (or set APAK_PYTHON)")
     out = tmp_path_factory.mktemp("dcc") / "packed.usda"
-    done = subprocess.run([PYTHON, os.path.join(HERE, "pack_stage.py"), str(out)], cwd=ROOT,
-                          capture_output=True, text=True, timeout=900, check=False)
+    done = subprocess.run(
+        [PYTHON, os.path.join(HERE, "pack_stage.py"), str(out)],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=900,
+        check=False,
+    )
     assert done.returncode == 0, done.stderr
     return json.loads(done.stdout.strip().splitlines()[-1])
 
@@ -44,8 +50,14 @@ def stage(tmp_path_factory):
 def scene(stage):
     """The stage imported into Blender's empty factory scene with the importer's defaults spelled out."""
     bpy.ops.wm.read_factory_settings(use_empty=True)
-    result = bpy.ops.wm.usd_import(filepath=stage["stage"], set_frame_range=True, import_materials=True,
-                                   import_usd_preview=True, import_cameras=True, import_guide=False)
+    result = bpy.ops.wm.usd_import(
+        filepath=stage["stage"],
+        set_frame_range=True,
+        import_materials=True,
+        import_usd_preview=True,
+        import_cameras=True,
+        import_guide=False,
+    )
     assert result == {"FINISHED"}
     return bpy.context.scene
 
@@ -53,8 +65,12 @@ def scene(stage):
 def cached_object(prim_path: str):
     """The object Blender made of the time-sampled prim at `prim_path`: its MeshSequenceCache modifier
     names the prim it reads."""
-    found = [o for o in bpy.data.objects for m in o.modifiers
-             if m.type == "MESH_SEQUENCE_CACHE" and m.object_path == prim_path]
+    found = [
+        o
+        for o in bpy.data.objects
+        for m in o.modifiers
+        if m.type == "MESH_SEQUENCE_CACHE" and m.object_path == prim_path
+    ]
     assert len(found) == 1, f"{prim_path}: {len(found)} objects read it"
     return found[0]
 
@@ -131,15 +147,17 @@ def test_the_camera_arrives_orthographic_looking_down(stage, scene):
     aperture = max(stage["camera"]["horizontalAperture"], stage["camera"]["verticalAperture"])
     # USD's orthographic apertures are in tenths of a scene unit (the stage frames the container with
     # aperture / 10 units); Blender 4.2 takes the aperture itself as ortho_scale, a view 10 times wider.
-    assert camera.data.ortho_scale == pytest.approx(aperture) or \
-        camera.data.ortho_scale == pytest.approx(aperture / 10)
+    assert camera.data.ortho_scale == pytest.approx(aperture) or camera.data.ortho_scale == pytest.approx(aperture / 10)
 
 
 def test_the_frame_range_is_the_stage_time_range(stage, scene):
     assert (scene.frame_start, scene.frame_end) == (stage["startTimeCode"], stage["endTimeCode"])
 
 
-@pytest.mark.xfail(strict=True, reason="Blender 4.2's USD importer leaves the scene's frame rate at its "
-                   "default 24; the stage says framesPerSecond = timeCodesPerSecond = 30")
+@pytest.mark.xfail(
+    strict=True,
+    reason="Blender 4.2's USD importer leaves the scene's frame rate at its "
+    "default 24; the stage says framesPerSecond = timeCodesPerSecond = 30",
+)
 def test_the_frame_rate_is_the_stage_rate(stage, scene):
     assert scene.render.fps / scene.render.fps_base == pytest.approx(stage["framesPerSecond"])
