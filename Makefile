@@ -3,7 +3,7 @@ PYTHON ?= python3.11
 VENV := .venv
 STAMP := $(VENV)/.installed
 
-.PHONY: install demo test test-fast lint test-dcc gallery clean
+.PHONY: install demo test test-fast lint docs docs-check test-dcc gallery clean
 
 install: $(STAMP)
 
@@ -31,6 +31,17 @@ lint: install
 	$(VENV)/bin/ruff check .
 	$(VENV)/bin/ruff format --check .
 
+# The documentation site, into site/: the pages generated from the schema, the CLI's parsers and the
+# benchmark results first, then MkDocs in strict mode (a broken link or a missing page fails).
+docs: install
+	$(VENV)/bin/python docs/generate.py
+	NO_MKDOCS_2_WARNING=1 $(VENV)/bin/mkdocs build --strict --quiet
+
+# The built site in headless Chromium (Debian: apt install chromium): the index, gallery and how-it-works
+# pages show every image, loaded. Needs a browser, so CI leaves it out.
+docs-check: docs
+	$(VENV)/bin/python docs/check_site.py site
+
 # Every example packed at full resolution on the committed code, alone, one at a time: the README's
 # gallery table, docs/gallery_full.json (each row with its commit and machine) and the strips.
 gallery: install
@@ -53,4 +64,4 @@ test-dcc: install $(DCC_STAMP)
 	APAK_PYTHON=$(abspath $(VENV))/bin/python $(DCC_VENV)/bin/python -m pytest -q -p no:cacheprovider tests/dcc
 
 clean:
-	rm -rf $(VENV) .venv-dcc demo_out
+	rm -rf $(VENV) .venv-dcc demo_out site

@@ -22,9 +22,9 @@ import tempfile
 
 from apak_scene.atomic import write_text_atomic
 from benchmarks.default_set import SCENES, build
+from benchmarks.doc_tables import DEFAULTS_PAGE, write_table
 from benchmarks.file_pack import BOUNDS, pack_and_check
 from benchmarks.provenance import REPO, machine
-from benchmarks.readme_tables import write_table
 
 # The paper's route is `--preset paper` (apak.option_sets.PRESETS); these are lists of --set values.
 CANDIDATES: dict[str, list[str]] = {
@@ -137,7 +137,7 @@ def main(argv: list[str] | None = None) -> int:
                 write_text_atomic(os.path.splitext(args.json)[0] + ".md", markdown(rows))
     write_text_atomic(os.path.splitext(args.json)[0] + ".md", markdown(rows))
     if args.json == DEFAULT_JSON:
-        write_table("default set", markdown(rows))
+        write_table("default set", markdown(rows), DEFAULTS_PAGE)
     return 0
 
 

@@ -7,7 +7,7 @@ times and `apak check` figures.
 With --full, each example file as it ships: `apak pack examples/<name>.usda -o <name>.usda` with
 nothing else set, alone, timed as a user waits for it, then every output frame checked against the
 gallery's bounds and a four-frame strip rendered (benchmarks.file_pack): docs/gallery_full.json,
-docs/gallery_full.md, docs/gallery/full/<name>.png, and the table in the README between its
+docs/gallery_full.md, docs/gallery/full/<name>.png, and the table in docs/gallery/index.md between its
 gallery markers. Every row carries the commit it was packed at (the full hash) and the machine
 (CPU model, threads); the run refuses a tree whose solver/, apak_scene/ or examples/ differ from
 that commit, so every figure describes code that exists. Without --full, the reduced resolution of
@@ -174,10 +174,10 @@ def stale_line(rows: dict) -> str:
     return f" Packed on other code than HEAD's, to be packed again: {', '.join(stale)}." if stale else ""
 
 
-def write_readme_table(rows: dict) -> None:
-    from benchmarks.readme_tables import write_table
+def write_gallery_table(rows: dict) -> None:
+    from benchmarks.doc_tables import GALLERY_PAGE, write_table
 
-    write_table("gallery", f"{provenance_line(rows)}{stale_line(rows)}\n\n{table(rows, 'docs/')}")
+    write_table("gallery", f"{provenance_line(rows)}{stale_line(rows)}\n\n{table(rows, '../')}", GALLERY_PAGE)
 
 
 def reduced_scenes() -> dict:
@@ -251,7 +251,7 @@ def main(argv=None) -> int:
             f"`apak pack examples/<name>.usda -o <name>.usda` with nothing else set. {provenance_line(rows)}"
             f"{stale_line(rows)}"
         )
-        write_readme_table(rows)
+        write_gallery_table(rows)
     else:
         intro = (
             "Made by `.venv/bin/python examples/make_gallery.py` (16 slices, 48 frames, half the element counts "

@@ -24,11 +24,11 @@ from solver.types import LENGTH_EPSILON, NO_NEIGHBOUR, TIE_TOLERANCE
 # Some vertex always moves at the velocity cap, velocityCap x timestep = 0.5 a step by default,
 # so the lists last about NEIGHBOUR_SKIN steps; a longer skin lengthens every list, as each
 # cell is widened by NEIGHBOUR_SKIN / 2 on each side (a quarter of a 20-unit cell at 10): a wider
-# skin rebuilds less often but walks more pairs every step (benchmarks/README.md, "Neighbour lists").
+# skin rebuilds less often but walks more pairs every step (benchmarks/results/HISTORY.md, "Neighbour lists").
 NEIGHBOUR_SKIN = 10.0
 # Models with fewer collision points (slice-boundary vertices and probes) than this walk the grid
 # unless told otherwise: the lists' dozen launches a step cost more than they save on small models
-# (benchmarks/README.md, "Neighbour lists").
+# (benchmarks/results/HISTORY.md, "Neighbour lists").
 NEIGHBOUR_MIN_POINTS = 16384
 # A probe skips a segment whose box is this much farther than the nearest triangle found so far:
 # far more than float32 rounding of distances in the 500-unit box (a few 1e-4), far less than any gap.

@@ -177,7 +177,7 @@ def slice_centroid_kernel(
 # The whole-slice push (`escape_kernel`) acts on a slice once this share of its outline vertices
 # lies inside one other element: past the grazing contacts of a tight packing (a vertex or two), at
 # about the crossing the frame checks call a failure (10 % of the smaller element's area): a larger
-# share lets a guided element drag a slice past that before the push starts (benchmarks/README.md).
+# share lets a guided element drag a slice past that before the push starts (benchmarks/results/HISTORY.md).
 ESCAPE_SHARE = 0.1
 
 

@@ -106,7 +106,7 @@ class Launcher:
         self.threads = int(threads)
         # The calling thread runs the first part of every split launch itself, so the pool holds
         # one thread fewer than the parts: one hand-over a launch saved, on a path that is mostly
-        # hand-overs at 16 slices (benchmarks/README.md, "Threaded CPU launches").
+        # hand-overs at 16 slices (benchmarks/results/HISTORY.md, "Threaded CPU launches").
         self._pool = [_Helper(f"apak-launch_{k}") for k in range(self.threads - 1)] if self.threads > 1 else None
         self._parameters: dict[tuple, _Parameters] = {}
         # key -> (launches per thread, the arguments): holding the arguments keeps every array of a
@@ -277,7 +277,7 @@ class _Helper:
     side that waits on it: `hand` releases `_go`, the thread runs the part and releases `_done`,
     which `collect` takes. A lock's wait sleeps without the GIL and wakes in a few microseconds;
     a ThreadPoolExecutor's future, queue and `wait` took 50 to 240 us of the main thread's time
-    per split launch (benchmarks/README.md, "Threaded CPU launches")."""
+    per split launch (benchmarks/results/HISTORY.md, "Threaded CPU launches")."""
 
     def __init__(self, name: str):
         self._go, self._done = threading.Lock(), threading.Lock()

@@ -39,7 +39,7 @@ from solver.kernels.spatial import SHELL, CollisionGrid, cell_coords, cell_index
 from solver.types import Model
 
 # Entries in one list at most. On a grown Aquatic row the longest list has about 400 entries at
-# skin 10 (benchmarks/README.md); a cell past this is a pile-up and its points walk the grid.
+# skin 10 (benchmarks/results/HISTORY.md); a cell past this is a pile-up and its points walk the grid.
 MAX_NEIGHBOURS = 2048
 # List entries held, per collision point: the pool. A grown Aquatic row lists 31 a point at skin
 # 10 (early in growth, 6; at skin 20, 41: 3 % of its cells then walk); cells whose lists fall

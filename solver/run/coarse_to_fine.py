@@ -31,7 +31,7 @@ def coarse_options(options: Options) -> Options:
     Outline probes catch the X of two thin slices. At the coarse stage two per outline edge are
     twice the slice vertices again as collision points, and an iteration costs about half as much
     again; the Xs they would catch there are pushed apart in the full stage's settle iterations,
-    where they act (benchmarks/README.md, "Fitted aquatic on the quick route")."""
+    where they act (benchmarks/results/HISTORY.md, "Fitted aquatic on the quick route")."""
     return replace(options, outline_probes=0)
 
 

@@ -50,3 +50,16 @@ def test_library_modules_leave_warp_settings_to_the_front():
             if any(ast.unparse(t).startswith(("wp.config", "warp.config")) for t in targets):
                 offenders.append(f"{os.path.relpath(path, ROOT)}:{node.lineno}")
     assert not offenders
+
+
+def test_the_readme_layout_names_every_package_and_only_what_exists():
+    text = open(os.path.join(ROOT, "README.md"), encoding="utf-8").read()
+    section = text.split("## Layout", 1)[1].split("\n## ", 1)[0]
+    named = [p for row in section.splitlines() if row.startswith("| `") for p in row.split("|")[1].split("`")[1::2]]
+    assert named and [p for p in named if not os.path.exists(os.path.join(ROOT, p.rstrip("/")))] == []
+    packages = ["apak/", "apak_scene/", "exporters/"] + [
+        f"solver/{name}/"
+        for name in sorted(os.listdir(os.path.join(ROOT, "solver")))
+        if os.path.isfile(os.path.join(ROOT, "solver", name, "__init__.py"))
+    ]
+    assert [p for p in packages if p not in named] == []

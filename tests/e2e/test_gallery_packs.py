@@ -14,7 +14,7 @@ from apak_scene.examples import example_scenes
 # frame, not of a finished pack. The scenes whose guides sweep far between two slices keep more of
 # them: a guide's step from one slice to the next grows as the slices thin out, and a pack stopped
 # mid-growth can have it drag its element through a neighbour between two slices.
-SLICES = {"snake_bird": 48, "animals": 32, "time_springs_low": 32}
+SLICES = {"snake_bird": 48}
 REDUCED = {
     name: replace(
         scene,

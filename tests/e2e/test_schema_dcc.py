@@ -82,7 +82,7 @@ def test_display_names_read_as_labels():
 def test_device_is_documented_as_a_default_the_cli_overrides():
     doc = definition("ApakSceneAPI").GetPropertyDocumentation("apak:option:device")
     assert "default" in doc.lower() and "--device" in doc
-    with open(os.path.join(ROOT, "README.md"), encoding="utf-8") as f:
+    with open(os.path.join(ROOT, "docs", "guide", "using-the-result.md"), encoding="utf-8") as f:
         readme = f.read()
     assert "`apak:option:device` is a default only" in readme and "apak pack --device" in readme
 
@@ -155,8 +155,8 @@ class "ApakProbeAPI" (doc = "probe")
 
 
 def test_plugin_path_makes_the_schema_visible_without_importing_apak_scene(tmp_path):
-    # The README's command gives the folder.
-    with open(os.path.join(ROOT, "README.md"), encoding="utf-8") as f:
+    # The guide's command gives the folder.
+    with open(os.path.join(ROOT, "docs", "guide", "using-the-result.md"), encoding="utf-8") as f:
         assert f"export PXR_PLUGINPATH_NAME=$({SCHEMA_DIR_COMMAND})" in f.read()
     out = subprocess.run(
         [sys.executable, "-c", "import apak_scene, os; print(apak_scene.SCHEMA_DIR)"],

@@ -153,7 +153,7 @@ def crossed_bars(outline_probes: int):
 
 
 def test_outline_probes_see_two_thin_bars_crossed_with_every_vertex_outside():
-    # The X of two thin slices (the reduced snake_bird's crossing, benchmarks/README.md): an outline
+    # The X of two thin slices (the reduced snake_bird's crossing, benchmarks/results/HISTORY.md): an outline
     # edge lies across the other bar with both ends outside it, so the vertices alone flag nothing.
     # With a probe on every outline edge both bars are flagged (growth pauses) and pushed.
     from solver.kernels import forces as F

@@ -1,6 +1,6 @@
-"""Tables that the benchmarks write into the README between two marker lines, so that no figure
-there is typed by hand: the gallery (examples/make_gallery.py) and the default set
-(benchmarks.defaults_table)."""
+"""Tables that the benchmarks write into the documentation between two marker lines, so that no
+figure there is typed by hand: the gallery (examples/make_gallery.py, docs/gallery/index.md) and the
+default set (benchmarks.defaults_table, docs/guide/defaults.md)."""
 
 from __future__ import annotations
 
@@ -10,17 +10,18 @@ import re
 from apak_scene.atomic import write_text_atomic
 from benchmarks.provenance import REPO
 
-README = os.path.join(REPO, "README.md")
+GALLERY_PAGE = os.path.join(REPO, "docs", "gallery", "index.md")
+DEFAULTS_PAGE = os.path.join(REPO, "docs", "guide", "defaults.md")
 
 
 def markers(name: str) -> tuple[str, str]:
-    """The README's start and end lines around the table `name` (written by `command`)."""
+    """The start and end lines around the table `name` in its page."""
     return f"<!-- {name} table: generated, do not edit -->", f"<!-- {name} table end -->"
 
 
-def write_table(name: str, body: str, readme: str = README) -> None:
+def write_table(name: str, body: str, readme: str) -> None:
     """Replace what stands between the `name` markers of `readme` with `body`; SystemExit when the
-    markers are missing (the README was edited without them)."""
+    markers are missing (the page was edited without them)."""
     start, end = markers(name)
     with open(readme, encoding="utf-8") as f:
         text = f.read()
