@@ -500,7 +500,11 @@ def build_parser() -> argparse.ArgumentParser:
     p = command("pack", "simulate and write the packed stage", cmd_pack)
     p.add_argument("scene", metavar="SCENE.usda", help="the scene file")
     p.add_argument(
-        "-o", "--output", required=True, metavar="OUT.usda", help="the packed stage to write (.usda, .usdc or .usd)"
+        "-o",
+        "--output",
+        required=True,
+        metavar="OUT.usda",
+        help="the packed stage to write (.usda, .usdc, .usd or .usdz)",
     )
     p.add_argument("--slices", type=int, default=None, metavar="N", help=slices_help)
     p.add_argument("--frames", type=int, default=None, metavar="N", help=frames_help)
@@ -530,7 +534,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--gif", metavar="FILE.gif", help="the animation as a looping GIF")
     p.add_argument("--mp4", metavar="FILE.mp4", help="the animation as an H.264 MP4")
     p.add_argument("--svg-animated", metavar="FILE.svg", help="the whole animation in one SVG, animated by SMIL")
-    p.add_argument("--lottie", metavar="FILE.json", help="the whole animation as a Lottie (bodymovin) JSON file")
+    p.add_argument(
+        "--lottie",
+        metavar="FILE.json|.lottie",
+        help="the whole animation as a Lottie (bodymovin) JSON file, or as a dotLottie archive (.lottie)",
+    )
     p.add_argument("--strip", metavar="FILE.png", help="four evenly spaced frames side by side in one PNG")
     p.add_argument("--envelopes", metavar="FILE", help="the spacetime envelopes as a .glb or .ply mesh")
     p.add_argument("--spacetime", metavar="FILE.png", help="a PNG picture of the spacetime tubes (the paper's Fig. 5)")

@@ -11,6 +11,8 @@ import os
 import re
 
 USD_EXTENSIONS = (".usda", ".usdc", ".usd")
+# A packed stage may also go out as one usdz package; a scene is authored and edited, so not.
+STAGE_EXTENSIONS = (*USD_EXTENSIONS, ".usdz")
 # The file each writer of `apak render` makes, by the render keyword it goes in as: (flag, extensions).
 RENDER_FILES = {
     "gif": ("--gif", (".gif",)),
@@ -18,7 +20,7 @@ RENDER_FILES = {
     "strip": ("--strip", (".png",)),
     "envelopes": ("--envelopes", (".glb", ".ply")),
     "spacetime": ("--spacetime", (".png",)),
-    "lottie": ("--lottie", (".json",)),
+    "lottie": ("--lottie", (".json", ".lottie")),
     "svg_animated": ("--svg-animated", (".svg",)),
 }
 RENDER_FOLDERS = {"png": "--png", "exr": "--exr", "svg": "--svg"}
@@ -71,7 +73,7 @@ def check_pack_request(out: str, args) -> None:
 
 def check_pack_outputs(out: str, args) -> None:
     """pack's (and demo's) output files: demo checks its flags before it makes its folder, and these after."""
-    check_extension(out, "-o", USD_EXTENSIONS)
+    check_extension(out, "-o", STAGE_EXTENSIONS)
     output_folder_ok(out, "packed stage")
     if getattr(args, "render", None):
         folder_can_be_made(args.render, "--render")

@@ -15,16 +15,22 @@ from time k to k + 1 exactly as the PNG frame k does, the animation runs from `i
 the frame count at the scene's frame rate, and a player's loop goes on from the last frame to
 the first, which is how a looping packing is meant to play (its frame times leave out t = 1,
 frame 0 again). All loops are straight-edged polygons: their bezier tangents are zero.
+
+A path ending in .lottie gets a dotLottie (version 2) archive instead: a zip of `manifest.json`,
+which names the one animation, and the animation itself under `a/`, deflated: the container that
+LottieFiles and the dotLottie players take.
 """
 
 from __future__ import annotations
 
+import io
 import json
+import zipfile
 from collections.abc import Sequence
 
 import numpy as np
 
-from apak_scene.atomic import write_text_atomic
+from apak_scene.atomic import write_bytes_atomic, write_text_atomic
 from exporters.container import is_animated, shape_at
 from exporters.raster import DEFAULT_CONTAINER_COLOR, View, make_view
 from exporters.svg_animated import check_same_structure
@@ -173,6 +179,29 @@ def lottie_animation(
 def write_lottie(
     frames: Sequence[Frame], container: ContainerShape, path, fps: float, size, container_color=DEFAULT_CONTAINER_COLOR
 ):
-    """Write `lottie_animation` to `path` as compact JSON, atomically. Returns the path."""
-    document = lottie_animation(frames, container, fps, size, container_color)
-    return write_text_atomic(path, json.dumps(document, separators=(",", ":")))
+    """Write `lottie_animation` to `path` as compact JSON, or as a dotLottie archive where `path` ends
+    in .lottie, atomically. Returns the path."""
+    document = json.dumps(lottie_animation(frames, container, fps, size, container_color), separators=(",", ":"))
+    if str(path).lower().endswith(".lottie"):
+        return write_bytes_atomic(path, dotlottie_archive(document))
+    return write_text_atomic(path, document)
+
+
+# The animation's id in a dotLottie archive: its file is a/<id>.json.
+DOTLOTTIE_ID = "packing"
+
+
+def dotlottie_archive(document: str, animation_id: str = DOTLOTTIE_ID) -> bytes:
+    """A dotLottie v2 archive holding one Lottie document: manifest.json and a/<id>.json."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        generator = f"AnimationPak {version('animationpak')}"
+    except PackageNotFoundError:
+        generator = "AnimationPak"
+    manifest = {"version": "2", "generator": generator, "animations": [{"id": animation_id}]}
+    buffer = io.BytesIO()
+    with zipfile.ZipFile(buffer, "w", compression=zipfile.ZIP_DEFLATED) as archive:
+        archive.writestr("manifest.json", json.dumps(manifest, indent=2))
+        archive.writestr(f"a/{animation_id}.json", document)
+    return buffer.getvalue()

@@ -14,7 +14,8 @@ CONTAINER_MESH = "/Packing/ContainerMesh"
 
 UP_AXIS = UsdGeom.Tokens.z
 CURVE_WIDTH_FRACTION = 1.0 / 500.0
-USD_EXTENSIONS = (".usda", ".usdc", ".usd")
+# .usdz: one zip package (the stage as .usdc inside), for Apple's tools and single-file viewers.
+USD_EXTENSIONS = (".usda", ".usdc", ".usd", ".usdz")
 
 CONTAINER_COLOR = (0.15, 0.15, 0.15)
 OUTLINE_COLOR = (0.05, 0.05, 0.05)

@@ -10,7 +10,7 @@ import numpy as np
 
 from apak_scene.atomic import atomic_path  # isort: skip
 from apak_scene.errors import SceneError  # isort: skip
-from pxr import Sdf, Tf, Usd, UsdGeom, Vt  # isort: skip
+from pxr import Sdf, Tf, Usd, UsdGeom, UsdUtils, Vt  # isort: skip
 
 from exporters.container import packing_container
 from exporters.usd_stage.dcc import Materials, author_camera, author_container_mesh, author_kinds
@@ -50,7 +50,8 @@ def write_packed_stage(
     *,
     meters_per_unit: float | None = None,
 ) -> str:
-    """Write `packing` as a packed stage at `path` (.usda, .usdc or .usd); return the absolute path.
+    """Write `packing` as a packed stage at `path` (.usda, .usdc, .usd, or .usdz: a package holding it as
+    .usdc); return the absolute path.
 
     `frames` defaults to `frames_from_packing(packing)`; `frames_per_second` to the packing's;
     `meters_per_unit` to the packing's (its scene's metersPerUnit). The file appears
@@ -62,7 +63,7 @@ def write_packed_stage(
     ext = os.path.splitext(base)[1].lower()
     if ext not in USD_EXTENSIONS:
         raise SceneError(
-            f"cannot write a stage with extension {ext or '(none)'!r}: use .usda, .usdc or .usd", file=target
+            f"cannot write a stage with extension {ext or '(none)'!r}: use .usda, .usdc, .usd or .usdz", file=target
         )
     if not os.path.isdir(folder):
         raise SceneError(f"output folder {folder} does not exist", file=target)
@@ -360,13 +361,33 @@ def _export_atomically(layer: Sdf.Layer, target: str) -> None:
     try:
         with atomic_path(target) as tmp:
             try:
-                ok = layer.Export(str(tmp))
+                if target.lower().endswith(".usdz"):
+                    ok = _export_usdz(layer, str(tmp))
+                else:
+                    ok = layer.Export(str(tmp))
             except Tf.ErrorException as exc:
                 raise SceneError(f"could not write the stage: {tf_message(exc)}", file=target) from None
             if not ok:
                 raise SceneError("could not write the stage", file=target)
     except OSError as exc:
         raise SceneError(f"could not write: {exc.strerror or exc}", file=target) from None
+
+
+def _export_usdz(layer: Sdf.Layer, package: str) -> bool:
+    """The layer as .usdc, zipped into a usdz package at `package` by UsdUtils (which aligns the
+    files as the format needs). The packed stage refers to no other file, so the package holds one."""
+    import tempfile
+
+    with tempfile.TemporaryDirectory(dir=os.path.dirname(package)) as folder:
+        inner = os.path.join(folder, "packed.usdc")
+        if not layer.Export(inner):
+            return False
+        # The packager names the package by its extension: write under .usdz, then the caller renames.
+        zipped = os.path.join(folder, "packed.usdz")
+        if not UsdUtils.CreateNewUsdzPackage(Sdf.AssetPath(inner), zipped):
+            return False
+        os.replace(zipped, package)
+    return True
 
 
 # --------------------------------------------------------------------------------------------

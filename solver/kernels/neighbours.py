@@ -38,12 +38,12 @@ from solver.kernels.launch import Launcher, SplitFrom
 from solver.kernels.spatial import SHELL, CollisionGrid, cell_coords, cell_index, grid_cell
 from solver.types import Model
 
-# Entries in one list at most. On a grown Aquatic row the longest list has about 400 entries at
-# skin 10 (benchmarks/results/HISTORY.md); a cell past this is a pile-up and its points walk the grid.
+# Entries in one list at most: several times the longest list of a grown packing at the default skin
+# (benchmarks/results/HISTORY.md, "Neighbour lists"); a cell past this is a pile-up and its points
+# walk the grid.
 MAX_NEIGHBOURS = 2048
-# List entries held, per collision point: the pool. A grown Aquatic row lists 31 a point at skin
-# 10 (early in growth, 6; at skin 20, 41: 3 % of its cells then walk); cells whose lists fall
-# past the pool walk the grid.
+# List entries held, per collision point: the pool, above what a grown packing lists per point at
+# the default skin; cells whose lists fall past the pool walk the grid.
 POOL_PER_POINT = 40
 # Box units added to skin / 2 when widening the cells: covers float32 rounding of the centroids
 # and of the displacement, so that a triangle that moved exactly skin / 2 is still listed.

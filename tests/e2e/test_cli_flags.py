@@ -414,3 +414,21 @@ def test_outputs_in_a_folder_yet_to_be_made_are_fine(packed, tmp_path, capfd):
     code, out, err = run_main(["render", packed, "--gif", tmp_path / "new" / "a.gif", "--size", "16", "--quiet"], capfd)
     assert code == 0, err
     assert os.path.exists(tmp_path / "new" / "a.gif")
+
+
+def test_pack_writes_a_usdz_package_that_render_and_check_read(packed, tmp_path, capfd):
+    # A short pack: the writer's round trip is tests/unit/test_usd_stage.py's; this is the CLI path.
+    package = tmp_path / "packed.usdz"
+    assert (
+        main(["pack", str(packed.parent / "scene.usda"), "-o", str(package), "--max-iterations", "20", "--quiet"]) == 0
+    )
+    assert main(["check", str(package), "--quiet", "--json", str(tmp_path / "report.json")]) == 0
+    assert main(["render", str(package), "--strip", str(tmp_path / "strip.png"), "--size", "32", "--quiet"]) == 0
+    assert (tmp_path / "report.json").stat().st_size > 0 and (tmp_path / "strip.png").stat().st_size > 0
+    scene = tmp_path / "scene.usdz"
+    icons = ROOT / "examples" / "icons"
+    argv = ["import-svg", str(icons / "fish.svg"), "--container", str(icons / "heart.svg"), "-o", str(scene)]
+    capfd.readouterr()
+    assert main(argv) == 2
+    assert "writes a .usda, .usdc or .usd file" in capfd.readouterr().err
+    assert not scene.exists()

@@ -119,3 +119,13 @@ def test_every_command_of_getting_started_runs(tmp_path):
         assert result.returncode == 0, f"{shlex.join(command)}\n{result.stdout}\n{result.stderr}"
     for name in ("my_scene.usda", "my_packed.usda", "my_loop.gif", "my_loop.json", "my_loop.svg"):
         assert (tmp_path / name).stat().st_size > 0, name
+
+
+def test_the_dependencies_paragraph_names_every_dependency():
+    import tomllib
+
+    project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
+    wanted = project["dependencies"] + project["optional-dependencies"]["test"]
+    names = [re.split(r"[<>=\[ ]", spec)[0] for spec in wanted]
+    text = (DOCS / "architecture.md").read_text().split("## Dependencies", 1)[1].lower()
+    assert [n for n in names if n.lower() not in text] == []

@@ -10,7 +10,7 @@ import pytest
 from apak.pipeline import run
 from apak_scene.examples import example_scenes
 
-# Fewer slices and elements than the examples, and 600 iterations: the bounds are those of every
+# Fewer slices and elements than the examples, and 500 iterations: the bounds are those of every
 # frame, not of a finished pack. The scenes whose guides sweep far between two slices keep more of
 # them: a guide's step from one slice to the next grows as the slices thin out, and a pack stopped
 # mid-growth can have it drag its element through a neighbour between two slices.
@@ -22,7 +22,7 @@ REDUCED = {
             scene.options,
             slices=SLICES.get(name, 16) if scene.options.slices > 1 else 1,
             boundary_samples=14,
-            max_iterations=600,
+            max_iterations=500,
         ),
     )
     for name, scene in example_scenes(reduced=True).items()

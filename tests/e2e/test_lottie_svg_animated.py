@@ -239,3 +239,29 @@ def test_cli_refuses_a_wrong_extension_before_any_work(tmp_path, capsys, flag, n
     lines = err.strip().splitlines()
     assert len(lines) == 1 and str(tmp_path / name) in lines[0] and flag in lines[0], err
     assert os.listdir(tmp_path) == []
+
+
+def test_a_dotlottie_archive_holds_the_same_animation_and_plays(packed):
+    import zipfile
+
+    folder = packed["folder"]
+    render_packed_stage(packed["stage"], lottie=str(folder / "anim.lottie"), size=SIZE)
+    with zipfile.ZipFile(folder / "anim.lottie") as archive:
+        assert archive.testzip() is None
+        names = sorted(archive.namelist())
+        manifest = json.loads(archive.read("manifest.json"))
+        inner = archive.read("a/packing.json").decode()
+        assert archive.getinfo("a/packing.json").compress_type == zipfile.ZIP_DEFLATED
+    assert names == ["a/packing.json", "manifest.json"]
+    assert manifest["version"] == "2" and manifest["animations"] == [{"id": "packing"}]
+    # The archive's animation is the .json output, byte for byte, and rlottie plays it.
+    assert inner == (folder / "anim.json").read_text()
+    played = LottieAnimation.from_data(inner).lottie_animation_get_totalframe()
+    assert played == LottieAnimation.from_file(str(folder / "anim.json")).lottie_animation_get_totalframe() > 1
+    assert (folder / "anim.lottie").stat().st_size < len(inner)
+
+
+def test_the_lottie_flag_takes_json_or_lottie_and_nothing_else(packed, tmp_path, capsys):
+    assert main(["render", str(packed["stage"]), "--lottie", str(tmp_path / "anim.zip"), "--quiet"]) == 2
+    assert ".lottie" in capsys.readouterr().err
+    assert not (tmp_path / "anim.zip").exists()

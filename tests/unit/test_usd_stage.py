@@ -476,3 +476,37 @@ def test_read_frames_disagree_with_time_codes(written, tmp_path):
     with pytest.raises(SceneError, match="frames") as info:
         read_packed_stage(bad)
     assert info.value.prim == "/Packing"
+
+
+def test_a_usdz_package_holds_the_stage_and_reads_back_the_same(tmp_path, written):
+    import zipfile
+
+    from exporters.usd_stage.read import validate_stage_report
+
+    packing, frames, usda = written
+    out = tmp_path / "packed.usdz"
+    assert write_packed_stage(packing, out, frames=frames, metrics=METRICS) == str(out)
+    # One .usdc inside, stored uncompressed as the format requires (UsdUtils' packager aligns it).
+    with zipfile.ZipFile(out) as package:
+        members = package.infolist()
+    assert [m.filename for m in members] == ["packed.usdc"]
+    assert members[0].compress_type == zipfile.ZIP_STORED
+    container, got, info = read_packed_stage(out)
+    _, want, want_info = read_packed_stage(usda)
+    assert_frames_equal(got, want)
+    assert info["frames"] == want_info["frames"] == FRAMES
+    assert validate_stage_report(str(out))["errors"] == []
+    assert leftovers(tmp_path) == []
+
+
+def test_a_failed_usdz_write_leaves_the_earlier_package(tmp_path, written, monkeypatch):
+    from pxr import UsdUtils
+
+    packing, frames, _ = written
+    out = tmp_path / "packed.usdz"
+    out.write_bytes(b"an earlier package")
+    monkeypatch.setattr(UsdUtils, "CreateNewUsdzPackage", lambda *args: False)
+    with pytest.raises(SceneError, match="could not write the stage"):
+        write_packed_stage(packing, out, frames=frames)
+    assert out.read_bytes() == b"an earlier package"
+    assert leftovers(tmp_path) == []
