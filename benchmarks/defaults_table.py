@@ -134,7 +134,6 @@ def main(argv: list[str] | None = None) -> int:
                     flush=True,
                 )
                 write_text_atomic(args.json, json.dumps(rows, indent=1))
-                write_text_atomic(os.path.splitext(args.json)[0] + ".md", markdown(rows))
     write_text_atomic(os.path.splitext(args.json)[0] + ".md", markdown(rows))
     if args.json == DEFAULT_JSON:
         write_table("default set", markdown(rows), DEFAULTS_PAGE)

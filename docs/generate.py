@@ -23,7 +23,7 @@ SCALING_PLOT = os.path.join(HERE, "img", "scaling.png")
 SCALING = os.path.join(os.path.dirname(HERE), "benchmarks", "results", "scaling.json")
 
 
-def unit_of(name: str, doc: str) -> str:
+def unit_of(doc: str) -> str:
     """The unit a value is in, as its doc states it: the simulation box, scene units, or none."""
     text = doc.lower()
     if "box unit" in text or "simulation box" in text or "500-unit" in text:
@@ -82,7 +82,7 @@ def scene_reference() -> str:
                 fallback = fallback_text(definition.GetAttributeFallbackValue(name))
             else:
                 kind, fallback = "relationship", ""
-            lines.append(f"| `{name}` | `{kind}` | {fallback} | {unit_of(name, doc)} | {one_line(doc)} |")
+            lines.append(f"| `{name}` | `{kind}` | {fallback} | {unit_of(doc)} | {one_line(doc)} |")
         lines.append("")
     return "\n".join(lines)
 

@@ -180,7 +180,7 @@ def mark_homes_kernel(
     origin: wp.vec3,
     inv_cell: wp.vec3,
     dims: wp.vec3i,
-    # State in: the collision points (this step's positions, the model's point arrays), then
+    # State in: the collision points (this step's positions with the model's point arrays), the rebuild flag
     points: CollisionPoints,
     rebuilding: wp.array(dtype=wp.int32),
     stamp: wp.array(dtype=wp.int32),
@@ -199,7 +199,7 @@ def count_listed_kernel(
     origin: wp.vec3,
     inv_cell: wp.vec3,
     dims: wp.vec3i,
-    # State in: the collision points (this step's positions, the model's point arrays), then
+    # State in: the collision points (this step's positions with the model's point arrays), the lists
     points: CollisionPoints,
     list_begin: wp.array(dtype=wp.int32),
     # Out:
