@@ -3,7 +3,7 @@ PYTHON ?= python3.11
 VENV := .venv
 STAMP := $(VENV)/.installed
 
-.PHONY: install demo test test-fast lint docs docs-check test-dcc gallery clean
+.PHONY: install demo test test-fast lint docs docs-check test-web test-dcc blender-extension gallery clean
 
 install: $(STAMP)
 
@@ -47,6 +47,11 @@ docs-check: docs
 gallery: install
 	$(VENV)/bin/python examples/make_gallery.py --full
 
+# The animated SVG in a real browser (tests/web): headless Chromium, installed with apt where it is missing.
+test-web: install
+	command -v chromium >/dev/null 2>&1 || (apt-get update && apt-get install -y chromium)
+	$(VENV)/bin/python -m pytest -q -p no:cacheprovider tests/web
+
 # A real DCC client: Blender as a Python module (bpy 4.2, Python 3.11 only; a 500 MB wheel, 1.6 GB
 # installed) in its own venv, importing a small packed stage with its own USD importer (tests/dcc/).
 # The stage is packed by the main venv in a subprocess, so Blender's USD and usd-core's pxr never
@@ -62,6 +67,15 @@ $(DCC_STAMP):
 
 test-dcc: install $(DCC_STAMP)
 	APAK_PYTHON=$(abspath $(VENV))/bin/python $(DCC_VENV)/bin/python -m pytest -q -p no:cacheprovider tests/dcc
+
+# The Blender extension (blender/animationpak) as build/animationpak-VERSION.zip for Blender's Install from
+# Disk, built and its manifest checked by Blender's own extension tool (`blender --command extension build`),
+# which the bpy venv carries.
+blender-extension: $(DCC_STAMP)
+	mkdir -p build
+	tool=$$($(DCC_VENV)/bin/python -c "import bpy, os; print(os.path.join(bpy.utils.system_resource('SCRIPTS'), \
+	'addons_core', 'bl_pkg', 'cli', 'blender_ext.py'))") && \
+	$(DCC_VENV)/bin/python $$tool build --source-dir blender/animationpak --output-dir build
 
 clean:
 	rm -rf $(VENV) .venv-dcc demo_out site

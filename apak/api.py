@@ -106,17 +106,20 @@ def pack(
     )
 
 
-def save(packing, path) -> str:
-    """Write a Packing as a packed USD stage (every output frame as time samples); returns its path.
-    The file appears whole or not at all."""
+def save(packing, path, tolerance: float | None = None) -> str:
+    """Write a Packing as a packed USD stage (its output frames as time samples, a key wherever
+    linear interpolation would move a point by more than `tolerance`, scene units, by default
+    0.01 % of the container's diagonal; 0 keeps every frame); returns its path. The file appears
+    whole or not at all."""
     from apak.pipeline import write_stage
 
-    return write_stage(packing, os.fspath(path))
+    return write_stage(packing, os.fspath(path), tolerance)
 
 
 def render(stage_path, **outputs) -> dict:
     """Pictures, video and SVG of a packed stage: png=DIR, exr=DIR, svg=DIR, gif=FILE, mp4=FILE,
-    strip=FILE, envelopes=FILE, spacetime=FILE, size=PX, frames=N, outlines=, meshes=; and
+    strip=FILE, envelopes=FILE, spacetime=FILE, lottie=FILE, svg_animated=FILE, size=PX, frames=N,
+    outlines=, meshes=, tolerance= (scene units, the key reduction's bound for Lottie and animated SVG); and
     progress=, called as progress(what, done, total) along the way (apak.progress.WorkLine
     prints it). Returns what was written, by kind."""
     from apak.pipeline import render as render_stage

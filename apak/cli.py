@@ -148,6 +148,7 @@ def run_pack(scene, out: str, args, progress_stream=None, render_outputs=None):
                 resume=args.resume,
                 method=getattr(args, "method", "animationpak"),
                 threads=getattr(args, "threads", None),
+                tolerance=getattr(args, "tolerance", None),
             )
     except StageWriteError as exc:
         raise UsageError(f"{exc}; the finished run is kept: continue with --resume {checkpoint}") from None
@@ -216,6 +217,7 @@ def cmd_render(args) -> int:
             frames=args.frames,
             outlines=args.outlines,
             meshes=args.meshes,
+            tolerance=args.tolerance,
             progress=line,
             **outputs,
         )
@@ -361,6 +363,41 @@ def cmd_import_svg(args) -> int:
     return 0
 
 
+def cmd_import_lottie(args) -> int:
+    from apak.api import with_options
+    from apak.option_sets import parse_overrides
+    from apak_scene.author import write_scene
+    from apak_scene.lottie import read_lottie, read_lottie_container
+    from apak_scene.mask_import import read_mask_container
+    from apak_scene.scene import Options, Scene
+    from apak_scene.svg import read_svg_container
+
+    check_extension(args.output, "-o", USD_EXTENSIONS)
+    output_folder_ok(args.output, "scene")
+    overrides = parse_overrides(args.sets)  # before any file is read
+    for path in args.elements:
+        if not path.lower().endswith((".json", ".lottie")):
+            raise UsageError(f"{path}: an element is a Lottie file (.json or .lottie)")
+    lottie_container = args.container.lower().endswith((".json", ".lottie"))
+    if args.container_layer is not None and not lottie_container:
+        raise UsageError("--container-layer names a layer of a Lottie container (.json or .lottie)")
+    elements = [read_lottie(p, loop_close=args.loop_close, flatten=args.flatten) for p in args.elements]
+    names = [e.name for e in elements]
+    if len(set(names)) != len(names):
+        raise UsageError("import-lottie: two element files give the same element name: " + ", ".join(names))
+    if lottie_container:
+        container = read_lottie_container(args.container, layer=args.container_layer, loop_close=args.loop_close)
+    elif args.container.lower().endswith(".svg"):
+        container = read_svg_container(args.container)
+    else:
+        container = read_mask_container(args.container)
+    scene = Scene(path="", container=container, library=elements, guides=[], options=Options())
+    write_scene(with_options(scene, **overrides), args.output)
+    animated = sum(e.is_animated for e in elements)
+    print(f"{args.output}: {len(elements)} elements ({animated} animated), container from {args.container}")
+    return 0
+
+
 def cmd_demo(args) -> int:
     from apak_scene.author import write_scene
     from apak_scene.examples import demo_scene
@@ -412,6 +449,22 @@ def _version() -> str:
         return "unknown (not installed)"
 
 
+def add_scene_output_arguments(p: argparse.ArgumentParser) -> None:
+    """-o and --set of the commands that write a scene (import-svg, import-lottie)."""
+    p.add_argument(
+        "-o", "--output", required=True, metavar="SCENE.usda", help="the scene to write (.usda, .usdc or .usd)"
+    )
+    p.add_argument(
+        "--set",
+        dest="sets",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="author one scene option on the written scene (its schema name: elementCount=30, "
+        "slices=50); repeatable; every other option keeps the schema default",
+    )
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="apak", description="Pack animated 2D elements into a container (AnimationPak)."
@@ -440,6 +493,11 @@ def build_parser() -> argparse.ArgumentParser:
         "apak:option:slices=16); repeatable; the scene file is not changed"
     )
     slices_help = "override the scene's apak:option:slices (a coarse stage that no longer fits is turned off)"
+    tolerance_help = (
+        "how far, in scene units, the key reduction may move any point of any frame of {}: a frame is kept "
+        "as a key only where interpolating between its kept neighbours would move a point further (default "
+        "0.01%% of the container's diagonal; 0 keeps every frame)"
+    )
     frames_help = "override the scene's apak:option:frames (output frames)"
 
     p = command("validate", "check scenes and print a summary of each", cmd_validate)
@@ -511,6 +569,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--render", default=None, metavar="DIR", help="also write PNG frames to DIR")
     p.add_argument("--size", type=int, default=512, metavar="PX", help="size of the --render frames (default 512)")
     p.add_argument(
+        "--tolerance", type=float, default=None, metavar="DIST", help=tolerance_help.format("the packed stage")
+    )
+    p.add_argument(
         "--method",
         default="animationpak",
         choices=["animationpak", "static", "rigid", "cavd"],
@@ -544,6 +605,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--spacetime", metavar="FILE.png", help="a PNG picture of the spacetime tubes (the paper's Fig. 5)")
     p.add_argument("--size", type=int, default=512, metavar="PX", help="image size in pixels (default 512)")
     p.add_argument("--frames", type=int, default=None, metavar="N", help="render N evenly spaced frames")
+    p.add_argument(
+        "--tolerance",
+        type=float,
+        default=None,
+        metavar="DIST",
+        help=tolerance_help.format("the Lottie and the animated SVG"),
+    )
     p.add_argument("--outlines", action="store_true", help="stroke element silhouettes")
     p.add_argument(
         "--meshes",
@@ -592,17 +660,35 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="C.svg|C.png",
         help="the container: an SVG outline, or a PNG mask (inside where alpha, or else brightness, is at least 0.5)",
     )
+    add_scene_output_arguments(p)
+
+    p = command(
+        "import-lottie", "make a scene from Lottie animations and a Lottie, SVG or PNG container", cmd_import_lottie
+    )
+    p.add_argument("elements", nargs="+", metavar="ELEMENT.json", help="one Lottie file (.json or .lottie) per element")
     p.add_argument(
-        "-o", "--output", required=True, metavar="SCENE.usda", help="the scene to write (.usda, .usdc or .usd)"
+        "--container",
+        required=True,
+        metavar="C.json|C.lottie|C.svg|C.png",
+        help="the container: a Lottie file (its first fill's shapes, animated or not), an SVG outline, or a PNG mask",
     )
     p.add_argument(
-        "--set",
-        dest="sets",
-        action="append",
-        default=[],
-        metavar="NAME=VALUE",
-        help="author one scene option on the written scene (its schema name: elementCount=30, "
-        "slices=50); repeatable; every other option keeps the schema default",
+        "--container-layer",
+        default=None,
+        metavar="NAME",
+        help="take the Lottie container from the layer, fill or shape of this name instead of the first fill",
+    )
+    add_scene_output_arguments(p)
+    p.add_argument(
+        "--loop-close",
+        action="store_true",
+        help="import animations whose last frame differs from their first, blending their last 10%% into the start",
+    )
+    p.add_argument(
+        "--flatten",
+        action="store_true",
+        help="bake each element from what rlottie renders, one traced outline per frame (for masks, mattes, "
+        "trim paths, expressions, text)",
     )
 
     p = command("demo", "the built-in example, packed and rendered end to end", cmd_demo)

@@ -7,6 +7,7 @@ leaves nothing behind (no checkpoint, no partial file).
 
 from __future__ import annotations
 
+import math
 import os
 import re
 
@@ -80,10 +81,18 @@ def check_pack_outputs(out: str, args) -> None:
     output_folder_ok(args.checkpoint or (out + ".checkpoint.npz"), "checkpoint")
 
 
+def check_tolerance_flag(args) -> None:
+    """--tolerance, where the command has it: a finite distance >= 0 in scene units."""
+    tolerance = getattr(args, "tolerance", None)
+    if tolerance is not None and not (math.isfinite(tolerance) and tolerance >= 0.0):
+        raise UsageError(f"--tolerance must be a finite distance >= 0 in scene units, got {tolerance}")
+
+
 def check_pack_flags(args) -> None:
     """pack's (and demo's) numbers and device, before any folder is made."""
     if getattr(args, "size", 1) < 1:
         raise UsageError(f"--size must be at least 1 pixel, got {args.size}")
+    check_tolerance_flag(args)
     if args.seed is not None and args.seed < 0:
         raise UsageError(f"--seed must be >= 0, got {args.seed}")
     if args.max_iterations is not None and args.max_iterations < 1:
@@ -135,6 +144,7 @@ def check_render_request(args, outputs: dict) -> None:
         raise UsageError(f"--size must be at least 1 pixel, got {args.size}")
     if args.frames is not None and args.frames < 1:
         raise UsageError(f"--frames must be at least 1, got {args.frames}")
+    check_tolerance_flag(args)
     for kind, (flag, extensions) in RENDER_FILES.items():
         if outputs[kind]:
             check_extension(outputs[kind], flag, extensions)

@@ -114,14 +114,15 @@ def pack_scene(scene, *, progress: Callable | None = None, **pack_options):
     return pack(scene, progress=progress, **pack_options)
 
 
-def write_stage(packing, out: str) -> str:
-    """The packed stage of a finished packing, every output frame included, written atomically."""
+def write_stage(packing, out: str, tolerance: float | None = None) -> str:
+    """The packed stage of a finished packing, every output frame within `tolerance` of its samples
+    (scene units; None: 0.01 % of the container's diagonal), written atomically."""
     from apak_scene.errors import SceneError
     from exporters.usd_stage import write_packed_stage
     from solver.result.frames import frames_from_packing
 
     try:
-        return write_packed_stage(packing, out, frames=frames_from_packing(packing))
+        return write_packed_stage(packing, out, frames=frames_from_packing(packing), tolerance=tolerance)
     except (SceneError, OSError) as exc:
         reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
         raise StageWriteError(out, reason) from None
@@ -148,10 +149,12 @@ def run(
     render_outputs: Mapping | None = None,
     measured: bool = False,
     progress: Callable | None = None,
+    tolerance: float | None = None,
     **pack_options,
 ) -> PipelineResult:
-    """Pack `scene` and write its packed stage to `out`; then render `render_outputs` from the stage
-    (keywords of exporters.render.render_packed_stage) and, with `measured`, check it.
+    """Pack `scene` and write its packed stage to `out`, its keys within `tolerance` (`write_stage`);
+    then render `render_outputs` from the stage (keywords of exporters.render.render_packed_stage)
+    and, with `measured`, check it.
 
     An interrupted pack writes nothing and returns a result whose `stage` is None."""
     from solver.types import StopReason
@@ -159,7 +162,7 @@ def run(
     packing = pack_scene(scene, progress=progress, **pack_options)
     if packing.stop_reason == StopReason.INTERRUPTED:
         return PipelineResult(packing, None)
-    stage = write_stage(packing, os.fspath(out))
+    stage = write_stage(packing, os.fspath(out), tolerance)
     rendered = render(stage, **render_outputs) if render_outputs else {}
     report = measure(stage) if measured else None
     return PipelineResult(packing, stage, rendered, report)

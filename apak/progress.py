@@ -60,25 +60,24 @@ def _clock(seconds: float) -> str:
 
 @dataclass(frozen=True)
 class StopCriteria:
-    """What ends a pack, as solver.run.loop tests it; the defaults (no stall test, no coarse stage)
-    leave only the open-slice trend and the iteration limit."""
+    """What ends a pack, as solver.run.loop tests it; the defaults (no stall test, no settle period)
+    leave only the open-slice trend and the iteration limit. Whether the run has a coarse stage, and
+    how many slices it has, the records say (Progress.coarse_share): the solver plans it from the
+    script, which the options alone do not tell."""
 
     stall_window: int = 0  # iterations per growth window; 0: no stall test
     stall_growth: float = 0.0  # growth of mean g over a window below which the stage has stalled
-    refine_iterations: int = 0  # the full stage's settle period after a coarse stage
-    coarse_share: float = 1.0  # coarse slices / full slices: about how much faster a coarse iteration runs
-    refine_only: bool = False  # the full stage after a coarse one ends after its settle period (refineUntilStalled off)
+    refine_iterations: int = 0  # the settle period of a full stage after a coarse one, and of a secondary pass
+    refine_only: bool = False  # a full stage after a coarse one ends after its settle period (refineUntilStalled off)
 
     @classmethod
     def of(cls, options) -> StopCriteria:
         """The criteria of a scene's Options (apak_scene.scene.Options)."""
-        coarse = options.coarse_stage_slices()
         return cls(
             stall_window=options.stall_window if options.stall_growth > 0 else 0,
             stall_growth=options.stall_growth,
-            refine_iterations=options.refine_iterations if coarse else 0,
-            coarse_share=coarse / options.slices if coarse else 1.0,
-            refine_only=bool(coarse) and not options.refine_until_stalled,
+            refine_iterations=options.refine_iterations,
+            refine_only=not options.refine_until_stalled,
         )
 
 
@@ -94,9 +93,12 @@ class TimeLeft:
         self.window_means: dict[int, float] = {}  # mean g at this stage's window boundaries, by iteration
         self.stall_at: float | None = None  # the iteration the stall test is expected to stop the stage at
 
-    def settle(self, max_iterations: int) -> int:
-        """The full stage's settle period, as solver.run.loop.plan_stages sets it."""
-        return min(self.criteria.refine_iterations, max_iterations - 1) if self.criteria.refine_iterations else 0
+    def settle(self, p) -> int:
+        """The settle period of p's run, as solver.run.loop sets it: the full stage's after a coarse
+        stage, the secondary pass's always; none in a run without a coarse stage."""
+        if p.stage != "secondary" and not p.coarse_share:
+            return 0
+        return min(self.criteria.refine_iterations, p.max_iterations - 1)
 
     def update(self, p) -> float | None:
         if p.stage != self.stage:
@@ -106,7 +108,7 @@ class TimeLeft:
             if self.stage is not None:
                 self.stage_start = self.last_iteration
             else:
-                first_of_run = p.stage == "coarse" or not self.criteria.refine_iterations
+                first_of_run = p.stage == "coarse" or not p.coarse_share
                 self.stage_start = 0 if first_of_run else None
             self.stage = p.stage
             self.samples.clear()
@@ -198,14 +200,14 @@ class TimeLeft:
         seconds = iterations / rate
         if p.stage == "coarse":
             # The full stage follows with at least its settle period, at the slower full-resolution rate.
-            settle = min(self.settle(p.max_iterations), p.max_iterations - p.iteration - iterations)
-            seconds += settle / (rate * self.criteria.coarse_share)
+            settle = min(self.settle(p), p.max_iterations - p.iteration - iterations)
+            seconds += settle / (rate * p.coarse_share)
         return seconds
 
     def iterations(self, p) -> int | None:
         """Iterations left in the current stage: the earlier of the two criteria's expected
         stops, no earlier than the settle period's end, no later than the stage's limit."""
-        if self.criteria.refine_only and p.stage == "full":
+        if self.criteria.refine_only and p.stage == "full" and p.coarse_share:
             # It ends after its settle period, whatever growth does; where that began is unknown
             # in a run resumed at full resolution.
             return None if self.stage_start is None else max(self.stage_bounds(p)[0] - p.iteration, 0)
@@ -218,7 +220,7 @@ class TimeLeft:
 
     def stage_bounds(self, p) -> tuple[int, int]:
         """(the iteration before which the stage cannot stop, the one at which it stops at the latest)."""
-        settle = self.settle(p.max_iterations)
+        settle = self.settle(p)
         if p.stage == "coarse":
             return 0, p.max_iterations - settle
         if p.stage == "secondary":

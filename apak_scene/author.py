@@ -52,7 +52,7 @@ from .load import (
     option_attributes,
 )
 from .names import unique_name
-from .polygon import signed_area
+from .polygon import area_centroid, signed_area
 from .scene import Container, Element, Guide, Options, PathKey, Scene, TransformKeys, VectorPath
 
 DEFAULT_TIME_CODES = 100.0
@@ -126,24 +126,7 @@ def _author_curves(
 
 def rest_centroid(element: Element) -> np.ndarray:
     """Area-weighted centroid of an element's rest loops (the pivot of its transform)."""
-    num, den = np.zeros(2), 0.0
-    for p in element.paths:
-        for lp in p.rest_loops:
-            lp = np.asarray(lp, dtype=np.float64)
-            a = abs(signed_area(lp))
-            x, y = lp[:, 0], lp[:, 1]
-            xn, yn = np.roll(x, -1), np.roll(y, -1)
-            cross = x * yn - xn * y
-            s = cross.sum()
-            if abs(s) > 0:
-                c = np.array([((x + xn) * cross).sum(), ((y + yn) * cross).sum()]) / (3 * s)
-            else:
-                c = lp.mean(axis=0)
-            num += a * c
-            den += a
-    if den <= 0:
-        return np.vstack([lp for p in element.paths for lp in p.rest_loops]).mean(axis=0)
-    return num / den
+    return area_centroid(lp for p in element.paths for lp in p.rest_loops)
 
 
 def _set_op(op: UsdGeom.XformOp, rows: np.ndarray, time_codes: float, make) -> None:
@@ -635,6 +618,15 @@ class SceneBuilder:
             )
         self.library.append(e)
         return e
+
+    def add_lottie(self, path, *, loop_close: bool = False, flatten: bool = False, **attrs) -> Element:
+        """Add a library element read from a Lottie file (.json or .lottie; `apak_scene.lottie.read_lottie`).
+
+        loop_close: blend the last 10 % of an animation that does not end where it starts into its
+        start; flatten: bake what rlottie renders instead of mapping the shapes. attrs: as add_element."""
+        from .lottie import read_lottie
+
+        return self.add_element(read_lottie(path, loop_close=loop_close, flatten=flatten), **attrs)
 
     def add_guide(
         self,

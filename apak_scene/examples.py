@@ -269,5 +269,9 @@ def example_scenes(reduced: bool = False) -> dict[str, Scene]:
     return scenes
 
 
+# Examples an importer writes from the art files beside them (examples/<name>/), not make_examples.py:
+# no Scene here builds them, and the full gallery packs their files as the others'.
+IMPORTED_EXAMPLES = ("lottie_icons",)
+
 # Which examples make_examples.py writes with their library elements referenced from library/animals.usda.
 USES_LIBRARY = ("aquatic", "time_springs_low")

@@ -19,6 +19,25 @@ def signed_area(loop: np.ndarray) -> float:
     return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
 
 
+def area_centroid(loops: Iterable[np.ndarray]) -> np.ndarray:
+    """The area-weighted centroid of loops, each by its own area (the mean of their points where
+    they have none)."""
+    loops = [np.asarray(lp, dtype=np.float64) for lp in loops]
+    num, den = np.zeros(2), 0.0
+    for lp in loops:
+        a = abs(signed_area(lp))
+        x, y = lp[:, 0], lp[:, 1]
+        xn, yn = np.roll(x, -1), np.roll(y, -1)
+        cross = x * yn - xn * y
+        s = cross.sum()
+        c = np.array([((x + xn) * cross).sum(), ((y + yn) * cross).sum()]) / (3 * s) if abs(s) > 0 else lp.mean(axis=0)
+        num += a * c
+        den += a
+    if den <= 0:
+        return np.vstack(loops).mean(axis=0)
+    return num / den
+
+
 def polygon_parts(geom) -> list[Polygon]:
     """The polygons of a geometry, points and lines dropped."""
     if geom is None or geom.is_empty:

@@ -1,18 +1,26 @@
-"""What the collision kernel does per boundary vertex: cells, segments and exact triangle tests, and how
-far away the exactly-tested triangles are. The profile says the collision kernel is most of an
-iteration; this says what its work is made of.
+"""What the collision kernel does per collision point (slice-boundary vertex and probe): cells, segments,
+exact triangle tests, and how many of those tests the nearest surface point needs. The profile says
+the collision kernel is most of an iteration; this says what its work is made of, in counts that do not
+depend on the machine's load.
 
-    python -m benchmarks.collision_stats [--row lion] [--grown-from-slices 10 [--after 300]] [--json FILE]
+    python -m benchmarks.collision_stats [--row lion] [--slices N]
+                                         [--grown-from-slices 10 [--grow-max-iterations N] [--after 300]]
+                                         [--grown-cache NPZ] [--json FILE]
 
-The counting kernel walks the collision grid exactly as solver.kernels.collision.collision_kernel does (the
-5x5x5 block of cells, own-element segments skipped, a segment of the inner 3x3x3 block tested
-triangle by triangle when its box is within a cell width of the vertex, else counted as one weighted
-far-field point) and counts instead of pushing. It applies the per-segment test the kernel's docstring
-describes, to every segment; the kernel's source (as of this writing) overwrites its inner-block flag
-with the first segment's result, so later segments of that cell go far-field and it does slightly
-fewer exact tests than counted here (see benchmarks/experiments/collision_whatif.py). If the solver's
-traversal changes, update `count_kernel` with it. It counts the slice-boundary vertices only, not the
-time-edge probes the kernel also serves (`apak:option:timeProbes`; they search the inner 3x3x3 block only).
+`count_kernel` walks the collision grid as solver.kernels.collision.collision_kernel does (a vertex the
+5x5x5 block of cells, a probe the inner 3x3x3; own-element segments skipped; a segment of the inner block
+tested triangle by triangle when its box is within a cell width of the point, else, for a vertex, counted
+as one weighted far-field point; a probe skipping a segment whose box is farther than its nearest
+triangle so far) and keeps the kernel's running nearest triangle with the kernel's own tie rule, so
+that it counts what the kernel computes. The neighbour lists visit the same segments in the same order.
+If the kernel's traversal changes, update `count_kernel` with it.
+
+Besides the work done, two figures bound what a search for the nearest triangle alone could save:
+`box_skippable_triangles`, the exact tests whose triangle's box is already farther than the running
+nearest (they cannot change it), and `within_nearest_triangles`, the triangles whose box is within the
+final nearest distance (plus the probes' prune margin): any order of visiting must test those. A
+vertex's repulsion sums every exact test, so for vertices these say only what the nearest-point part
+of the work is.
 """
 
 from __future__ import annotations
@@ -24,145 +32,218 @@ import sys
 import numpy as np
 import warp as wp
 
-from solver.kernels.collision import closest_point_on_triangle
+from solver.kernels.collision import PROBE_PRUNE_MARGIN, closest_point_in_frame, collision_point
 from solver.kernels.spatial import SHELL, cell_coords, grid_cell
+from solver.types import NO_NEIGHBOUR, TIE_TOLERANCE
 
-SHELL_CELLS = wp.constant(SHELL)
 BINS = (3.0, 10.0, 20.0, 40.0)  # distance bins of the exact tests, box units (3 = the stop distance)
 NB = len(BINS) + 1
-COUNTERS = ("cells", "nonempty_cells", "own_segments", "far_segments", "near_segments", "exact_triangles")
+COUNTERS = (
+    "cells",
+    "own_segments",
+    "far_segments",  # vertices: weighted far-field points (outer shell, and inner-block box misses)
+    "box_misses",  # inner-block segments whose box is beyond a cell width (probes skip them)
+    "pruned_segments",  # probes: segments whose box is beyond the nearest so far
+    "exact_segments",
+    "exact_triangles",  # closest-point tests
+    "box_skippable_triangles",
+    "tie_candidates",  # tests within the tie margin of the nearest so far: the normal is computed
+    "within_nearest_triangles",
+)
+(
+    CELLS,
+    OWN_SEGMENTS,
+    FAR_SEGMENTS,
+    BOX_MISSES,
+    PRUNED_SEGMENTS,
+    EXACT_SEGMENTS,
+    EXACT_TRIANGLES,
+    BOX_SKIPPABLE_TRIANGLES,
+    TIE_CANDIDATES,
+    WITHIN_NEAREST_TRIANGLES,
+) = (wp.constant(k) for k in range(len(COUNTERS)))
+SHELL_CELLS = wp.constant(SHELL)
+
+
+@wp.func
+def box_distance(p: wp.vec3, lo: wp.vec3, hi: wp.vec3) -> float:
+    return wp.length(wp.max(wp.max(lo - p, p - hi), wp.vec3(0.0)))
+
+
+@wp.func
+def triangle_box_distance(p: wp.vec3, a: wp.vec3, ab: wp.vec3, ac: wp.vec3) -> float:
+    """From a triangle's frame (solver.kernels.spatial), to within rounding."""
+    b = a + ab
+    c = a + ac
+    return box_distance(p, wp.min(wp.min(a, b), c), wp.max(wp.max(a, b), c))
 
 
 @wp.kernel
 def count_kernel(
-    positions: wp.array(dtype=wp.vec3),
+    # Model:
     vertex_element: wp.array(dtype=wp.int32),
     boundary_vertices: wp.array(dtype=wp.int32),
-    envelope: wp.array(dtype=wp.vec3i),
-    sorted_triangles: wp.array(dtype=wp.int32),
+    probe_a: wp.array(dtype=wp.int32),
+    probe_b: wp.array(dtype=wp.int32),
+    probe_w: wp.array(dtype=wp.float32),
+    origin: wp.vec3,
+    inv_cell: wp.vec3,
+    dims: wp.vec3i,
+    bins: wp.array(dtype=wp.float32),
+    # State in: the positions and this step's collision grid
+    positions: wp.array(dtype=wp.vec3),
+    sorted_frames: wp.array(dtype=wp.vec3),
+    sorted_normals: wp.array(dtype=wp.vec3),
     segment_start: wp.array(dtype=wp.int32),
     segment_end: wp.array(dtype=wp.int32),
     segment_element: wp.array(dtype=wp.int32),
     segment_lo: wp.array(dtype=wp.vec3),
     segment_hi: wp.array(dtype=wp.vec3),
     cell_start: wp.array(dtype=wp.int32),
-    origin: wp.vec3,
-    inv_cell: wp.vec3,
-    dims: wp.vec3i,
-    bins: wp.array(dtype=wp.float32),
-    counts: wp.array2d(dtype=wp.int32),  # (boundary vertices, COUNTERS)
-    histogram: wp.array2d(dtype=wp.int32),  # (boundary vertices, NB)
+    # Out:
+    counts: wp.array2d(dtype=wp.int32),  # (collision points, COUNTERS)
+    histogram: wp.array2d(dtype=wp.int32),  # (collision points, NB)
 ):
     i = wp.tid()
-    v = boundary_vertices[i]
-    p = positions[v]
-    own = vertex_element[v]
+    p, own = collision_point(i, positions, vertex_element, boundary_vertices, probe_a, probe_b, probe_w)
+    is_vertex = i < boundary_vertices.shape[0]
+    shell = int(1)
+    if is_vertex:
+        shell = SHELL_CELLS
     home = cell_coords(p, origin, inv_cell, dims)
-    cell_width = 1.0 / inv_cell[0]  # x and y; the exact zone is a distance
-    cells = int(0)
-    nonempty = int(0)
-    own_segments = int(0)
-    far = int(0)
-    near_segments = int(0)
-    exact = int(0)
-    for dz in range(-SHELL_CELLS, SHELL_CELLS + 1):
-        for dy in range(-SHELL_CELLS, SHELL_CELLS + 1):
-            for dx in range(-SHELL_CELLS, SHELL_CELLS + 1):
-                cell = grid_cell(wp.vec3i(home[0] + dx, home[1] + dy, home[2] + dz), dims)
-                if cell < 0:
-                    continue
-                cells += 1
-                if cell_start[cell + 1] > cell_start[cell]:
-                    nonempty += 1
-                near_block = wp.max(wp.max(wp.abs(dx), wp.abs(dy)), wp.abs(dz)) <= 1
-                for s in range(cell_start[cell], cell_start[cell + 1]):
-                    if segment_element[s] == own:
-                        own_segments += 1
+    cell_width = 1.0 / inv_cell[0]
+    nearest = float(NO_NEIGHBOUR)
+    nearest_side = float(0.0)
+    # Second walk: 0 counts the work and follows the nearest; 1 counts the triangles within it.
+    for walk in range(2):
+        for dz in range(-shell, shell + 1):
+            for dy in range(-shell, shell + 1):
+                for dx in range(-shell, shell + 1):
+                    cell = grid_cell(wp.vec3i(home[0] + dx, home[1] + dy, home[2] + dz), dims)
+                    if cell < 0:
                         continue
-                    near = near_block
-                    if near:
-                        gap = wp.max(wp.max(segment_lo[s] - p, p - segment_hi[s]), wp.vec3(0.0))
-                        near = wp.length(gap) <= cell_width
-                    if not near:
-                        far += 1
-                        continue
-                    near_segments += 1
-                    for k in range(segment_start[s], segment_end[s]):
-                        tri = envelope[sorted_triangles[k]]
-                        q = closest_point_on_triangle(p, positions[tri[0]], positions[tri[1]], positions[tri[2]])
-                        d = wp.length(p - q)
-                        exact += 1
-                        b = int(0)
-                        while b < bins.shape[0] and d >= bins[b]:
-                            b += 1
-                        histogram[i, b] = histogram[i, b] + 1
-    counts[i, 0] = cells
-    counts[i, 1] = nonempty
-    counts[i, 2] = own_segments
-    counts[i, 3] = far
-    counts[i, 4] = near_segments
-    counts[i, 5] = exact
+                    if walk == 0:
+                        counts[i, CELLS] += 1
+                    inner = wp.max(wp.max(wp.abs(dx), wp.abs(dy)), wp.abs(dz)) <= 1
+                    for s in range(cell_start[cell], cell_start[cell + 1]):
+                        if segment_element[s] == own:
+                            if walk == 0:
+                                counts[i, OWN_SEGMENTS] += 1
+                            continue
+                        box = float(NO_NEIGHBOUR)
+                        if inner:
+                            box = box_distance(p, segment_lo[s], segment_hi[s])
+                        if walk == 1:
+                            if box <= cell_width and box <= nearest + PROBE_PRUNE_MARGIN:
+                                for k in range(segment_start[s], segment_end[s]):
+                                    a = sorted_frames[4 * k]
+                                    ab = sorted_frames[4 * k + 1]
+                                    ac = sorted_frames[4 * k + 2]
+                                    if triangle_box_distance(p, a, ab, ac) <= nearest + PROBE_PRUNE_MARGIN:
+                                        counts[i, WITHIN_NEAREST_TRIANGLES] += 1
+                            continue
+                        if box > cell_width:
+                            if inner:
+                                counts[i, BOX_MISSES] += 1
+                            if is_vertex:
+                                counts[i, FAR_SEGMENTS] += 1
+                            continue
+                        if not is_vertex and box > nearest + PROBE_PRUNE_MARGIN:
+                            counts[i, PRUNED_SEGMENTS] += 1
+                            continue
+                        counts[i, EXACT_SEGMENTS] += 1
+                        for k in range(segment_start[s], segment_end[s]):
+                            a = sorted_frames[4 * k]
+                            ab = sorted_frames[4 * k + 1]
+                            ac = sorted_frames[4 * k + 2]
+                            if triangle_box_distance(p, a, ab, ac) > nearest + PROBE_PRUNE_MARGIN:
+                                counts[i, BOX_SKIPPABLE_TRIANGLES] += 1
+                            u = p - closest_point_in_frame(p, a, ab, ac, sorted_frames[4 * k + 3])
+                            d = wp.length(u)
+                            counts[i, EXACT_TRIANGLES] += 1
+                            slot = int(0)
+                            while slot < bins.shape[0] and d >= bins[slot]:
+                                slot += 1
+                            histogram[i, slot] += 1
+                            if d < nearest + TIE_TOLERANCE:  # the kernel's tie rule
+                                counts[i, TIE_CANDIDATES] += 1
+                                side = wp.dot(u, sorted_normals[k])
+                                if d < nearest - TIE_TOLERANCE or wp.abs(side) > wp.abs(nearest_side):
+                                    nearest = wp.min(d, nearest)
+                                    nearest_side = side
 
 
 def collision_counts(model, state, work) -> dict:
-    """Per-boundary-vertex work of the collision kernel for the current positions: mean, median, p90, max."""
+    """Per collision point work of the collision kernel at the current positions, for the slice-boundary
+    vertices and for the probes: mean, median, p90 and max of each counter, and the exact tests by distance."""
     grid = work.grid
     grid.build(state.positions, model.envelope, model.envelope_element)
-    n = model.boundary_vertices.shape[0]
+    boundary = model.boundary_vertices.shape[0]
+    n = boundary + model.probe_a.shape[0]
     counts = wp.zeros((n, len(COUNTERS)), dtype=wp.int32, device=model.device)
     histogram = wp.zeros((n, NB), dtype=wp.int32, device=model.device)
     wp.launch(
         count_kernel,
         dim=n,
         inputs=[
-            state.positions,
             model.vertex_element,
             model.boundary_vertices,
-            model.envelope,
-            grid.values,
+            model.probe_a,
+            model.probe_b,
+            model.probe_w,
+            grid.origin,
+            grid.inv_cell,
+            grid.dims,
+            wp.array(np.array(BINS, dtype=np.float32), dtype=wp.float32, device=model.device),
+            state.positions,
+            grid.sorted_frames,
+            grid.sorted_normals,
             grid.segment_start,
             grid.segment_end,
             grid.segment_element,
             grid.segment_lo,
             grid.segment_hi,
             grid.cell_start,
-            grid.origin,
-            grid.inv_cell,
-            grid.dims,
-            wp.array(np.array(BINS, dtype=np.float32), dtype=wp.float32, device=model.device),
         ],
         outputs=[counts, histogram],
         device=model.device,
     )
-    c = counts.numpy()
-    h = histogram.numpy()
-    out = {"boundary_vertices": int(n)}
-    for j, name in enumerate(COUNTERS):
-        col = c[:, j]
-        out[name] = {
-            "mean": float(col.mean()),
-            "median": float(np.median(col)),
-            "p90": float(np.percentile(col, 90)),
-            "max": int(col.max()),
-        }
+    c, h = counts.numpy(), histogram.numpy()
     edges = ("0",) + tuple(f"{b:g}" for b in BINS)
     labels = [f"{lo}-{hi}" for lo, hi in zip(edges, edges[1:])] + [f">={BINS[-1]:g}"]
-    total = max(int(h.sum()), 1)
-    out["exact_distance_share"] = {label: float(h[:, k].sum()) / total for k, label in enumerate(labels)}
+    out = {}
+    for kind, rows in (("vertices", slice(0, boundary)), ("probes", slice(boundary, n))):
+        part, hist = c[rows], h[rows]
+        if len(part) == 0:
+            continue
+        figures = {"points": len(part)}
+        for j, name in enumerate(COUNTERS):
+            col = part[:, j]
+            figures[name] = {
+                "mean": float(col.mean()),
+                "median": float(np.median(col)),
+                "p90": float(np.percentile(col, 90)),
+                "max": int(col.max()),
+                "total": int(col.sum()),
+            }
+        total = max(int(hist.sum()), 1)
+        figures["exact_distance_share"] = {label: float(hist[:, k].sum()) / total for k, label in enumerate(labels)}
+        out[kind] = figures
     return out
 
 
 def markdown(results: dict) -> str:
-    states = list(results)
-    lines = ["| per boundary vertex (mean / p90) | " + " | ".join(states) + " |", "|---|" + "---|" * len(states)]
+    columns = [(state, kind) for state, kinds in results.items() for kind in kinds]
+    head = " | ".join(f"{state}: {kind} ({results[state][kind]['points']:,})" for state, kind in columns)
+    lines = [f"| per collision point (mean / p90) | {head} |", "|---|" + "---|" * len(columns)]
     for name in COUNTERS:
-        cells = [f"{results[s][name]['mean']:.1f} / {results[s][name]['p90']:.0f}" for s in states]
+        cells = [f"{results[s][k][name]['mean']:.1f} / {results[s][k][name]['p90']:.0f}" for s, k in columns]
         lines.append(f"| {name.replace('_', ' ')} | " + " | ".join(cells) + " |")
     lines.append("")
-    lines.append("| exact tests by distance (box units) | " + " | ".join(states) + " |")
-    lines.append("|---|" + "---|" * len(states))
-    for label in results[states[0]]["exact_distance_share"]:
-        cells = [f"{100 * results[s]['exact_distance_share'][label]:.1f}%" for s in states]
+    lines.append("| exact tests by distance (box units) | " + " | ".join(f"{s}: {k}" for s, k in columns) + " |")
+    lines.append("|---|" + "---|" * len(columns))
+    for label in results[columns[0][0]][columns[0][1]]["exact_distance_share"]:
+        cells = [f"{100 * results[s][k]['exact_distance_share'][label]:.1f}%" for s, k in columns]
         lines.append(f"| {label} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
@@ -181,6 +262,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--device", default="cpu", choices=["cpu", "cuda"])
     parser.add_argument("--slices", type=int, help="override the row's slice count")
     parser.add_argument("--grown-from-slices", type=int, help="also count at a grown packing (see profile_iteration)")
+    parser.add_argument("--grow-max-iterations", type=int, help="cap the growing pack")
     parser.add_argument("--after", type=int, default=300, help="iterations run from the grown packing first")
     parser.add_argument("--grown-cache", metavar="NPZ", help="keep the grown packing here and reuse it next time")
     parser.add_argument("--json", help="write the counts here")
@@ -194,25 +276,25 @@ def main(argv: list[str] | None = None) -> int:
     results = {}
     model, state, layout = build_model(scene, device=args.device)
     solver = Solver(model)
-    results["initial configuration"] = collision_counts(model, state, solver.work)
+    results["initial"] = collision_counts(model, state, solver.work)
     if args.grown_from_slices:
         grown = grown_start(
             scene,
             args.grown_from_slices,
             args.device,
+            args.grow_max_iterations,
             log=lambda m: print(m, file=sys.stderr, flush=True),
             cache=args.grown_cache,
         )
         start_from_grown(state, layout, grown)
         for _ in range(args.after):  # let the interpolated slices settle (see profile_iteration --after)
             solver.step(state, scene.options.timestep)
-        label = f"grown ({grown['iterations']} iterations, +{args.after})"
-        results[label] = collision_counts(model, state, solver.work)
-    print(f"Collision work per boundary vertex, row {args.row} ({model.vertex_count:,} vertices)\n")
+        results[f"grown +{args.after}"] = collision_counts(model, state, solver.work)
+    print(f"Collision work per collision point, row {args.row} ({model.vertex_count:,} vertices)\n")
     print(markdown(results))
     if args.json:
         with open(args.json, "w") as f:
-            json.dump({"row": args.row, "results": results, "machine": provenance}, f, indent=1)
+            json.dump({"row": args.row, "args": vars(args), "results": results, "machine": provenance}, f, indent=1)
     return 0
 
 

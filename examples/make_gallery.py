@@ -32,7 +32,7 @@ sys.path.insert(0, REPO)
 
 from apak.pipeline import run  # noqa: E402
 from apak_scene.atomic import write_text_atomic  # noqa: E402
-from apak_scene.examples import example_scenes  # noqa: E402
+from apak_scene.examples import IMPORTED_EXAMPLES, example_scenes  # noqa: E402
 
 HEADER = (
     "| example | frames 0, 1/4, 1/2, 3/4 | elements | vertices | springs | iterations | pack time "
@@ -227,7 +227,8 @@ def main(argv=None) -> int:
         with open(results) as f:
             rows = json.load(f)
     commit = _git("rev-parse", "HEAD")
-    names = sorted(example_scenes())
+    # The full gallery packs every example file; the reduced one only the scenes example_scenes builds.
+    names = sorted([*example_scenes(), *(IMPORTED_EXAMPLES if args.full else ())])
     todo = [] if args.table_only else [n for n in names if not args.only or n in args.only]
     if args.full and todo and not tree_matches(commit):
         raise SystemExit(

@@ -17,6 +17,7 @@ from collections.abc import Callable
 import numpy as np
 
 from exporters.images import LINEAR_COLORSPACE, SRGB_COLORSPACE, ensure_folder, ensure_parent, frame_name, write_image
+from exporters.key_reduction import check_tolerance
 from exporters.lottie import write_lottie
 from exporters.raster import SliceMesh, premultiply, rasterize_frame, to_uint8
 from exporters.spacetime_view import render_spacetime_picture, write_envelope_mesh
@@ -107,13 +108,19 @@ def render_packed_stage(
     meshes=False,
     lottie=None,
     svg_animated=None,
+    tolerance: float | None = None,
     progress: Callable[[str, int, int], None] | None = None,
 ) -> dict:
     """Write the requested outputs; returns {what: where}. `meshes` draws the slice meshes over
-    the raster outputs (not the vector ones: SVG, Lottie, animated SVG). `progress` is called
+    the raster outputs (not the vector ones: SVG, Lottie, animated SVG). `tolerance` (scene
+    units; default 0.01 % of the container's diagonal, 0 keeps every frame) bounds how far the
+    key-reduced outputs (Lottie, animated SVG) stray from the frames. `progress` is called
     as progress(what, done, total): after each rasterised frame ("frames", i, frames), and before
     each other output is written ("writing gif", k, outputs)."""
+    key_tolerance = None if tolerance is None else check_tolerance(tolerance)
     container, all_frames, info = read_packed_stage(stage_path)
+    loop = bool(info.get("loop", False))
+    key_times = info.get("key_times")  # where each element's motion turns: its keys in the stage
     tubes = read_spacetime(stage_path)[1] if meshes else None
     chosen = pick_frames(all_frames, frames)
     fps = float(info.get("fps", 30.0))
@@ -171,11 +178,13 @@ def render_packed_stage(
         written["svg"] = f"{svg} ({len(chosen)} frames)"
     if svg_animated:
         writing("svg_animated")
-        write_animated_svg(chosen, container, svg_animated, fps, size)
+        write_animated_svg(
+            chosen, container, svg_animated, fps, size, tolerance=key_tolerance, loop=loop, key_times=key_times
+        )
         written["svg_animated"] = f"{svg_animated} ({len(chosen)} frames)"
     if lottie:
         writing("lottie")
-        write_lottie(chosen, container, lottie, fps, size)
+        write_lottie(chosen, container, lottie, fps, size, tolerance=key_tolerance, loop=loop, key_times=key_times)
         written["lottie"] = f"{lottie} ({len(chosen)} frames)"
     if gif:
         writing("gif")

@@ -144,7 +144,7 @@ class Model:
     element_count: int
     time_extent: float  # t runs from 0 to this, box units
     slice_spacing: float  # the largest t gap between consecutive slices of an element, box units
-    slice_drift_limit: float  # the drift limit in force (solver.model_build.slices.slice_drift_limit), 0: off
+    slice_drift_limit: float  # the drift limit in force (apak:option:maxSliceDrift), 0: off
     mirror_axis: int  # -1, or 0 / 1: no vertex may pass mirror_cut along x / y
     mirror_cut: float  # the mirror line, box units
     container_periodic: int  # 1: the container's keys loop (past the last key, the first at its time + time_extent)

@@ -13,12 +13,16 @@ materials) is docs/packed_stage.md. In short:
     /Packing/Camera                          Camera, orthographic, looking down -z at the container
     /Packing/Materials/Color_rrggbb          UsdPreviewSurface material per colour
     /Packing/Elements/<name>                 Xform, kind component; customData elementName, sourcePrim, guided
-    /Packing/Elements/<name>/Outline         BasisCurves: silhouette, then holes; points per frame
-    /Packing/Elements/<name>/Fill            Mesh of triangles, per-face displayColor, bound material; points per frame
-    /Packing/Elements/<name>/Paths/<path>    BasisCurves per vector path, purpose "guide"; points per frame
+    /Packing/Elements/<name>/Outline         BasisCurves: silhouette, then holes; points at the element's keys
+    /Packing/Elements/<name>/Fill            Mesh of triangles, per-face displayColor, bound material; points at keys
+    /Packing/Elements/<name>/Paths/<path>    BasisCurves per vector path, purpose "guide"; points at keys, or,
+                                             for a path that is the silhouette, an internal reference to the
+                                             Outline (customData outlineStart: where each loop starts on it)
     /Packing/Spacetime/<name>                Mesh of the envelope in (x, y, t * timeScale), purpose "guide"
 
-Time codes run 0 … frames-1, one per frame, at timeCodesPerSecond = framesPerSecond. The artwork
+Time codes run 0 … frames-1, one per frame, at timeCodesPerSecond = framesPerSecond; an element's
+points are sampled at its slice times (fractional time codes) that `exporters.key_reduction` keeps
+within the provenance's keyTolerance, and linear between them, as USD interpolates. The artwork
 lies in the xy plane at z = 0 in the scene's own units (its metersPerUnit), and the stage says
 upAxis = "Z", so a Z-up app's top view shows it as authored.
 """

@@ -20,6 +20,9 @@ USD_EXTENSIONS = (".usda", ".usdc", ".usd", ".usdz")
 CONTAINER_COLOR = (0.15, 0.15, 0.15)
 OUTLINE_COLOR = (0.05, 0.05, 0.05)
 FALLBACK_COLOR = (0.5, 0.5, 0.5)
+# customData of a path prim that refers to its element's Outline for its points: int[], the Outline
+# vertex at which each of its loops starts (absent where every loop starts where the Outline's does).
+OUTLINE_START = "outlineStart"
 CONTAINER_FILL_COLOR = (0.85, 0.85, 0.85)  # as the scenes draw their containers
 
 # The camera: its margin round the container and its height above z = 0, the latter in multiples

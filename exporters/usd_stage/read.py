@@ -13,7 +13,16 @@ from pxr import Sdf, Tf, Usd, UsdGeom  # isort: skip
 
 from apak_scene.scene import ContainerKeys
 from exporters.container import AnimatedContainerShape, animated_container
-from exporters.usd_stage.layout import CONTAINER, ELEMENTS, FALLBACK_COLOR, ROOT, SPACETIME, codes_per_loop
+from exporters.key_reduction import interpolate_keys
+from exporters.usd_stage.layout import (
+    CONTAINER,
+    ELEMENTS,
+    FALLBACK_COLOR,
+    OUTLINE_START,
+    ROOT,
+    SPACETIME,
+    codes_per_loop,
+)
 from exporters.usd_stage.values import authored_custom_data, plain, site_name, tf_message, xy
 from solver.elements.bound_art import BoundFill, BoundPoints
 from solver.result.frames import ContainerShape, ElementFrame, Frame, PathFrame, frame_times
@@ -85,8 +94,9 @@ def _read_slice_triangles(prim: Usd.Prim, data: dict, nv: int, file: str) -> np.
 def read_packed_stage(path) -> tuple[ContainerShape, list[Frame], dict]:
     """Frames from a packed stage alone: the Paths (with colours), the Outline as silhouette, the Fill.
 
-    Returns (container, frames, info) with info = {frames, fps, loop, provenance, ...}, provenance
-    being /Packing's customData as plain Python values; the container is an
+    Returns (container, frames, info) with info = {frames, fps, loop, provenance, key_times, ...},
+    provenance being /Packing's customData as plain Python values, key_times each element's
+    time samples as animation times (its slice times the writer kept); the container is an
     `exporters.container.AnimatedContainerShape` where its points are time-sampled. A file that is not a packed stage
     raises
     SceneError naming the file, prim and attribute.
@@ -128,7 +138,8 @@ def read_packed_stage(path) -> tuple[ContainerShape, list[Frame], dict]:
     elements_prim = stage.GetPrimAtPath(ELEMENTS)
     if not elements_prim:
         raise SceneError("not a packed stage: there is no Elements prim", file=file, prim=ELEMENTS)
-    per_element = [_read_element(child, file, codes) for child in elements_prim.GetChildren()]
+    children = elements_prim.GetChildren()
+    per_element = [_read_element(child, file, codes) for child in children]
 
     frames = [
         Frame(index=i, time=float(times[i]), elements=[element[i] for element in per_element]) for i in range(count)
@@ -143,8 +154,20 @@ def read_packed_stage(path) -> tuple[ContainerShape, list[Frame], dict]:
         "up_axis": str(UsdGeom.GetStageUpAxis(stage)),
         "meters_per_unit": float(UsdGeom.GetStageMetersPerUnit(stage)),
         "time_scale": float(provenance.get("spacetimeTimeScale", 1.0)),
+        "key_times": [_key_times(child, codes, times) for child in children],
     }
     return container, frames, info
+
+
+def _key_times(prim: Usd.Prim, codes: list[float], times) -> list[float]:
+    """The animation times of an element's time samples (its Outline's, which its Fill and Paths
+    share): where its motion may turn between frames, which the Lottie and animated SVG key at.
+    Empty for an element without samples."""
+    outline = prim.GetChild("Outline")
+    samples = outline.GetAttribute("points").GetTimeSamples() if outline else []
+    if not samples or len(codes) < 2:
+        return []
+    return [float(t) for t in np.interp(np.asarray(samples, dtype=np.float64), codes, np.asarray(times, float))]
 
 
 def _read_container(stage: Usd.Stage, file: str) -> ContainerShape:
@@ -225,7 +248,7 @@ def _read_element(prim: Usd.Prim, file: str, codes: list[float]) -> list[Element
             if not child.IsA(UsdGeom.BasisCurves):
                 continue
             color = _read_color(UsdGeom.BasisCurves(child), 1, file)[0]
-            paths.append((color, _read_curves(child, file, codes)))
+            paths.append((color, _rotated(_read_curves(child, file, codes), child, file)))
 
     return [
         ElementFrame(
@@ -245,6 +268,24 @@ def _read_curves(prim: Usd.Prim, file: str, codes: list[float]) -> list[list[np.
     counts = _static_counts(curves.GetCurveVertexCountsAttr(), file)
     values = _sampled(curves.GetPointsAttr(), file, codes, sum(counts))
     return [_split(v, counts, file, str(prim.GetPath()), "points") for v in values]
+
+
+def _rotated(per_code: list[list[np.ndarray]], prim: Usd.Prim, file: str) -> list[list[np.ndarray]]:
+    """A path's loops as the path has them: where it takes its points from the Outline (customData
+    outlineStart: each loop's start vertex on the Outline's), each loop from its own start on."""
+    value = authored_custom_data(prim).get(OUTLINE_START)
+    if value is None or not per_code:
+        return per_code
+    starts = [int(v) for v in value]
+    sizes = [len(loop) for loop in per_code[0]]
+    if len(starts) != len(sizes) or any(not 0 <= s < max(n, 1) for s, n in zip(starts, sizes)):
+        raise SceneError(
+            f"{len(starts)} start vertices {starts} for loops of {sizes} vertices",
+            file=file,
+            prim=str(prim.GetPath()),
+            attribute=f"customData:{OUTLINE_START}",
+        )
+    return [[np.roll(loop, -s, axis=0) for loop, s in zip(loops, starts)] for loops in per_code]
 
 
 def _read_fill(prim: Usd.Prim, file: str, codes: list[float]):
@@ -299,26 +340,30 @@ def _static_counts(attr: Usd.Attribute, file: str) -> list[int]:
 
 
 def _sampled(attr: Usd.Attribute, file: str, codes: list[float], length: int | None) -> list[np.ndarray]:
-    """The attribute's (N, 2) xy value at every frame. Time samples, when there are any, must sit
-    exactly on the frames' time codes; a value with no time samples holds for every frame."""
+    """The attribute's (N, 2) xy value at every frame. Time samples may sit at any time codes (the
+    writer puts them at slice times, between frames); the frames between them are linear between
+    their neighbours, as USD interpolates them (the writer keeps a key wherever that would move a
+    point by more than the provenance's keyTolerance), and held before the first and after the
+    last. A value with no time samples holds for every frame."""
     where, name = str(attr.GetPrimPath()), attr.GetName()
     samples = attr.GetTimeSamples()
     if samples:
-        if len(samples) != len(codes) or not np.allclose(samples, codes):
+        keyed = [xy(attr.Get(Usd.TimeCode(s))) for s in samples]
+        sizes = {len(v) for v in keyed}
+        if len(sizes) > 1:
             raise SceneError(
-                f"has {len(samples)} time samples, the stage has {len(codes)} frames "
-                f"(time codes {codes[0]:g} .. {codes[-1]:g})",
+                f"point counts {sorted(sizes)} across time samples, one count at every frame expected",
                 file=file,
                 prim=where,
                 attribute=name,
             )
-        values = [attr.Get(Usd.TimeCode(c)) for c in codes]
+        positions = np.asarray(samples, dtype=np.float64) - float(codes[0])
+        out = list(interpolate_keys(positions, np.stack(keyed), len(codes)))
     else:
         static = attr.Get(Usd.TimeCode.Default())
         if static is None:
             raise SceneError("has no value", file=file, prim=where, attribute=name)
-        values = [static] * len(codes)
-    out = [xy(v) for v in values]
+        out = [xy(static)] * len(codes)
     sizes = {len(v) for v in out}
     expected = length if length is not None else len(out[0])
     if sizes != {expected}:

@@ -1,4 +1,4 @@
-"""Writing a Packing as a packed stage, every frame as time samples, atomically."""
+"""Writing a Packing as a packed stage, its motion as key-reduced time samples, atomically."""
 
 from __future__ import annotations
 
@@ -13,6 +13,13 @@ from apak_scene.errors import SceneError  # isort: skip
 from pxr import Sdf, Tf, Usd, UsdGeom, UsdUtils, Vt  # isort: skip
 
 from exporters.container import packing_container
+from exporters.key_reduction import (
+    element_frame_from_points,
+    element_track,
+    float32_margin,
+    knot_keys,
+    resolve_tolerance,
+)
 from exporters.usd_stage.dcc import Materials, author_camera, author_container_mesh, author_kinds
 from exporters.usd_stage.layout import (
     CAMERA,
@@ -21,6 +28,7 @@ from exporters.usd_stage.layout import (
     CURVE_WIDTH_FRACTION,
     ELEMENTS,
     OUTLINE_COLOR,
+    OUTLINE_START,
     ROOT,
     SPACETIME,
     UP_AXIS,
@@ -49,12 +57,18 @@ def write_packed_stage(
     metrics: dict | None = None,
     *,
     meters_per_unit: float | None = None,
+    tolerance: float | None = None,
 ) -> str:
     """Write `packing` as a packed stage at `path` (.usda, .usdc, .usd, or .usdz: a package holding it as
     .usdc); return the absolute path.
 
     `frames` defaults to `frames_from_packing(packing)`; `frames_per_second` to the packing's;
-    `meters_per_unit` to the packing's (its scene's metersPerUnit). The file appears
+    `meters_per_unit` to the packing's (its scene's metersPerUnit). Each element's points are
+    sampled at the keys `exporters.key_reduction.knot_keys` keeps: at its slice times (fractional
+    time codes, frame k at code k), where its motion turns, and at the first and last frame.
+    Linear interpolation between the samples, as USD does, gives every frame within `tolerance`
+    (scene units; default `default_tolerance`, 0.01 % of the container's diagonal; 0 samples
+    every frame instead), recorded in the provenance as keyTolerance. The file appears
     whole or not at all: the stage goes to a temporary file beside the target, which is then
     renamed over it, so a failure leaves any earlier file as it was.
     """
@@ -78,6 +92,10 @@ def write_packed_stage(
     mpu = _positive_number(
         packing.meters_per_unit if meters_per_unit is None else meters_per_unit, "metersPerUnit", target
     )
+    try:
+        key_tolerance = resolve_tolerance(tolerance, packing_container(packing))
+    except ValueError as err:
+        raise SceneError(str(err), file=target) from None
 
     if frames is None:
         frames = frames_from_packing(packing)
@@ -87,7 +105,7 @@ def write_packed_stage(
     except SceneError as err:
         raise err.with_file(target) from None
 
-    stage = _build_stage(packing, frames, fps, mpu, metrics)
+    stage = _build_stage(packing, frames, fps, mpu, metrics, key_tolerance)
     _export_atomically(stage.GetRootLayer(), target)
     return target
 
@@ -140,7 +158,9 @@ def _check_frames(packing: Packing, frames: list[Frame]) -> None:
                 raise SceneError(f"{where}: {len(e.fill_colors)} fill colours for {len(faces)} faces")
 
 
-def _build_stage(packing: Packing, frames: list[Frame], fps: float, mpu: float, metrics: dict | None) -> Usd.Stage:
+def _build_stage(
+    packing: Packing, frames: list[Frame], fps: float, mpu: float, metrics: dict | None, key_tolerance: float
+) -> Usd.Stage:
     stage = Usd.Stage.CreateInMemory("packed.usda")
     count = len(frames)
     UsdGeom.SetStageUpAxis(stage, UP_AXIS)
@@ -175,6 +195,7 @@ def _build_stage(packing: Packing, frames: list[Frame], fps: float, mpu: float, 
         "metrics": dict(metrics or {}),
         "frames": count,
         "framesPerSecond": fps,
+        "keyTolerance": key_tolerance,
         "loop": bool(packing.loop),
         "frameTimes": [float(f.time) for f in frames],
         "sourceStartTimeCode": packing.start_time_code,
@@ -218,11 +239,12 @@ def _build_stage(packing: Packing, frames: list[Frame], fps: float, mpu: float, 
     )
     author_camera(stage, lo, hi, time_scale)
 
+    times_of_frames = np.asarray([f.time for f in frames], dtype=np.float64)
     prim_names = unique_identifiers([e.name for e in packing.elements], fallback="element")
     element_paths = [f"{ELEMENTS}/{prim_name}" for prim_name in prim_names]
     for k, (element, prim_name) in enumerate(zip(packing.elements, prim_names)):
         per_frame = [f.elements[k] for f in frames]
-        _author_element(stage, element_paths[k], element, per_frame, width, materials)
+        _author_element(stage, element_paths[k], element, per_frame, width, materials, key_tolerance, times_of_frames)
         _author_spacetime(stage, f"{SPACETIME}/{prim_name}", element, per_frame[0], time_scale)
     author_kinds(stage, element_paths)
     return stage
@@ -257,19 +279,34 @@ def _scripted_area_provenance(packing: Packing, frames: list[Frame]) -> dict | N
 
 
 def _author_element(
-    stage: Usd.Stage, prim_path: str, element, per_frame: list[ElementFrame], width: float, materials: Materials
+    stage: Usd.Stage,
+    prim_path: str,
+    element,
+    per_frame: list[ElementFrame],
+    width: float,
+    materials: Materials,
+    key_tolerance: float,
+    times_of_frames: np.ndarray,
 ) -> None:
     xform = UsdGeom.Xform.Define(stage, prim_path)
     xform.GetPrim().SetCustomData(
         {"elementName": str(element.name), "sourcePrim": str(element.source_prim), "guided": bool(element.guided)}
     )
-    times = range(len(per_frame))
-
-    _define_curves(
-        stage, f"{prim_path}/Outline", [ef.silhouette for ef in per_frame], width, OUTLINE_COLOR, times=times
-    )
-
+    # One key set for the element's Outline, Fill and Paths, so that its prims stay in step: keys
+    # at its slice times, where its motion turns, fitted to the frames (which are linear between them).
+    # The coordinates are written unrounded: rounding noise on short fill edges moves `apak
+    # check`'s deformation figures by more than the reduction does.
+    track = element_track(per_frame)
+    budget = max(key_tolerance - float32_margin(track), 0.0) if key_tolerance else 0.0
+    positions, key_points = knot_keys(track, budget, _slice_positions(element, times_of_frames))
+    times = [float(code) for code in positions]
     first = per_frame[0]
+    per_frame = [element_frame_from_points(first, points) for points in key_points]
+
+    outline_path = f"{prim_path}/Outline"
+    silhouettes = [ef.silhouette for ef in per_frame]
+    _define_curves(stage, outline_path, silhouettes, width, OUTLINE_COLOR, times=times)
+
     faces = np.asarray(first.fill_faces, dtype=np.int64).reshape(-1, 3)
     mesh = UsdGeom.Mesh.Define(stage, f"{prim_path}/Fill")
     mesh.CreateSubdivisionSchemeAttr(UsdGeom.Tokens.none)
@@ -294,15 +331,72 @@ def _author_element(
     count = len(first.paths)
     wanted = [source_names[j] if j < len(source_names) else f"path{j}" for j in range(count)]
     for j, name in enumerate(unique_identifiers(wanted, fallback="path")):
-        curves = _define_curves(
-            stage,
-            f"{prim_path}/Paths/{name}",
-            [ef.paths[j].loops for ef in per_frame],
-            width,
-            tuple(np.asarray(first.paths[j].color, dtype=np.float64).reshape(3)),
-            times=times,
-        )
+        loops = [ef.paths[j].loops for ef in per_frame]
+        color = tuple(np.asarray(first.paths[j].color, dtype=np.float64).reshape(3))
+        path_prim = f"{prim_path}/Paths/{name}"
+        starts = _outline_starts(loops, silhouettes)
+        if starts is not None:
+            # The path is the silhouette (an element of one path, say), perhaps from another start
+            # vertex: it takes its points from the Outline by a reference rather than storing every
+            # key twice, and says where each of its loops starts.
+            curves = _referencing_curves(stage, path_prim, outline_path, color)
+            data = {"pathName": wanted[j], "paintOrder": j}
+            if any(starts):
+                data[OUTLINE_START] = Vt.IntArray(starts)
+            curves.GetPrim().SetCustomData(data)
+            continue
+        curves = _define_curves(stage, path_prim, loops, width, color, times=times)
         curves.GetPrim().SetCustomData({"pathName": wanted[j], "paintOrder": j})
+
+
+def _outline_starts(per_key_loops, per_key_silhouette) -> list[int] | None:
+    """Where each loop of a path starts on the same loop of the silhouette, if the path is the
+    silhouette at every key as the stage stores points (float32), each loop the silhouette's
+    loop from some vertex on (the same at every key); else None."""
+    if not per_key_loops or len(per_key_loops) != len(per_key_silhouette):
+        return None
+
+    def stored(loops):
+        return [np.asarray(lp, dtype=np.float64).reshape(-1, 2).astype(np.float32) for lp in loops]
+
+    keys = [(stored(a), stored(b)) for a, b in zip(per_key_loops, per_key_silhouette)]
+    path0, outline0 = keys[0]
+    if len(path0) != len(outline0) or any(p.shape != o.shape for p, o in zip(path0, outline0)):
+        return None
+    starts = []
+    for i, (p, o) in enumerate(zip(path0, outline0)):
+        if not len(p):
+            starts.append(0)
+            continue
+        candidates = np.flatnonzero((o == p[0]).all(axis=1))
+        start = next(
+            (int(s) for s in candidates if all(np.array_equal(np.roll(b[i], -s, axis=0), a[i]) for a, b in keys)),
+            None,
+        )
+        if start is None:
+            return None
+        starts.append(start)
+    return starts
+
+
+def _referencing_curves(stage: Usd.Stage, prim_path: str, source_path: str, color) -> UsdGeom.BasisCurves:
+    """BasisCurves at `prim_path` that take everything from the curves at `source_path` by an internal
+    reference (points, extent, counts, widths: composition gives any reader a complete BasisCurves)
+    and author only their own displayColor."""
+    curves = UsdGeom.BasisCurves.Define(stage, prim_path)
+    curves.GetPrim().GetReferences().AddInternalReference(Sdf.Path(source_path))
+    curves.CreateDisplayColorPrimvar(UsdGeom.Tokens.constant).Set(Vt.Vec3fArray([tuple(float(c) for c in color)]))
+    return curves
+
+
+def _slice_positions(element, times_of_frames: np.ndarray) -> np.ndarray:
+    """The element's slice times as frame positions (time codes): frame k at code k, linear
+    between the frames' times; those outside the frames' times are left out."""
+    slice_times = np.asarray(element.slice_times, dtype=np.float64).reshape(-1)
+    if len(times_of_frames) < 2 or not len(slice_times):
+        return np.zeros(0)
+    inside = (slice_times > times_of_frames[0]) & (slice_times < times_of_frames[-1])
+    return np.interp(slice_times[inside], times_of_frames, np.arange(len(times_of_frames), dtype=np.float64))
 
 
 def _author_spacetime(stage: Usd.Stage, prim_path: str, element, first: ElementFrame, time_scale: float) -> None:

@@ -71,6 +71,39 @@ def closest_point_on_triangle(p: wp.vec3, a: wp.vec3, b: wp.vec3, c: wp.vec3) ->
 
 
 @wp.func
+def closest_point_in_frame(p: wp.vec3, a: wp.vec3, ab: wp.vec3, ac: wp.vec3, dots: wp.vec3) -> wp.vec3:
+    """`closest_point_on_triangle` from the triangle's frame (solver.kernels.spatial): corner a, edges
+    ab and ac, dots = (ab.ab, ab.ac, ac.ac). The same Voronoi regions tested in the same order, but
+    the six dot products come from two (ab.bp = ab.ap - ab.ab, and so on) and b, c from a plus an
+    edge: the same point, rounded differently. The collision search runs a hundred of these per
+    vertex, and they are most of its time (benchmarks/results/collision_aquatic_step.md)."""
+    ap = p - a
+    d1 = wp.dot(ab, ap)
+    d2 = wp.dot(ac, ap)
+    if d1 <= 0.0 and d2 <= 0.0:
+        return a
+    d3 = d1 - dots[0]
+    d4 = d2 - dots[1]
+    if d3 >= 0.0 and d4 <= d3:
+        return a + ab
+    vc = d1 * d4 - d3 * d2
+    if vc <= 0.0 and d1 >= 0.0 and d3 <= 0.0:
+        return a + ab * (d1 / (d1 - d3))
+    d5 = d1 - dots[1]
+    d6 = d2 - dots[2]
+    if d6 >= 0.0 and d5 <= d6:
+        return a + ac
+    vb = d5 * d2 - d1 * d6
+    if vb <= 0.0 and d2 >= 0.0 and d6 <= 0.0:
+        return a + ac * (d2 / (d2 - d6))
+    va = d3 * d6 - d5 * d4
+    if va <= 0.0 and (d4 - d3) >= 0.0 and (d5 - d6) >= 0.0:
+        return a + ab + (ac - ab) * ((d4 - d3) / ((d4 - d3) + (d5 - d6)))
+    denom = 1.0 / (va + vb + vc)
+    return a + ab * (vb * denom) + ac * (vc * denom)
+
+
+@wp.func
 def repulsion_at(u: wp.vec3, d: float, softness: float) -> wp.vec3:
     """One term of Eq. 1, u/|u| * 1/(eps + |u|^2), given d = |u| (the exact loop has it already)."""
     if d < LENGTH_EPSILON:
@@ -111,7 +144,8 @@ def segment_contact(
     near: bool,
     p: wp.vec3,
     is_vertex: bool,
-    sorted_corners: wp.array(dtype=wp.vec3),
+    sorted_frames: wp.array(dtype=wp.vec3),
+    sorted_normals: wp.array(dtype=wp.vec3),
     segment_start: wp.array(dtype=wp.int32),
     segment_end: wp.array(dtype=wp.int32),
     segment_point: wp.array(dtype=wp.vec3),
@@ -148,20 +182,18 @@ def segment_contact(
     if not is_vertex and box > nearest + PROBE_PRUNE_MARGIN:
         return push, nearest, nearest_side, nearest_point, nearest_element
     for k in range(segment_start[s], segment_end[s]):
-        a = sorted_corners[3 * k]
-        b = sorted_corners[3 * k + 1]
-        cc = sorted_corners[3 * k + 2]
-        q = closest_point_on_triangle(p, a, b, cc)
+        q = closest_point_in_frame(
+            p, sorted_frames[4 * k], sorted_frames[4 * k + 1], sorted_frames[4 * k + 2], sorted_frames[4 * k + 3]
+        )
         u = p - q
         d = wp.length(u)
         if is_vertex:  # a probe's push is never used
             push += repulsion_at(u, d, softness)
-        # A triangle no nearer than the nearest so far (within the tie margin) changes nothing, so
-        # its normal is not computed: most tested triangles are farther (a running minimum).
+        # A triangle no nearer than the nearest so far (within the tie margin) changes nothing: most
+        # tested triangles are farther (a running minimum), so the tie rule's branch is rarely taken.
         if d < nearest + TIE_TOLERANCE:
-            # Outward normal; at a shared edge or corner prefer the face whose plane is farther.
-            n = wp.normalize(wp.cross(b - a, cc - a))
-            side = wp.dot(u, n)
+            # At a shared edge or corner prefer the face whose plane is farther.
+            side = wp.dot(u, sorted_normals[k])
             if d < nearest - TIE_TOLERANCE or wp.abs(side) > wp.abs(nearest_side):
                 nearest = wp.min(d, nearest)
                 nearest_side = side
@@ -188,7 +220,8 @@ def collision_kernel(
     k_penetration: float,
     # State in:
     positions: wp.array(dtype=wp.vec3),
-    sorted_corners: wp.array(dtype=wp.vec3),
+    sorted_frames: wp.array(dtype=wp.vec3),
+    sorted_normals: wp.array(dtype=wp.vec3),
     segment_start: wp.array(dtype=wp.int32),
     segment_end: wp.array(dtype=wp.int32),
     segment_point: wp.array(dtype=wp.vec3),
@@ -261,7 +294,8 @@ def collision_kernel(
                 (entry & 1) == 1,
                 p,
                 is_vertex,
-                sorted_corners,
+                sorted_frames,
+                sorted_normals,
                 segment_start,
                 segment_end,
                 segment_point,
@@ -305,7 +339,8 @@ def collision_kernel(
                         s >= near_first and s < near_end,
                         p,
                         is_vertex,
-                        sorted_corners,
+                        sorted_frames,
+                        sorted_normals,
                         segment_start,
                         segment_end,
                         segment_point,

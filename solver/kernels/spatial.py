@@ -113,14 +113,19 @@ def segments_kernel(
     segment_lo: wp.array(dtype=wp.vec3),
     segment_hi: wp.array(dtype=wp.vec3),
     cell_start: wp.array(dtype=wp.int32),
-    sorted_corners: wp.array(dtype=wp.vec3),
+    sorted_frames: wp.array(dtype=wp.vec3),
+    sorted_normals: wp.array(dtype=wp.vec3),
 ):
     """One index per sorted triangle; the first of each segment (a run of one key) writes that
-    segment's slots (and its triangles' corners, in sorted order: the collision search reads a
-    segment's corners as one run of memory, not through the envelope's scattered vertex indices),
-    and the starts of the cells up to its own (see below). Every slot has one writer, and nothing
-    the launch writes is read, so the launch may be split; split by sorted position, each part
-    gets about its share of the triangles to sum."""
+    segment's slots (and its triangles' frames and unit normals, in sorted order: the collision
+    search reads a segment's triangles as one run of memory, not through the envelope's scattered
+    vertex indices), and the starts of the cells up to its own (see below). Every slot has one
+    writer, and nothing the launch writes is read, so the launch may be split; split by sorted
+    position, each part gets about its share of the triangles to sum.
+
+    A triangle's frame is its first corner a, its edges ab = b - a and ac = c - a, and their dot
+    products (ab.ab, ab.ac, ac.ac): what every closest-point test of the step would otherwise
+    compute again from the corners (solver.kernels.collision.closest_point_in_frame)."""
     i = wp.tid() + offset
     key = keys[i]
     if i > 0 and keys[i - 1] == key:
@@ -134,11 +139,19 @@ def segments_kernel(
         f = values[end]
         total += centroids[f]
         tri = envelope[f]
-        for k in range(3):
-            x = positions[tri[k]]
-            sorted_corners[3 * end + k] = x
-            lo = wp.min(lo, x)
-            hi = wp.max(hi, x)
+        a = positions[tri[0]]
+        b = positions[tri[1]]
+        c = positions[tri[2]]
+        lo = wp.min(lo, wp.min(wp.min(a, b), c))
+        hi = wp.max(hi, wp.max(wp.max(a, b), c))
+        ab = b - a
+        ac = c - a
+        sorted_frames[4 * end] = a
+        sorted_frames[4 * end + 1] = ab
+        sorted_frames[4 * end + 2] = ac
+        sorted_frames[4 * end + 3] = wp.vec3(wp.dot(ab, ab), wp.dot(ab, ac), wp.dot(ac, ac))
+        # The outward normal the collision search's tie rule reads (counter-clockwise order).
+        sorted_normals[end] = wp.normalize(wp.cross(ab, ac))
         end += 1
     segment_start[s] = i
     segment_end[s] = end
@@ -212,7 +225,9 @@ class CollisionGrid:
         # Cell c's segments are cell_start[c] to cell_start[c + 1]; cells follow x, then y, then t, so
         # a row of cells along x is one run of segments too (the collision search reads rows).
         self.cell_start = wp.zeros(cells_x * cells_x * cells_t + 1, dtype=wp.int32, device=device)
-        self.sorted_corners = wp.zeros(3 * n, dtype=wp.vec3, device=device)  # sorted triangle k: 3k, 3k+1, 3k+2
+        # Sorted triangle k: its frame at 4k to 4k + 3 (a, ab, ac, the dot products), its unit normal at k.
+        self.sorted_frames = wp.zeros(4 * n, dtype=wp.vec3, device=device)
+        self.sorted_normals = wp.zeros(n, dtype=wp.vec3, device=device)
 
     def build(self, positions: wp.array, envelope: wp.array, envelope_element: wp.array) -> None:
         n = self.triangle_count
@@ -255,7 +270,8 @@ class CollisionGrid:
                 self.segment_lo,
                 self.segment_hi,
                 self.cell_start,
-                self.sorted_corners,
+                self.sorted_frames,
+                self.sorted_normals,
             ],
             device=d,
             min_split_dim=SplitFrom.MEDIUM,

@@ -18,15 +18,32 @@ def slice_kinds(slices: int) -> np.ndarray:
 
 
 # The drift limit is at least this many times the fastest step a guided element takes from one
-# slice to the next.
+# slice to the next, up to the thinnest element's width.
 DRIFT_PER_GUIDE_STEP = 2.0
+# Directions over a half turn along which an element's width is measured (`thinnest_width`).
+WIDTH_DIRECTIONS = 36
+
+
+def thinnest_width(layout: Layout) -> float:
+    """The smallest width of any instance's outline at the initial scale (g = 1), over its slices and
+    WIDTH_DIRECTIONS directions, box units."""
+    angles = np.linspace(0.0, np.pi, WIDTH_DIRECTIONS, endpoint=False)
+    directions = np.stack([np.cos(angles), np.sin(angles)])  # (2, D)
+    widths = [
+        np.ptp(p.positions[:, : p.spacetime.boundary_count] @ directions, axis=1).min()
+        for p in layout.placed
+        if p.spacetime.boundary_count
+    ]
+    return float(min(widths, default=0.0))
 
 
 def slice_drift_limit(layout: Layout, max_slice_drift: float) -> float:
     """How far neighbouring slices' offsets from their scripted path may differ (box units): the
-    option (0 keeps it off), but never below DRIFT_PER_GUIDE_STEP times the fastest step of a guided
-    element's anchor between two slices. A guide that sweeps past the crowd faster than the limit
-    lets a slice step aside would drag its element through its neighbours."""
+    option (0 keeps it off), raised to DRIFT_PER_GUIDE_STEP times the fastest step of a guided
+    element's anchor between two slices, so that the crowd can step aside as fast as a guide comes,
+    but never above the thinnest element's width (`thinnest_width`): a slice that steps further than
+    that from one slice to the next can pass through a neighbour between the two, and relaxed that
+    far, tubes cross (benchmarks/results/drift_near_guides.md)."""
     if max_slice_drift <= 0.0:
         return 0.0
     steps = [
@@ -34,7 +51,8 @@ def slice_drift_limit(layout: Layout, max_slice_drift: float) -> float:
         for p in layout.placed
         if p.guide is not None and len(p.positions) > 1
     ]
-    return float(max([max_slice_drift, *(DRIFT_PER_GUIDE_STEP * s for s in steps)]))
+    relaxed = min(DRIFT_PER_GUIDE_STEP * max(steps, default=0.0), thinnest_width(layout))
+    return float(max(max_slice_drift, relaxed))
 
 
 def slice_arrays(scene: Scene, layout: Layout) -> dict[str, np.ndarray | int | float]:

@@ -66,6 +66,9 @@ class Progress:
     elapsed_s: float
     timestep: float
     stage: str = "full"  # "coarse" while a coarse-to-fine pack runs its coarse stage
+    # The run's coarse stage as planned (`plan_stages`): its slices over the full slices, 0 when the
+    # run has none. The coarse count depends on the script (auto_coarse_slices), not the options alone.
+    coarse_share: float = 0.0
 
 
 class _StopRequest:
@@ -167,6 +170,7 @@ class _Run:
     stop_reason: StopReason | str = ""
     stall_reference: float = -1.0  # mean g at the stage's last stall-window boundary (-1: none yet)
     stage_start: int = 0  # the iteration the current stage began at (its settle period counts from there)
+    coarse_share: float = 0.0  # Progress.coarse_share
 
 
 def _run_stage(
@@ -257,6 +261,7 @@ def _run_stage(
                             elapsed,
                             run.dt,
                             stage.name,
+                            run.coarse_share,
                         )
                     )
                 settled = iteration - run.stage_start >= stage.settle_iterations
@@ -391,8 +396,9 @@ def pack(
     wp.init()
     layout = layout or layout_scene(scene)
     stages = plan_stages(scene, layout)
+    coarse_share = len(stages[0].slice_indices) / options.slices if stages[0].name == "coarse" else 0.0
     digest = scene_digest(scene, options.seed) + method
-    run = _Run(iteration=0, dt=options.timestep, retries=0, elapsed_before=0.0)
+    run = _Run(iteration=0, dt=options.timestep, retries=0, elapsed_before=0.0, coarse_share=coarse_share)
     cp = None
     if resume:
         try:
@@ -412,6 +418,7 @@ def pack(
             elapsed_before=cp.elapsed_s,
             stall_reference=cp.stall_reference,
             stage_start=cp.stage_start,
+            coarse_share=coarse_share,
         )
     with Launcher(threads) as launcher:  # one pool of threads for all stages, ended with the run
         previous = None  # (stage, its final state), to carry onto the next stage

@@ -3,7 +3,8 @@
 Run by the main venv's Python (`python tests/dcc/pack_stage.py OUT.usda`), never inside Blender: it
 uses the project and usd-core's pxr, which must not share a process with bpy's own USD. Prints one
 JSON object: the stage's time range and rate, the camera, and per element its Fill's prim path, bound
-material, linear colour and its points at every time sample, all read back from the written file with pxr."""
+material, linear colour, its time samples and its points at every frame, all read back from the
+written file with pxr."""
 
 from __future__ import annotations
 
@@ -35,7 +36,12 @@ def describe(path: str) -> dict:
                 "material": material.GetPrim().GetName(),
                 "color": list(shader.GetInput("diffuseColor").Get()),
                 "pointSamples": points.GetTimeSamples(),
-                "points": {str(int(t)): [list(p) for p in points.Get(t)] for t in points.GetTimeSamples()},
+                # Every frame's points, between samples as USD interpolates them (the writer keys only
+                # where that would move a point by more than its tolerance): what Blender shows there.
+                "points": {
+                    str(code): [list(p) for p in points.Get(code)]
+                    for code in range(int(stage.GetStartTimeCode()), int(stage.GetEndTimeCode()) + 1)
+                },
             }
         )
     return {

@@ -86,20 +86,34 @@ def vertices_at(scene, obj, frame: int) -> np.ndarray:
 
 
 def test_every_fill_arrives_as_an_animated_mesh(stage, scene):
+    """Every Fill is a mesh its MeshSequenceCache animates: the stage samples its points (at least
+    two keys, so that the importer binds it as deforming even where it stays put), and Blender's
+    vertices are the stage's at every frame, keys and the frames USD interpolates between them alike.
+    An element that moves in the stage moves in Blender; in the small test packing an element hemmed
+    in may not move beyond the key tolerance (its keys then hold it still), so motion is asserted
+    where the stage has it, and the guides, which swap places, always have it."""
     assert stage["elements"]
+    codes = range(int(stage["startTimeCode"]), int(stage["endTimeCode"]) + 1)
+    moving = []
     for element in stage["elements"]:
         obj = cached_object(element["fill"])
         assert obj.type == "MESH"
         assert obj.parent is not None and obj.parent.name == element["name"]  # under its component Xform
         cache = next(m for m in obj.modifiers if m.type == "MESH_SEQUENCE_CACHE")
         assert os.path.samefile(bpy.path.abspath(cache.cache_file.filepath), stage["stage"])
-        frames = element["points"]
-        first, middle = 0, int(stage["endTimeCode"]) // 2
-        at_first, at_middle = vertices_at(scene, obj, first), vertices_at(scene, obj, middle)
-        # Blender keeps USD's point order and the stage's axes (Z up, no conversion).
-        np.testing.assert_allclose(at_first, frames[str(first)], atol=1e-5)
-        np.testing.assert_allclose(at_middle, frames[str(middle)], atol=1e-5)
-        assert np.abs(at_first - at_middle).max() > 1e-4, f"{element['name']} does not move"
+        assert len(element["pointSamples"]) >= 2, f"{element['name']}: {element['pointSamples']}"
+        frames = {int(code): np.asarray(points) for code, points in element["points"].items()}
+        assert sorted(frames) == list(codes)
+        shown = {code: vertices_at(scene, obj, code) for code in codes}
+        for code in codes:
+            # Blender keeps USD's point order and the stage's axes (Z up, no conversion).
+            np.testing.assert_allclose(shown[code], frames[code], atol=1e-5, err_msg=f"{element['name']} at {code}")
+        first = min(codes)
+        farthest = max(codes, key=lambda code: np.abs(frames[code] - frames[first]).max())
+        if np.abs(frames[farthest] - frames[first]).max() > 1e-4:
+            assert np.abs(shown[farthest] - shown[first]).max() > 1e-4, f"{element['name']} does not move"
+            moving.append(element["name"])
+    assert {"guide_a", "guide_b"} <= set(moving), moving
 
 
 def test_each_fill_has_the_material_of_its_colour(stage, scene):

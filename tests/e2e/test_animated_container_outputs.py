@@ -203,11 +203,14 @@ def test_rendered_frames_show_the_container_where_it_is():
 def test_animated_svg_animates_the_container_path():
     container = sliding_square()
     frames = still_frames(square_element("sq", 6.0, 4.0, 2.0), TIMES)
-    root = ET.fromstring(animated_svg(frames, container, fps=4.0))
+    root = ET.fromstring(animated_svg(frames, container, fps=4.0, loop=True))
     path = root.find(f"{SVG}path[@id='container']")
-    values = path.find(f"{SVG}animate").get("values").split(";")
-    assert len(values) == 4 and values[0] == path.get("d")
-    assert values[2] == "M 5 0 L 15 0 15 -10 5 -10 Z"  # the container at t = 0.5, y flipped
+    animate = path.find(f"{SVG}animate")
+    values = animate.get("values").split(";")
+    # It slides on a straight line to t = 0.5 and back to t = 1 (frame 0 again): keys there alone.
+    assert animate.get("keyTimes") == "0;0.5;1" and animate.get("calcMode") == "linear"
+    assert len(values) == 3 and values[0] == values[2] and values[0] == "M 0 0 L 10 0 10 -10 0 -10 Z"
+    assert values[1] == "M 5 0 L 15 0 15 -10 5 -10 Z"  # the container at t = 0.5, y flipped
     assert root.get("viewBox") == "0 -10 15 10"
     # A static container's path does not animate.
     still = ET.fromstring(animated_svg(frames, ContainerShape(outer=rect(0, 0, 10, 10), holes=[]), fps=4.0))
@@ -217,14 +220,21 @@ def test_animated_svg_animates_the_container_path():
 def test_lottie_keyframes_the_container_loops():
     container = sliding_square()
     frames = still_frames(square_element("sq", 6.0, 4.0, 2.0), TIMES)
-    document = json.loads(json.dumps(lottie_animation(frames, container, 4.0, 300)))
+    document = json.loads(json.dumps(lottie_animation(frames, container, 4.0, 300, loop=True)))
     layer = document["layers"][-1]
     assert layer["nm"] == "container"
-    loop = layer["shapes"][0]["it"][0]["ks"]
-    assert loop["a"] == 1 and [k["t"] for k in loop["k"]] == [0, 1, 2, 3]
-    first, half = (np.asarray(loop["k"][k]["s"][0]["v"]) for k in (0, 2))
+    loop = layer["shapes"][0]["ks"]  # one path: its loop and fill in the layer, no group
+    # Linear to t = 0.5 and back to frame 0 at the out point: keyed there alone.
+    assert loop["a"] == 1 and [k["t"] for k in loop["k"]] == [0, 2, 4]
+    assert loop["k"][0]["s"] == loop["k"][2]["s"]
+    first, half = (np.asarray(loop["k"][k]["s"][0]["v"]) for k in (0, 1))
     view = make_view(container, 300)
-    np.testing.assert_allclose(half - first, np.tile([5.0 * view.scale, 0.0], (4, 1)), atol=2e-3)
+    # The vertices are grid units, the layer's scale the grid step: the coarsest that half the
+    # default tolerance allows here (0.035 px: 1e-4 of the 18-unit diagonal at 19 px a unit), each
+    # vertex rounded to it, so a difference of two within one step.
+    step = layer["ks"]["s"]["k"][0] / 100.0
+    assert step == 0.02
+    np.testing.assert_allclose((half - first) * step, np.tile([5.0 * view.scale, 0.0], (4, 1)), atol=step + 1e-9)
 
 
 def test_spacetime_walls_follow_the_container():

@@ -11,7 +11,8 @@ holds a file of the name the command would write, and checks:
 * the output folder is left as it was: no new files, the earlier file not clobbered; and the
   corpus folder gains no files either.
 
-The subprocesses run concurrently (they are mostly start-up time), all in one fixture.
+The command lines run in two interpreters (tests/e2e/cli_batch.py; a refused input costs little more
+than start-up), all in one fixture.
 """
 
 from __future__ import annotations
@@ -105,18 +106,35 @@ def prepare_out(out: Path) -> None:
         (out / name).write_bytes(SENTINEL)
 
 
-def run_cases(cases: list[Case]) -> None:
-    def one(case: Case) -> None:
-        case.before = snapshot(case.out)
-        start = time.perf_counter()
-        case.result = run_apak(case.argv, cwd=case.out)
-        case.seconds = time.perf_counter() - start
-        case.after = snapshot(case.out)
+BATCH = Path(__file__).resolve().with_name("cli_batch.py")
 
-    workers = max(2, min(8, os.cpu_count() or 2))
-    with concurrent.futures.ThreadPoolExecutor(max_workers=workers) as pool:
-        for f in [pool.submit(one, c) for c in cases]:
+
+def run_cases(cases: list[Case]) -> None:
+    """Every case's command line, in two interpreters (tests/e2e/cli_batch.py: each case gets its own
+    exit status and its own output on file descriptors 1 and 2), one per core."""
+    for case in cases:
+        case.before = snapshot(case.out)
+    halves = [cases[0::2], cases[1::2]]
+
+    def batch(part: list[Case]) -> None:
+        if not part:
+            return
+        spec = json.dumps([{"argv": c.argv, "cwd": str(c.out)} for c in part])
+        env = dict(os.environ, PYTHONUNBUFFERED="1")
+        done = subprocess.run(
+            [sys.executable, str(BATCH)], input=spec, capture_output=True, text=True, env=env, timeout=TIMEOUT_S * 4
+        )
+        assert done.returncode == 0, done.stderr
+        for case, result in zip(part, json.loads(done.stdout)):
+            code, out, err = result["returncode"], result["stdout"], result["stderr"]
+            case.result = subprocess.CompletedProcess(case.argv, code, out, err)
+            case.seconds = result["seconds"]
+
+    with concurrent.futures.ThreadPoolExecutor(max_workers=2) as pool:
+        for f in [pool.submit(batch, part) for part in halves]:
             f.result()
+    for case in cases:
+        case.after = snapshot(case.out)
 
 
 # --------------------------------------------------------------------------- the extra command lines

@@ -265,8 +265,10 @@ RATE = 100.0  # iterations per second of the synthetic runs
 WINDOW = 200
 
 
-def record(iteration, mean_g, open_slices=50, stage="full", max_iterations=30000) -> Progress:
-    return Progress(iteration, max_iterations, 1.0, mean_g, 5.0, open_slices, 60, RATE, iteration / RATE, 0.05, stage)
+def record(iteration, mean_g, open_slices=50, stage="full", max_iterations=30000, coarse_share=0.0) -> Progress:
+    return Progress(
+        iteration, max_iterations, 1.0, mean_g, 5.0, open_slices, 60, RATE, iteration / RATE, 0.05, stage, coarse_share
+    )
 
 
 def stalling_run(noise: float, threshold: float = 0.01) -> tuple[dict[int, float], int]:
@@ -334,27 +336,38 @@ def test_a_flat_start_shows_elapsed_only():
 
 
 def test_a_refine_only_full_stage_is_estimated_to_end_after_its_settle_period():
-    criteria = StopCriteria(
-        stall_window=WINDOW, stall_growth=0.01, refine_iterations=300, coarse_share=0.25, refine_only=True
-    )
+    criteria = StopCriteria(stall_window=WINDOW, stall_growth=0.01, refine_iterations=300, refine_only=True)
     time_left = TimeLeft(criteria)
     for i in range(10, 1001, 10):
-        time_left.update(record(i, 1.0 + i / 1000, open_slices=max(1, 40 - i // 25), stage="coarse"))
+        time_left.update(record(i, 1.0 + i / 1000, open_slices=max(1, 40 - i // 25), stage="coarse", coarse_share=0.25))
     for i in range(1010, 1301, 10):  # the full stage from 1000, still growing fast: it ends at 1300 all the same
-        left = time_left.update(record(i, 2.0 + i / 100, open_slices=30))
+        left = time_left.update(record(i, 2.0 + i / 100, open_slices=30, coarse_share=0.25))
         assert left == pytest.approx((1300 - i) / RATE), i
 
 
+def test_a_run_the_solver_plans_without_a_coarse_stage_has_no_settle_period():
+    # The same criteria, but the solver found no coarse stage worth running (a fast script): the
+    # full stage is the whole run, so it neither ends after a settle period nor is held by one.
+    criteria = StopCriteria(stall_window=WINDOW, stall_growth=0.01, refine_iterations=300, refine_only=True)
+    time_left = TimeLeft(criteria)
+    for i in range(10, 1001, 10):  # slices close steadily: the open-slice trend gives the stop
+        left = time_left.update(record(i, 1.0 + i / 1000, open_slices=max(1, 400 - i // 4)))
+    assert time_left.stage_bounds(record(1000, 2.0)) == (0, 30000)
+    assert left is not None and left > 1000 / RATE  # not the settle period's end, long past
+
+
 def test_the_estimate_never_undercuts_the_settle_period_and_keeps_to_the_limit():
-    criteria = StopCriteria(stall_window=WINDOW, stall_growth=0.01, refine_iterations=300, coarse_share=0.25)
+    criteria = StopCriteria(stall_window=WINDOW, stall_growth=0.01, refine_iterations=300)
     time_left = TimeLeft(criteria)
     for i in range(10, 1001, 10):  # a coarse stage whose slices close steadily
-        left = time_left.update(record(i, 1.0 + i / 1000, open_slices=max(1, 40 - i // 25), stage="coarse"))
+        left = time_left.update(
+            record(i, 1.0 + i / 1000, open_slices=max(1, 40 - i // 25), stage="coarse", coarse_share=0.25)
+        )
     assert left is not None
     # ... and at least the full stage's settle period follows, at a quarter of the coarse rate.
     assert left >= 300 / (RATE * 0.25)
     for i in range(1010, 1101, 10):  # the full stage from 1000: every slice closed at once
-        left = time_left.update(record(i, 2.0, open_slices=0))
+        left = time_left.update(record(i, 2.0, open_slices=0, coarse_share=0.25))
         assert left >= (1300 - i) / RATE - 1e-9, i
     bounded = TimeLeft(StopCriteria())
     for i in range(10, 501, 10):  # slices close, slowly: far beyond the 600-iteration limit

@@ -110,6 +110,7 @@ def test_every_command_of_getting_started_runs(tmp_path):
         ["apak", "pack"],
         ["apak", "check"],
         ["apak", "render"],
+        ["apak", "import-lottie"],
     ]
     (tmp_path / "examples").symlink_to(ROOT / "examples")
     for command in commands:
@@ -117,7 +118,8 @@ def test_every_command_of_getting_started_runs(tmp_path):
             [sys.executable, "-m", "apak.cli", *command[1:]], cwd=tmp_path, capture_output=True, text=True, timeout=300
         )
         assert result.returncode == 0, f"{shlex.join(command)}\n{result.stdout}\n{result.stderr}"
-    for name in ("my_scene.usda", "my_packed.usda", "my_loop.gif", "my_loop.json", "my_loop.svg"):
+    outputs = ("my_scene.usda", "my_packed.usda", "my_loop.gif", "my_loop.json", "my_loop.svg", "my_lottie_scene.usda")
+    for name in outputs:
         assert (tmp_path / name).stat().st_size > 0, name
 
 

@@ -78,8 +78,12 @@ def test_pack_writes_a_packed_stage_with_frame_samples(packed_stage):
     elements = stage.GetPrimAtPath("/Packing/Elements").GetChildren()
     assert len(elements) == 6
     for prim in elements:
-        assert UsdGeom.Mesh(prim.GetChild("Fill")).GetPointsAttr().GetNumTimeSamples() == 12
-        assert UsdGeom.BasisCurves(prim.GetChild("Outline")).GetPointsAttr().GetNumTimeSamples() == 12
+        # Keys at the element's slice times (between frames), the first and last frame among them
+        # (the rest where the reduction keeps them), one set for an element's Fill and Outline.
+        fill = UsdGeom.Mesh(prim.GetChild("Fill")).GetPointsAttr().GetTimeSamples()
+        assert fill[0] == 0.0 and fill[-1] == 11.0 and len(fill) < 12
+        assert not set(fill[1:-1]) & set(range(12))  # slice times fall between this packing's frames
+        assert UsdGeom.BasisCurves(prim.GetChild("Outline")).GetPointsAttr().GetTimeSamples() == fill
     assert stage.GetPrimAtPath("/Packing").GetCustomDataByKey("stopReason") in ("stop-distance", "max-iterations")
 
 

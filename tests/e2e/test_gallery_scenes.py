@@ -20,11 +20,14 @@ from shapely.geometry import Polygon
 from apak.cli import main as cli_main
 from apak_scene import Options, SceneBuilder, artwork, load, write_scene
 from apak_scene.author import validate_scene
-from apak_scene.examples import REDUCED, USES_LIBRARY, example_scenes
+from apak_scene.examples import IMPORTED_EXAMPLES, REDUCED, USES_LIBRARY, example_scenes
 
 EXAMPLES = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))), "examples")
 FILES = sorted(glob.glob(os.path.join(EXAMPLES, "*.usda")))
 NAMES = sorted(example_scenes())
+# Scenes an importer writes are loaded and validated with the rest (tests/e2e/test_lottie_import_pack.py
+# packs lottie_icons).
+IMPORTED = IMPORTED_EXAMPLES
 F32 = dict(rtol=1e-6, atol=1e-4)
 
 
@@ -52,7 +55,7 @@ def _mirror_error(container, axis: str) -> float:
 
 
 def test_every_example_has_a_file_and_every_file_an_example():
-    assert sorted(os.path.splitext(os.path.basename(f))[0] for f in FILES) == NAMES
+    assert sorted(os.path.splitext(os.path.basename(f))[0] for f in FILES) == sorted([*NAMES, *IMPORTED])
     assert {
         "aquatic",
         "snake_bird",

@@ -174,7 +174,7 @@ def test_the_drift_limit_holds_neighbouring_slices_together():
     for limit in (0.0, 0.5):
         scene = small_scene(count=4, slices=8, max_slice_drift=limit)
         model, state, _ = build_model(scene)
-        model.slice_drift_limit = limit  # the mechanism at this limit; its floor from the guides is tested below
+        model.slice_drift_limit = limit
         solver = Solver(model)
         for _ in range(200):
             solver.step(state, scene.options.timestep)
@@ -185,21 +185,35 @@ def test_the_drift_limit_holds_neighbouring_slices_together():
     assert worst[0.5] < 2 * 0.5
 
 
-def test_the_drift_limit_lets_slices_step_aside_as_fast_as_a_guide_moves():
+def test_the_drift_limit_follows_a_guide_up_to_the_thinnest_width():
     from types import SimpleNamespace
 
-    from solver.model_build.slices import DRIFT_PER_GUIDE_STEP, slice_drift_limit
+    from solver.model_build.slices import DRIFT_PER_GUIDE_STEP, slice_drift_limit, thinnest_width
 
-    # A guided anchor stepping 3, then 7, then 4 box units from slice to slice; an unguided instance
-    # sweeping faster still does not count (nothing drags it).
-    anchor = np.cumsum([[0.0, 0.0], [3.0, 0.0], [0.0, 7.0], [4.0, 0.0]], axis=0)
-    guided = SimpleNamespace(guide=object(), anchor=0, positions=anchor[:, None, :])
-    free = SimpleNamespace(guide=None, anchor=-1, positions=100.0 * anchor[:, None, :])
+    def instance(steps, side, guided=True):
+        """A square of `side` box units whose first corner (its anchor) takes `steps` between slices."""
+        square = np.array([[0.0, 0.0], [side, 0.0], [side, side], [0.0, side]])
+        path = np.cumsum([[0.0, 0.0], *steps], axis=0)
+        return SimpleNamespace(
+            guide=object() if guided else None,
+            anchor=0,
+            positions=path[:, None, :] + square,
+            spacetime=SimpleNamespace(boundary_count=4),
+        )
+
+    # A guide stepping 3, 7, then 4 box units; the thinnest element a 20-unit square (its width along
+    # the diagonals is 28); an unguided instance sweeping faster still does not count.
+    guided = instance([[3.0, 0.0], [0.0, 7.0], [4.0, 0.0]], side=20.0)
+    free = instance([[300.0, 0.0]] * 3, side=30.0, guided=False)
     layout = SimpleNamespace(placed=[guided, free])
-    assert slice_drift_limit(layout, 10.0) == DRIFT_PER_GUIDE_STEP * 7.0 == 14.0
+    assert thinnest_width(layout) == pytest.approx(20.0)
+    assert slice_drift_limit(layout, 10.0) == pytest.approx(DRIFT_PER_GUIDE_STEP * 7.0)
     assert slice_drift_limit(layout, 20.0) == 20.0
     assert slice_drift_limit(layout, 0.0) == 0.0  # off stays off
     assert slice_drift_limit(SimpleNamespace(placed=[free]), 10.0) == 10.0
+    # A guide sweeping 15 a slice would ask for 30; the limit stops at the 20-unit square's width.
+    fast = SimpleNamespace(placed=[instance([[15.0, 0.0]] * 3, side=20.0), free])
+    assert slice_drift_limit(fast, 10.0) == pytest.approx(20.0)
 
 
 def test_initial_configuration_of_37_elements_has_no_overlap():

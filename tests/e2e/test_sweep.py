@@ -154,10 +154,47 @@ def test_bad_values_and_scenes_fail_before_ray_starts(tiny, tmp_path):
 # sweeps on a local Ray cluster
 
 
-def test_sweep_table(tiny, tmp_path, no_ray_left, capsys):
+def test_failed_variant_is_reported_and_the_others_finish(tiny, tmp_path, no_ray_left):
     out = tmp_path / "sweep"
-    rows = run_sweep(tiny, [parse_set("kTime=0.002,0.00002")], parse_seeds("0..1"), out, workers=2)
-    assert [r["status"] for r in rows] == ["done"] * 4
+    # initialScale=5.0 passes the option checks but cannot be placed: the pack raises.
+    rows = run_sweep(tiny, ["initialScale=0.07,5.0"], "0..1", out, workers=2, progress=False)
+    by_name = {r["variant"]: r for r in rows}
+    assert [r["status"] for r in rows] == ["done", "done", "failed", "failed"]
+    failed = by_name["initialScale=5.0_seed=0"]
+    assert "PlacementError" in failed["error"] and "initial scale 5.0" in failed["error"]
+    assert "retry" in failed["error"] and failed["attempts"] == 2
+    table = {t["variant"]: t for t in read_table(out)}
+    assert table["initialScale=5.0_seed=1"]["status"] == "failed"
+    assert "PlacementError" in table["initialScale=5.0_seed=1"]["error"]
+    assert table["initialScale=5.0_seed=1"]["coverage"] == ""
+    assert table["initialScale=0.07_seed=1"]["status"] == "done"
+    assert not (out / "initialScale=5.0_seed=0" / DONE).exists()
+    assert (out / "initialScale=5.0_seed=0" / "error.json").is_file()
+    assert (out / "initialScale=0.07_seed=0" / DONE).is_file()
+
+
+def test_rerun_skips_completed_variants_and_the_table_holds_every_variant(tiny, tmp_path, no_ray_left, capsys):
+    # One test for both, since every sweep starts Ray: the widened rerun writes the four-variant table.
+    out = tmp_path / "sweep"
+    first = run_sweep(tiny, ["kTime=0.002"], "0..1", out, workers=2, progress=False)
+    assert [r["status"] for r in first] == ["done", "done"]
+    stamps = {r["variant"]: os.stat(out / r["variant"] / DONE).st_mtime_ns for r in first}
+    before = {t["variant"]: t for t in read_table(out)}
+
+    # Everything done: nothing runs (Ray is not even started).
+    again = run_sweep(tiny, ["kTime=0.002"], "0..1", out, workers=2, progress=False)
+    assert again == first
+
+    # Widened: only the new variants run; the finished ones keep their files and rows.
+    wider = run_sweep(tiny, [parse_set("kTime=0.002,0.00002")], parse_seeds("0..1"), out, workers=2)
+    assert [r["status"] for r in wider] == ["done"] * 4
+    for name, stamp in stamps.items():
+        assert os.stat(out / name / DONE).st_mtime_ns == stamp
+    after = {t["variant"]: t for t in read_table(out)}
+    for name, row in before.items():
+        assert after[name] == row
+    assert {r["variant"]: r for r in wider}["kTime=0.002_seed=0"] == first[0]
+
     table = read_table(out)
     assert list(table[0]) == ["variant", "kTime"] + list(TAIL_COLUMNS)
     assert [t["variant"] for t in table] == [
@@ -186,47 +223,6 @@ def test_sweep_table(tiny, tmp_path, no_ray_left, capsys):
     assert table[0]["coverage"] != table[1]["coverage"]
     err = capsys.readouterr().err
     assert "sweep: 4/4 finished, 0 failed" in err
-
-
-def test_failed_variant_is_reported_and_the_others_finish(tiny, tmp_path, no_ray_left):
-    out = tmp_path / "sweep"
-    # initialScale=5.0 passes the option checks but cannot be placed: the pack raises.
-    rows = run_sweep(tiny, ["initialScale=0.07,5.0"], "0..1", out, workers=2, progress=False)
-    by_name = {r["variant"]: r for r in rows}
-    assert [r["status"] for r in rows] == ["done", "done", "failed", "failed"]
-    failed = by_name["initialScale=5.0_seed=0"]
-    assert "PlacementError" in failed["error"] and "initial scale 5.0" in failed["error"]
-    assert "retry" in failed["error"] and failed["attempts"] == 2
-    table = {t["variant"]: t for t in read_table(out)}
-    assert table["initialScale=5.0_seed=1"]["status"] == "failed"
-    assert "PlacementError" in table["initialScale=5.0_seed=1"]["error"]
-    assert table["initialScale=5.0_seed=1"]["coverage"] == ""
-    assert table["initialScale=0.07_seed=1"]["status"] == "done"
-    assert not (out / "initialScale=5.0_seed=0" / DONE).exists()
-    assert (out / "initialScale=5.0_seed=0" / "error.json").is_file()
-    assert (out / "initialScale=0.07_seed=0" / DONE).is_file()
-
-
-def test_rerun_skips_completed_variants(tiny, tmp_path, no_ray_left):
-    out = tmp_path / "sweep"
-    first = run_sweep(tiny, ["kTime=0.002"], "0..1", out, workers=2, progress=False)
-    assert [r["status"] for r in first] == ["done", "done"]
-    stamps = {r["variant"]: os.stat(out / r["variant"] / DONE).st_mtime_ns for r in first}
-    before = {t["variant"]: t for t in read_table(out)}
-
-    # Everything done: nothing runs (Ray is not even started).
-    again = run_sweep(tiny, ["kTime=0.002"], "0..1", out, workers=2, progress=False)
-    assert again == first
-
-    # Widened: only the new variants run; the finished ones keep their files and rows.
-    wider = run_sweep(tiny, ["kTime=0.002,0.00002"], "0..1", out, workers=2, progress=False)
-    assert [r["status"] for r in wider] == ["done"] * 4
-    for name, stamp in stamps.items():
-        assert os.stat(out / name / DONE).st_mtime_ns == stamp
-    after = {t["variant"]: t for t in read_table(out)}
-    for name, row in before.items():
-        assert after[name] == row
-    assert {r["variant"]: r for r in wider}["kTime=0.002_seed=0"] == first[0]
 
 
 def test_run_variant_in_process_measures_its_packed_stage(tiny, tmp_path):

@@ -76,7 +76,8 @@ def launch_collision(
             softness,
             k_penetration,
             positions,
-            grid.sorted_corners,
+            grid.sorted_frames,
+            grid.sorted_normals,
             grid.segment_start,
             grid.segment_end,
             grid.segment_point,
@@ -127,6 +128,42 @@ def test_closest_point_on_triangle_edge_region():
     points = [[10, 10, 5], [13, 9, 9], [13, 10, 12], [13, 11, 9]]
     _, gap, _ = run_collision(points, [1, 2, 3])
     assert gap == pytest.approx(5.0, rel=1e-6)
+
+
+@wp.kernel
+def closest_points_kernel(
+    frames: wp.array(dtype=wp.vec3),
+    corners: wp.array(dtype=wp.vec3),
+    points: wp.array(dtype=wp.vec3),
+    in_frame: wp.array(dtype=wp.vec3),
+    on_triangle: wp.array(dtype=wp.vec3),
+):
+    i = wp.tid()
+    p = points[i]
+    in_frame[i] = Col.closest_point_in_frame(p, frames[0], frames[1], frames[2], frames[3])
+    on_triangle[i] = Col.closest_point_on_triangle(p, corners[0], corners[1], corners[2])
+
+
+def test_closest_point_in_the_grids_frame_in_every_voronoi_region():
+    # Triangle (0,0,0), (4,0,0), (0,4,0); one point in each region: corners a, b, c, edges ab, ac, bc, face.
+    corners = [[0, 0, 0], [4, 0, 0], [0, 4, 0]]
+    points = [[-1, -1, 2], [5, -1, 1], [-1, 5, -1], [2, -3, 1], [-2, 1, 3], [3, 3, 2], [1, 1, 5]]
+    expected = [[0, 0, 0], [4, 0, 0], [0, 4, 0], [2, 0, 0], [0, 1, 0], [2, 2, 0], [1, 1, 0]]
+    rng = np.random.default_rng(7)
+    points += rng.uniform(-20.0, 20.0, (200, 3)).tolist()
+    grid = CollisionGrid(1, 1, 20.0, 500.0, 500.0, "cpu")
+    grid.build(vec3s(corners), wp.array(np.array([[0, 1, 2]], dtype=np.int32), dtype=wp.vec3i), ints([0]))
+    np.testing.assert_allclose(grid.sorted_frames.numpy(), [[0, 0, 0], [4, 0, 0], [0, 4, 0], [16, 0, 16]])
+    np.testing.assert_allclose(grid.sorted_normals.numpy(), [[0, 0, 1]])  # counter-clockwise: +t
+    in_frame, on_triangle = wp.zeros(len(points), dtype=wp.vec3), wp.zeros(len(points), dtype=wp.vec3)
+    wp.launch(
+        closest_points_kernel,
+        len(points),
+        inputs=[grid.sorted_frames, vec3s(corners), vec3s(points), in_frame, on_triangle],
+    )
+    np.testing.assert_allclose(in_frame.numpy()[:7], expected, atol=1e-6)
+    # The corner form's point, to within rounding, wherever the point lies.
+    np.testing.assert_allclose(in_frame.numpy(), on_triangle.numpy(), atol=1e-5)
 
 
 def test_overlap_switches_repulsion_off():

@@ -9,7 +9,7 @@ import pytest
 
 from apak_scene.errors import SceneError  # isort: skip  (registers the schema before pxr is used)
 from pxr import Sdf, Usd, UsdGeom  # isort: skip
-from packings import FRAMES, make_packing
+from packings import FRAMES, make_element, make_packing
 
 import exporters.usd_stage.write  # noqa: F401  (its module is monkeypatched below)
 from exporters import usd_stage
@@ -47,7 +47,9 @@ def test_layout_and_time_samples(written):
     assert stage.GetDefaultPrim().IsA(UsdGeom.Xform)
     elements = stage.GetPrimAtPath("/Packing/Elements")
     assert [c.GetName() for c in elements.GetChildren()] == ["alpha", "beta"]
-    expected_codes = [float(i) for i in range(FRAMES)]
+    # The squares move on straight lines at constant speed: linear between the first frame and the
+    # last, so the key reduction keeps those two alone.
+    expected_codes = [0.0, float(FRAMES - 1)]
     for child in elements.GetChildren():
         outline = UsdGeom.BasisCurves(child.GetChild("Outline"))
         assert outline.GetTypeAttr().Get() == UsdGeom.Tokens.linear
@@ -81,6 +83,32 @@ def test_layout_and_time_samples(written):
     np.testing.assert_allclose(last[4], [3.0, -1.0, 0.0], atol=TOL)
     ext = np.asarray(fill.GetExtentAttr().Get(FRAMES - 1))
     np.testing.assert_allclose(ext, [[2.5, -1.5, 0.0], [3.5, -0.5, 0.0]], atol=TOL)
+
+
+def test_an_element_that_stays_put_keeps_two_samples(tmp_path):
+    """Key reduction leaves an element that does not move (or drifts less than the tolerance) its
+    first and last frame, never one sample: its points stay time-varying, so DCC importers (Blender's
+    MeshSequenceCache) still bind each Fill as one deforming mesh."""
+    packing = make_packing()
+    packing.elements[0] = make_element("alpha", (-3.0, -1.0), (-3.0, -1.0), (0.9, 0.2, 0.1))  # still
+    packing.elements[1] = make_element("beta", (0.0, -3.0), (1.0e-5, -3.0), (0.1, 0.4, 0.9))  # drifts 1e-5
+    frames = frames_from_packing(packing, FRAMES)
+    out = tmp_path / "still.usda"
+    write_packed_stage(packing, out, frames=frames)
+    stage = open_stage(out)
+    for name in ("alpha", "beta"):
+        element = stage.GetPrimAtPath(f"/Packing/Elements/{name}")
+        for prim in (element.GetChild("Fill"), element.GetChild("Outline"), element.GetChild("Paths").GetChild("body")):
+            points = prim.GetAttribute("points")
+            assert points.GetTimeSamples() == [0.0, float(FRAMES - 1)], prim.GetPath()
+            assert points.ValueMightBeTimeVarying(), prim.GetPath()
+    _container, got, info = read_packed_stage(out)
+    assert info["provenance"]["keyTolerance"] > 1.0e-5  # the default, which the drift stays under
+    assert_frames_equal(got, frames)
+
+    # The samples are the first and last frame's points: beta's drift is kept at its end.
+    beta = np.asarray(stage.GetPrimAtPath("/Packing/Elements/beta/Fill").GetAttribute("points").Get(FRAMES - 1))
+    np.testing.assert_allclose(beta[:, :2], frames[-1].elements[1].fill_points, atol=1e-7)
 
 
 def test_container_static_outer_then_hole(written):
@@ -448,16 +476,75 @@ def test_read_missing_fill(written, tmp_path):
     assert info.value.prim == "/Packing/Elements/beta/Fill"
 
 
-def test_read_mismatched_sample_count(written, tmp_path):
-    def drop_sample(stage):
-        stage.GetPrimAtPath("/Packing/Elements/alpha/Fill").GetAttribute("points").ClearAtTime(5)
+def test_a_sample_between_frames_is_read_as_usd_interpolates_it(written, tmp_path):
+    """Time samples may sit between frames (the writer puts them at slice times): the reader gives
+    each frame what USD's own linear interpolation gives at its time code, which is what a DCC
+    app sampling per frame sees."""
+    moved = np.array([[1.0, 2.0, 0.0]] * 5)
 
-    bad = edited_copy(written[2], tmp_path / "samples.usda", drop_sample)
-    with pytest.raises(SceneError, match="11 time samples") as info:
-        read_packed_stage(bad)
-    assert info.value.prim == "/Packing/Elements/alpha/Fill"
-    assert info.value.attribute == "points"
-    assert str(bad) in str(info.value)
+    def keys_at_0_5_5_5_and_8_5(stage):
+        attr = stage.GetPrimAtPath("/Packing/Elements/alpha/Fill").GetAttribute("points")
+        attr.Clear()
+        attr.Set([tuple(p) for p in np.zeros((5, 3))], 0.5)
+        attr.Set([tuple(p) for p in moved], 5.5)
+        attr.Set([tuple(p) for p in np.zeros((5, 3))], 8.5)
+
+    edited = edited_copy(written[2], tmp_path / "between.usda", keys_at_0_5_5_5_and_8_5)
+    stage = open_stage(edited)
+    assert stage.GetInterpolationType() == Usd.InterpolationTypeLinear  # USD's default: linear between samples
+    attr = stage.GetPrimAtPath("/Packing/Elements/alpha/Fill").GetAttribute("points")
+    _container, read, _info = read_packed_stage(edited)
+    for k, frame in enumerate(read):
+        np.testing.assert_allclose(frame.elements[0].fill_points, np.asarray(attr.Get(k))[:, :2], atol=1e-7)
+    np.testing.assert_allclose(read[3].elements[0].fill_points, 0.5 * moved[:, :2], atol=1e-12)  # 0.5 .. 5.5
+    np.testing.assert_allclose(read[7].elements[0].fill_points, 0.5 * moved[:, :2], atol=1e-12)  # 5.5 .. 8.5
+
+
+def test_keys_sit_at_the_slice_times_and_give_every_frame(tmp_path):
+    """An element whose motion turns at slice times between frames: the stage keys it at those
+    slice times (fractional time codes), and USD's interpolation at every frame's time code gives
+    that frame. The frames' kinks cost one key each, not the two frames on either side."""
+    packing = make_packing()
+    for element in packing.elements:
+        element.slice_times = np.array([0.0, 0.37, 0.71, 1.0])
+        base = np.asarray(element.slice_vertices[0], dtype=np.float64)
+        turns = ([0.0, 0.0], [2.0, 0.3], [2.5, -1.5], [4.0, 0.0])
+        element.slice_vertices = np.stack([base + np.asarray(offset) for offset in turns])
+    frames = frames_from_packing(packing, FRAMES)
+    out = tmp_path / "turns.usda"
+    write_packed_stage(packing, out, frames=frames, tolerance=1e-6)
+    stage = open_stage(out)
+    fill = stage.GetPrimAtPath("/Packing/Elements/alpha/Fill").GetAttribute("points")
+    times = [f.time for f in frames]
+    slice_codes = np.interp([0.37, 0.71], times, np.arange(FRAMES))
+    np.testing.assert_allclose(fill.GetTimeSamples(), [0.0, *slice_codes, FRAMES - 1.0], atol=1e-12)
+    assert any(code != round(code) for code in fill.GetTimeSamples())
+    for k, frame in enumerate(frames):
+        np.testing.assert_allclose(np.asarray(fill.Get(k))[:, :2], frame.elements[0].fill_points, atol=1e-5)
+    _container, read, info = read_packed_stage(out)
+    assert_frames_equal(read, frames)
+    np.testing.assert_allclose(info["key_times"][0], [times[0], 0.37, 0.71, times[-1]], atol=1e-12)
+
+
+def test_frames_between_samples_are_read_linear_and_held_past_the_ends(written, tmp_path):
+    _packing, _frames, out = written
+    moved = np.array([[1.0, 2.0, 0.0]] * 5)
+
+    def keys_at_2_and_6(stage):
+        attr = stage.GetPrimAtPath("/Packing/Elements/alpha/Fill").GetAttribute("points")
+        attr.Clear()
+        attr.Set([tuple(p) for p in np.zeros((5, 3))], 2)
+        attr.Set([tuple(p) for p in moved], 6)
+
+    edited = edited_copy(out, tmp_path / "keys.usda", keys_at_2_and_6)
+    _container, read, _info = read_packed_stage(edited)
+    points = [f.elements[0].fill_points for f in read]
+    for k in (0, 1, 2):
+        np.testing.assert_array_equal(points[k], np.zeros((5, 2)))  # held before the first sample
+    np.testing.assert_allclose(points[4], 0.5 * moved[:, :2], atol=1e-12)  # halfway from 2 to 6
+    np.testing.assert_allclose(points[5], 0.75 * moved[:, :2], atol=1e-12)
+    for k in range(6, FRAMES):
+        np.testing.assert_array_equal(points[k], moved[:, :2])  # held after the last
 
 
 def test_read_mismatched_point_count(written, tmp_path):
@@ -510,3 +597,83 @@ def test_a_failed_usdz_write_leaves_the_earlier_package(tmp_path, written, monke
         write_packed_stage(packing, out, frames=frames)
     assert out.read_bytes() == b"an earlier package"
     assert leftovers(tmp_path) == []
+
+
+# --------------------------------------------------------------------------------------------
+# a path that is the silhouette is stored once
+
+
+def _local_points_spec(stage: Usd.Stage, prim_path: str):
+    """The root layer's own opinion on a prim's points (None where it authors none)."""
+    return stage.GetRootLayer().GetAttributeAtPath(f"{prim_path}.points")
+
+
+def test_a_path_equal_to_the_outline_refers_to_it_and_reads_back_equal(written):
+    _packing, frames, out = written
+    stage = open_stage(out)
+    for name in ("alpha", "beta"):
+        base = f"/Packing/Elements/{name}"
+        body = stage.GetPrimAtPath(f"{base}/Paths/body")
+        # The square's one path is its silhouette: an internal reference to the Outline, no points of its own.
+        assert body.HasAuthoredReferences()
+        refs = stage.GetRootLayer().GetPrimAtPath(body.GetPath()).referenceList.GetAddedOrExplicitItems()
+        assert [r.primPath for r in refs] == [Sdf.Path(f"{base}/Outline")] and not refs[0].assetPath
+        assert _local_points_spec(stage, body.GetPath()) is None
+        assert _local_points_spec(stage, f"{base}/Outline") is not None
+        # Composition still gives a complete BasisCurves, with the path's own colour and guide purpose.
+        curves = UsdGeom.BasisCurves(body)
+        outline = UsdGeom.BasisCurves(stage.GetPrimAtPath(f"{base}/Outline"))
+        assert curves.GetPointsAttr().GetTimeSamples() == outline.GetPointsAttr().GetTimeSamples()
+        assert list(curves.GetCurveVertexCountsAttr().Get()) == [4]
+        assert curves.GetExtentAttr().GetTimeSamples() == outline.GetExtentAttr().GetTimeSamples()
+        assert UsdGeom.Imageable(body).ComputePurpose() == UsdGeom.Tokens.guide
+        assert UsdGeom.Imageable(outline.GetPrim()).ComputePurpose() == UsdGeom.Tokens.default_
+        color = np.asarray(curves.GetDisplayColorPrimvar().Get())[0]
+        np.testing.assert_allclose(color, frames[0].elements[["alpha", "beta"].index(name)].paths[0].color, atol=1e-6)
+        assert "outlineStart" not in body.GetCustomData()
+    _container, got, _info = read_packed_stage(out)
+    assert_frames_equal(got, frames)
+    assert validate_stage(out) == []
+
+
+def test_a_path_of_the_outline_from_another_vertex_on_says_where_it_starts(tmp_path):
+    """The body loop is the silhouette started at its third corner: still one copy of the points,
+    with customData outlineStart, and read back in the path's own order."""
+    packing = make_packing()
+    silhouette = packing.elements[0].silhouette[0]
+    order = [2, 3, 0, 1]
+    for element in packing.elements:
+        loop = type(silhouette)(triangle=silhouette.triangle[order], bary=silhouette.bary[order])
+        element.paths = [type(element.paths[0])(name="body", color=element.paths[0].color, loops=[loop])]
+    frames = frames_from_packing(packing, FRAMES)
+    np.testing.assert_array_equal(frames[3].elements[0].paths[0].loops[0], frames[3].elements[0].silhouette[0][order])
+    out = tmp_path / "rotated.usda"
+    write_packed_stage(packing, out, frames=frames)
+    stage = open_stage(out)
+    body = stage.GetPrimAtPath("/Packing/Elements/alpha/Paths/body")
+    assert body.HasAuthoredReferences() and _local_points_spec(stage, body.GetPath()) is None
+    assert list(body.GetCustomData()["outlineStart"]) == [2]
+    _container, got, _info = read_packed_stage(out)
+    assert_frames_equal(got, frames)
+
+
+def test_a_path_that_differs_from_the_outline_is_stored_in_full(tmp_path):
+    """A path that is the silhouette but at one corner keeps its own points: no reference."""
+    packing = make_packing()
+    silhouette = packing.elements[0].silhouette[0]
+    bary = silhouette.bary.copy()
+    bary[1] = [0.5, 0.5, 0.0]  # the second corner pulled halfway to the centre
+    for element in packing.elements:
+        loop = type(silhouette)(triangle=silhouette.triangle.copy(), bary=bary)
+        element.paths = [type(element.paths[0])(name="body", color=element.paths[0].color, loops=[loop])]
+    frames = frames_from_packing(packing, FRAMES)
+    out = tmp_path / "differs.usda"
+    write_packed_stage(packing, out, frames=frames)
+    stage = open_stage(out)
+    body = stage.GetPrimAtPath("/Packing/Elements/alpha/Paths/body")
+    assert not body.HasAuthoredReferences()
+    assert _local_points_spec(stage, body.GetPath()) is not None
+    assert "outlineStart" not in body.GetCustomData()
+    _container, got, _info = read_packed_stage(out)
+    assert_frames_equal(got, frames)
+    assert not np.allclose(got[0].elements[0].paths[0].loops[0], got[0].elements[0].silhouette[0])
