@@ -338,39 +338,44 @@ def cmd_sweep(args) -> int:
     return 1 if failed else 0
 
 
-def cmd_import_svg(args) -> int:
-    from apak.api import with_options
-    from apak.option_sets import parse_overrides
-    from apak_scene.author import write_scene
+def _svg_or_mask_container(path: str):
+    """The container of an import: an SVG outline, else a PNG mask."""
     from apak_scene.mask_import import read_mask_container
+    from apak_scene.svg import read_svg_container
+
+    return read_svg_container(path) if path.lower().endswith(".svg") else read_mask_container(path)
+
+
+def _write_imported_scene(command: str, elements, container, overrides: dict, output: str) -> None:
+    """The scene of an import (`elements` as its library, the options `overrides` authored), written
+    to `output`; two elements of one name are refused."""
+    from apak.api import with_options
+    from apak_scene.author import write_scene
     from apak_scene.scene import Options, Scene
-    from apak_scene.svg import read_svg_container, read_svg_element
+
+    names = [e.name for e in elements]
+    if len(set(names)) != len(names):
+        raise UsageError(f"{command}: two element files give the same element name: " + ", ".join(names))
+    scene = Scene(path="", container=container, library=elements, guides=[], options=Options())
+    write_scene(with_options(scene, **overrides), output)
+
+
+def cmd_import_svg(args) -> int:
+    from apak.option_sets import parse_overrides
+    from apak_scene.svg import read_svg_element
 
     check_extension(args.output, "-o", USD_EXTENSIONS)
     output_folder_ok(args.output, "scene")
     overrides = parse_overrides(args.sets)  # before any file is read
     elements = [read_svg_element(p) for p in args.elements]
-    names = [e.name for e in elements]
-    if len(set(names)) != len(names):
-        raise UsageError("import-svg: two element files give the same element name: " + ", ".join(names))
-    if args.container.lower().endswith(".svg"):
-        container = read_svg_container(args.container)
-    else:
-        container = read_mask_container(args.container)
-    scene = Scene(path="", container=container, library=elements, guides=[], options=Options())
-    write_scene(with_options(scene, **overrides), args.output)
+    _write_imported_scene("import-svg", elements, _svg_or_mask_container(args.container), overrides, args.output)
     print(f"{args.output}: {len(elements)} elements, container from {args.container}")
     return 0
 
 
 def cmd_import_lottie(args) -> int:
-    from apak.api import with_options
     from apak.option_sets import parse_overrides
-    from apak_scene.author import write_scene
     from apak_scene.lottie import read_lottie, read_lottie_container
-    from apak_scene.mask_import import read_mask_container
-    from apak_scene.scene import Options, Scene
-    from apak_scene.svg import read_svg_container
 
     check_extension(args.output, "-o", USD_EXTENSIONS)
     output_folder_ok(args.output, "scene")
@@ -382,17 +387,11 @@ def cmd_import_lottie(args) -> int:
     if args.container_layer is not None and not lottie_container:
         raise UsageError("--container-layer names a layer of a Lottie container (.json or .lottie)")
     elements = [read_lottie(p, loop_close=args.loop_close, flatten=args.flatten) for p in args.elements]
-    names = [e.name for e in elements]
-    if len(set(names)) != len(names):
-        raise UsageError("import-lottie: two element files give the same element name: " + ", ".join(names))
     if lottie_container:
         container = read_lottie_container(args.container, layer=args.container_layer, loop_close=args.loop_close)
-    elif args.container.lower().endswith(".svg"):
-        container = read_svg_container(args.container)
     else:
-        container = read_mask_container(args.container)
-    scene = Scene(path="", container=container, library=elements, guides=[], options=Options())
-    write_scene(with_options(scene, **overrides), args.output)
+        container = _svg_or_mask_container(args.container)
+    _write_imported_scene("import-lottie", elements, container, overrides, args.output)
     animated = sum(e.is_animated for e in elements)
     print(f"{args.output}: {len(elements)} elements ({animated} animated), container from {args.container}")
     return 0

@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 
 bpy = pytest.importorskip("bpy", reason="needs Blender's Python module bpy 4.2 (Python 3.11): make test-dcc")
+from blender_mesh import vertices_at  # noqa: E402  (it imports bpy)
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(os.path.dirname(HERE))
@@ -168,16 +169,6 @@ def element_meshes(scene) -> dict[str, bpy.types.Object]:
             if obj.type == "MESH" and modifier.type == "MESH_SEQUENCE_CACHE" and modifier.object_path.endswith("/Fill"):
                 found[modifier.object_path.split("/")[-2]] = obj
     return found
-
-
-def vertices_at(scene, obj, frame: int) -> np.ndarray:
-    scene.frame_set(frame)
-    evaluated = obj.evaluated_get(bpy.context.evaluated_depsgraph_get())
-    mesh = evaluated.to_mesh()
-    try:
-        return np.array([v.co[:] for v in mesh.vertices])
-    finally:
-        evaluated.to_mesh_clear()
 
 
 def test_the_written_scene_is_an_apak_scene(packed):

@@ -22,6 +22,7 @@ import pytest
 # The whole folder is this one module: wherever Blender's Python module is not importable (the main
 # venv's `make test`, or `pytest tests/dcc` there) it is one skip, collected in no time.
 bpy = pytest.importorskip("bpy", reason="needs Blender's Python module bpy 4.2 (Python 3.11): make test-dcc")
+from blender_mesh import vertices_at  # noqa: E402  (it imports bpy)
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(os.path.dirname(HERE))
@@ -73,16 +74,6 @@ def cached_object(prim_path: str):
     ]
     assert len(found) == 1, f"{prim_path}: {len(found)} objects read it"
     return found[0]
-
-
-def vertices_at(scene, obj, frame: int) -> np.ndarray:
-    scene.frame_set(frame)
-    evaluated = obj.evaluated_get(bpy.context.evaluated_depsgraph_get())
-    mesh = evaluated.to_mesh()
-    try:
-        return np.array([v.co[:] for v in mesh.vertices])
-    finally:
-        evaluated.to_mesh_clear()
 
 
 def test_every_fill_arrives_as_an_animated_mesh(stage, scene):
