@@ -25,6 +25,8 @@ from apak_scene.scene import Options, Scene
 from solver.kernels.launch import Launcher
 from solver.model_build import build_model, is_static, layout_scene
 from solver.model_build.placement import container_polygon
+from solver.result.crossing import worst_crossing
+from solver.result.frames import frame_times
 from solver.result.from_state import packing_from_state
 from solver.result.packing import Packing
 from solver.run.baselines import METHODS
@@ -45,6 +47,15 @@ MAX_RETRIES = 3
 # The secondary pass draws its elements and orientations from the scene's seed and this, apart from
 # the main placement's draws.
 SECONDARY_SEED = 18
+# The full stage after a coarse one ends once no pair lies on another by more than this share of the
+# smaller element at any output frame (solver.result.crossing): half of what `apak check` bounds,
+# a margin for the stage's last iterations and the written stage's rounding. It is measured
+# on settling, then every CLEAN_TEST_EVERY iterations, for at most CLEAN_SETTLE_FACTOR times the
+# settle period: the stage then ends whatever the measure says.
+CLEAN_CROSSING = 0.05
+CLEAN_TEST_EVERY = 50
+CLEAN_SETTLE_FACTOR = 10
+
 # Stop reasons of a run that reached a stop criterion (resuming it returns it as it was).
 FINISHED = (StopReason.STOP_DISTANCE, StopReason.MAX_SCALE, StopReason.GROWTH_STALLED, StopReason.REFINED)
 
@@ -226,7 +237,8 @@ def _run_stage(
             iteration = run.iteration
             elapsed = run.elapsed_before + time.perf_counter() - started
             at_window = window > 0 and iteration % window == 0
-            if iteration % check_every == 0 or iteration == stage.max_iterations or at_window:
+            at_clean_test = stage.ends_settled and iteration % CLEAN_TEST_EVERY == 0
+            if iteration % check_every == 0 or iteration == stage.max_iterations or at_window or at_clean_test:
                 min_g, mean_g, gap, open_slices, diverged = solver.read_figures(state)
                 if diverged:
                     run.retries += 1
@@ -266,17 +278,20 @@ def _run_stage(
                     )
                 settled = iteration - run.stage_start >= stage.settle_iterations
                 if settled and stage.ends_settled:
-                    run.stop_reason = StopReason.REFINED
-                    break
-                if settled and min_g >= model.options.max_scale:
+                    # Only a clean settled packing ends it: growth stalled or gaps closed, it settles on.
+                    if _settled_clean(stage, model, state, run, iteration, check_every):
+                        run.stop_reason = StopReason.REFINED
+                        break
+                elif settled and min_g >= model.options.max_scale:
                     run.stop_reason = StopReason.MAX_SCALE
                     break
-                if settled and open_slices == 0:
+                elif settled and open_slices == 0:
                     run.stop_reason = StopReason.STOP_DISTANCE
                     break
                 if at_window:
                     # Windows sit at fixed iteration numbers, so a resumed run tests at the same ones.
-                    if settled and 0.0 < run.stall_reference and mean_g < run.stall_reference * (1.0 + stall_growth):
+                    stalled = 0.0 < run.stall_reference and mean_g < run.stall_reference * (1.0 + stall_growth)
+                    if settled and not stage.ends_settled and stalled:
                         run.stop_reason = StopReason.GROWTH_STALLED
                         break
                     run.stall_reference = float(mean_g)
@@ -290,6 +305,22 @@ def _run_stage(
     if final and run.stop_reason != StopReason.INTERRUPTED:
         # Kept until the caller has written the result: a failed write loses nothing.
         write_checkpoint(state, run.iteration, run.elapsed_before, run.stop_reason)
+
+
+def _settled_clean(stage: Stage, model: Model, state: State, run: _Run, iteration: int, check_every: int) -> bool:
+    """Whether a settled stage that ends settled may end at `iteration`: on its first check once
+    settled and every CLEAN_TEST_EVERY iterations after, when no pair crosses by more than
+    CLEAN_CROSSING at any output frame (or the stage has settled CLEAN_SETTLE_FACTOR times its
+    settle period). The test iterations depend only on the stage's start, so a resumed run tests
+    at the same ones."""
+    into = iteration - run.stage_start - stage.settle_iterations
+    if into >= (CLEAN_SETTLE_FACTOR - 1) * max(stage.settle_iterations, 1):
+        return True
+    if into >= check_every and iteration % CLEAN_TEST_EVERY:
+        return False
+    times = frame_times(model.options.frames, model.options.loop) * model.time_extent
+    share, _, _ = worst_crossing(stage.layout, state.positions.numpy(), times)
+    return share <= CLEAN_CROSSING
 
 
 def _carry_main_pack(main: State, secondary: State, vertices: int, slices: int) -> None:

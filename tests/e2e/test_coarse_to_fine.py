@@ -157,6 +157,34 @@ def test_without_refine_until_stalled_the_full_stage_ends_after_its_settle_perio
     assert not plan_stages(on, layout_scene(on))[1].ends_settled
 
 
+def test_the_full_stage_settles_on_while_a_pair_crosses(monkeypatch):
+    # The same refining scene with the crossing bound set out of reach: the full stage tests at its
+    # settle period's end and every CLEAN_TEST_EVERY iterations, then ends at CLEAN_SETTLE_FACTOR
+    # times the settle period; in reach, it ends after the settle period as before.
+    import solver.run.loop as loop
+
+    scene = small_scene(
+        count=3,
+        slices=9,
+        coarse_slices=3,
+        refine_iterations=40,
+        max_iterations=1000,
+        stall_window=20,
+        stall_growth=10.0,
+        stop_distance=0.0,
+    )
+    tested = []
+    measure = loop.worst_crossing
+    monkeypatch.setattr(loop, "worst_crossing", lambda *a: tested.append(1) or measure(*a))
+    monkeypatch.setattr(loop, "CLEAN_CROSSING", 1.0)
+    assert pack(scene).iterations == 80 and len(tested) == 1
+    monkeypatch.setattr(loop, "CLEAN_CROSSING", -1.0)
+    tested.clear()
+    packing = pack(scene)
+    assert (packing.stop_reason, packing.iterations) == ("refined", 40 + loop.CLEAN_SETTLE_FACTOR * 40)
+    assert len(tested) == 1 + (packing.iterations - 50) // loop.CLEAN_TEST_EVERY  # at 80, then 100, 150, ...
+
+
 def test_the_coarse_stage_runs_without_outline_probes():
     """Outline probes act at full resolution only: a scene with them steps its coarse stage exactly
     as the same scene without them (the same progress figures, bit for bit), and its full stage
