@@ -13,24 +13,18 @@ import numpy as np
 import shapely
 
 from apak_scene.polygon import areal, even_odd_shape
+from solver.result.frames import interpolate_slices
 from solver.types import Layout
 
 
 def _slices_at(layout: Layout, positions: np.ndarray, e: int, times: np.ndarray) -> np.ndarray:
-    """Instance e's slice vertices at each time (T, nv, 2), box units: the two slices around it,
-    by their own times (slices drift in t), linearly interpolated as the frames are."""
+    """Instance e's slice vertices at each time (T, nv, 2), box units, interpolated between its
+    slices by their own times (slices drift in t) as the frames are."""
     st = layout.placed[e].spacetime
     base = int(layout.vertex_base[e])
     xyt = positions[base : base + st.slices * st.vertices_per_slice].reshape(st.slices, st.vertices_per_slice, 3)
-    own = xyt[:, 0, 2].astype(np.float64)
-    upper = np.clip(np.searchsorted(own, times, side="right"), 1, len(own) - 1)
-    lower = upper - 1
-    span = own[upper] - own[lower]
-    moving = span > 0.0
-    w = np.zeros(len(times))
-    w[moving] = np.clip((times[moving] - own[lower][moving]) / span[moving], 0.0, 1.0)
-    slices = xyt[:, :, :2].astype(np.float64)
-    return (1.0 - w)[:, None, None] * slices[lower] + w[:, None, None] * slices[upper]
+    xyt = xyt.astype(np.float64)
+    return interpolate_slices(xyt[:, 0, 2], xyt[:, :, :2], times)
 
 
 def _silhouettes(layout: Layout, positions: np.ndarray, times: np.ndarray) -> np.ndarray:

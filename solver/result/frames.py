@@ -63,10 +63,10 @@ def frame_times(frames: int, loop: bool) -> np.ndarray:
 
 def slice_vertices_at(element: PackedElement, t: float) -> np.ndarray:
     """The element's slice triangulation at time t: the two bounding slices, linearly interpolated."""
-    return _interpolate_slices(element.slice_times, element.slice_vertices, [t])[0]
+    return interpolate_slices(element.slice_times, element.slice_vertices, [t])[0]
 
 
-def _interpolate_slices(times: np.ndarray, slices: np.ndarray, at) -> np.ndarray:
+def interpolate_slices(times: np.ndarray, slices: np.ndarray, at) -> np.ndarray:
     """The slices (S, V, 2) interpolated at every time of `at`: (len(at), V, 2). Element by element
     the same arithmetic as one time at a time, so the same bits."""
     at = np.asarray(at, dtype=np.float64)
@@ -90,7 +90,7 @@ def scripted_areas(element: PackedElement, times) -> list[float] | None:
 
     rest = np.asarray(element.rest_slice_vertices, dtype=np.float64)
     areas = []
-    for vertices in _interpolate_slices(element.slice_times, rest, times):
+    for vertices in interpolate_slices(element.slice_times, rest, times):
         loops = [loop.replay(vertices, element.triangles) for loop in element.silhouette]
         areas.append(float(even_odd_shape(loops).area))
     return areas
@@ -117,7 +117,7 @@ def _element_frame(element: PackedElement, vertices: np.ndarray) -> ElementFrame
 def frames_from_packing(packing: Packing, frames: int | None = None) -> list[Frame]:
     count = packing.frames if frames is None else frames
     times = frame_times(count, packing.loop)
-    per_element = [_interpolate_slices(e.slice_times, e.slice_vertices, times) for e in packing.elements]
+    per_element = [interpolate_slices(e.slice_times, e.slice_vertices, times) for e in packing.elements]
     return [
         Frame(
             index=i,

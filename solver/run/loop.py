@@ -54,7 +54,7 @@ SECONDARY_SEED = 18
 # settle period: the stage then ends whatever the measure says.
 CLEAN_CROSSING = 0.05
 CLEAN_TEST_EVERY = 50
-CLEAN_SETTLE_FACTOR = 10
+CLEAN_SETTLE_FACTOR = 4
 
 # Stop reasons of a run that reached a stop criterion (resuming it returns it as it was).
 FINISHED = (StopReason.STOP_DISTANCE, StopReason.MAX_SCALE, StopReason.GROWTH_STALLED, StopReason.REFINED)

@@ -182,7 +182,8 @@ def test_the_full_stage_settles_on_while_a_pair_crosses(monkeypatch):
     tested.clear()
     packing = pack(scene)
     assert (packing.stop_reason, packing.iterations) == ("refined", 40 + loop.CLEAN_SETTLE_FACTOR * 40)
-    assert len(tested) == 1 + (packing.iterations - 50) // loop.CLEAN_TEST_EVERY  # at 80, then 100, 150, ...
+    # Tested at 80, then at 100, 150, ... short of the end, where the stage gives up untested.
+    assert len(tested) == 1 + len(range(100, packing.iterations, loop.CLEAN_TEST_EVERY))
 
 
 def test_the_coarse_stage_runs_without_outline_probes():
