@@ -23,12 +23,11 @@ from pathlib import Path
 
 PAGES = ("index.html", "gallery/index.html", "how-it-works/index.html")
 BROWSERS = ("chromium", "chromium-browser", "google-chrome", "google-chrome-stable")
-# Resolves with [src, loaded] for every <img> once the page has loaded.
-IMAGES_LOADED = """new Promise(resolve => {
-  const report = () => resolve(Array.from(document.images).map(
-      i => [i.getAttribute('src'), i.complete && i.naturalWidth > 0]));
-  if (document.readyState === 'complete') report(); else window.addEventListener('load', report);
-})"""
+# [src, loaded] for every <img> of the page.
+IMAGES_LOADED = """Array.from(document.images).map(i => [i.getAttribute('src'), i.complete && i.naturalWidth > 0])"""
+# Resolves once the page has loaded.
+PAGE_LOADED = """new Promise(done =>
+  document.readyState === 'complete' ? done() : addEventListener('load', () => done()))"""
 
 
 def find_browser(given: str | None) -> str | None:
@@ -37,14 +36,16 @@ def find_browser(given: str | None) -> str | None:
     return next((path for name in BROWSERS if (path := shutil.which(name))), None)
 
 
-def start(browser: str, profile: str) -> tuple[subprocess.Popen, int]:
-    """A headless browser with the DevTools protocol on a free port; (process, port)."""
+def start(browser: str, profile: str, *flags: str) -> tuple[subprocess.Popen, int]:
+    """A headless browser with the DevTools protocol on a free port, and any further `flags`;
+    (process, port)."""
     process = subprocess.Popen(
         [
             browser,
             "--headless=new",
             "--no-sandbox",
             "--disable-gpu",
+            *flags,
             "--remote-debugging-port=0",
             f"--user-data-dir={profile}",
             "about:blank",
@@ -63,32 +64,55 @@ def start(browser: str, profile: str) -> tuple[subprocess.Popen, int]:
     raise SystemExit("docs-check: the browser did not start its DevTools endpoint within 30 s")
 
 
+class Page:
+    """A new page of the browser at `port`, driven over the DevTools protocol."""
+
+    def __init__(self, port: int):
+        import websocket
+
+        request = urllib.request.Request(f"http://127.0.0.1:{port}/json/new?about:blank", method="PUT")
+        target = json.load(urllib.request.urlopen(request, timeout=10))
+        self.socket = websocket.create_connection(target["webSocketDebuggerUrl"], timeout=30)
+        self.next_id = 0
+
+    def call(self, method: str, **params) -> dict:
+        """The result of one protocol command; RuntimeError with the browser's error."""
+        self.next_id += 1
+        self.socket.send(json.dumps({"id": self.next_id, "method": method, "params": params}))
+        while True:
+            reply = json.loads(self.socket.recv())
+            if reply.get("id") == self.next_id:
+                if "error" in reply:
+                    raise RuntimeError(f"{method}: {reply['error']}")
+                return reply["result"]
+
+    def evaluate(self, expression: str):
+        """The value of a JavaScript expression (a promise awaited); RuntimeError if it throws."""
+        result = self.call("Runtime.evaluate", expression=expression, awaitPromise=True, returnByValue=True)
+        if "exceptionDetails" in result:
+            raise RuntimeError(str(result["exceptionDetails"]))
+        return result["result"].get("value")
+
+    def goto(self, url: str) -> None:
+        """Navigate to `url` and wait for its load event. (A target opened at a URL may still show
+        about:blank, complete and empty, for a moment: navigating from one commits first.)"""
+        self.call("Page.navigate", url=url)
+        self.evaluate(PAGE_LOADED)
+
+    def close(self) -> None:
+        self.socket.close()
+
+
 def images_on(port: int, url: str) -> list[tuple[str, bool]]:
     """Every image of the page at `url` and whether it loaded."""
-    import websocket
-
-    request = urllib.request.Request(f"http://127.0.0.1:{port}/json/new?{url}", method="PUT")
-    target = json.load(urllib.request.urlopen(request, timeout=10))
-    socket = websocket.create_connection(target["webSocketDebuggerUrl"], timeout=30)
+    page = Page(port)
     try:
-        socket.send(
-            json.dumps(
-                {
-                    "id": 1,
-                    "method": "Runtime.evaluate",
-                    "params": {"expression": IMAGES_LOADED, "awaitPromise": True, "returnByValue": True},
-                }
-            )
-        )
-        while True:
-            reply = json.loads(socket.recv())
-            if reply.get("id") == 1:
-                break
+        page.goto(url)
+        return [tuple(pair) for pair in page.evaluate(IMAGES_LOADED)]
+    except RuntimeError as exc:
+        raise SystemExit(f"docs-check: {url}: {exc}") from None
     finally:
-        socket.close()
-    if "exceptionDetails" in reply.get("result", {}):
-        raise SystemExit(f"docs-check: {url}: {reply['result']['exceptionDetails']}")
-    return [tuple(pair) for pair in reply["result"]["result"]["value"]]
+        page.close()
 
 
 def main(argv=None) -> int:

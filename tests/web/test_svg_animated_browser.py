@@ -1,5 +1,5 @@
 """The animated SVG in a real browser: headless Chromium, driven over the DevTools protocol
-(websocket-client), shows at time k / fps the picture of the PNG frame k, at two times of a disc
+(docs/check_site.py's Page), shows at time k / fps the picture of the PNG frame k, at two times of a disc
 going round, one of them a frame the key reduction left out (the browser interpolates it). Skipped
 where no Chromium is installed; `make test-web` installs it (Debian's `chromium`) and runs this."""
 
@@ -7,10 +7,7 @@ from __future__ import annotations
 
 import base64
 import io
-import json
-import shutil
-import subprocess
-import urllib.request
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -21,8 +18,10 @@ from exporters.svg_animated import write_animated_svg
 from exporters.svg_export import srgb_color
 from solver.result.frames import ContainerShape, ElementFrame, Frame, PathFrame
 
-BROWSERS = ("chromium", "chromium-browser", "google-chrome", "google-chrome-stable")
-BROWSER = next((path for name in BROWSERS if (path := shutil.which(name))), None)
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "docs"))
+from check_site import Page, find_browser, start  # noqa: E402  (docs/ is no package)
+
+BROWSER = find_browser(None)
 pytestmark = pytest.mark.skipif(BROWSER is None, reason="no Chromium installed (make test-web installs it)")
 
 FRAMES, FPS = 48, 24.0
@@ -59,62 +58,20 @@ def _disc_frames() -> tuple[ContainerShape, list[Frame]]:
     return ContainerShape(outer=square, holes=[]), frames
 
 
-class DevTools:
-    """One page of a headless Chromium over the DevTools protocol."""
-
-    def __init__(self, profile: str):
-        import re
-
-        import websocket
-
-        self.process = subprocess.Popen(
-            [
-                BROWSER,
-                "--headless=new",
-                "--no-sandbox",
-                "--disable-gpu",
-                "--hide-scrollbars",
-                "--remote-debugging-port=0",
-                f"--user-data-dir={profile}",
-                "about:blank",
-            ],
-            stdout=subprocess.DEVNULL,
-            stderr=subprocess.PIPE,
-            text=True,
-        )
-        port = None
-        for line in self.process.stderr:
-            match = re.search(r"DevTools listening on ws://[^:]+:(\d+)/", line)
-            if match:
-                port = int(match.group(1))
-                break
-        assert port is not None, "the browser did not start its DevTools endpoint"
-        request = urllib.request.Request(f"http://127.0.0.1:{port}/json/new?about:blank", method="PUT")
-        target = json.load(urllib.request.urlopen(request, timeout=10))
-        self.socket = websocket.create_connection(target["webSocketDebuggerUrl"], timeout=30)
-        self.next_id = 0
-
-    def call(self, method: str, **params) -> dict:
-        self.next_id += 1
-        self.socket.send(json.dumps({"id": self.next_id, "method": method, "params": params}))
-        while True:
-            reply = json.loads(self.socket.recv())
-            if reply.get("id") == self.next_id:
-                assert "error" not in reply, reply
-                return reply["result"]
-
-    def evaluate(self, expression: str):
-        result = self.call("Runtime.evaluate", expression=expression, awaitPromise=True, returnByValue=True)
-        assert "exceptionDetails" not in result, result
-        return result["result"].get("value")
-
-    def close(self) -> None:
-        self.socket.close()
-        self.process.kill()
-        self.process.wait()
+@pytest.fixture
+def page(tmp_path):
+    """A page of a headless Chromium (docs/check_site.py's), without scrollbars over the picture."""
+    process, port = start(BROWSER, str(tmp_path / "profile"), "--hide-scrollbars")
+    page = Page(port)
+    try:
+        yield page
+    finally:
+        page.close()
+        process.kill()
+        process.wait()
 
 
-def _screenshot(page: DevTools, seconds: float) -> np.ndarray:
+def _screenshot(page: Page, seconds: float) -> np.ndarray:
     """The page at animation time `seconds`, as sRGB floats (H, W, 3)."""
     import imageio.v3 as iio
 
@@ -144,23 +101,15 @@ def _iou(a: np.ndarray, b: np.ndarray) -> float:
     return float((a & b).sum() / max(int((a | b).sum()), 1))
 
 
-def test_chromium_plays_the_animated_svg_as_the_png_frames(tmp_path):
+def test_chromium_plays_the_animated_svg_as_the_png_frames(page, tmp_path):
     container, frames = _disc_frames()
     svg = write_animated_svg(frames, container, tmp_path / "disc.svg", FPS, SIDE, tolerance=TOLERANCE, loop=True)
     keyed = svg.read_text().split('keyTimes="')[1].split('"')[0].split(";")
     # Frame 9 is no key, frame 30 is (every other frame is left out of the turning motion).
     assert len(keyed) < FRAMES and f"{9 / FRAMES:.8g}" not in keyed and f"{30 / FRAMES:.8g}" in keyed
-    page = DevTools(str(tmp_path / "profile"))
-    try:
-        page.call("Emulation.setDeviceMetricsOverride", width=SIDE, height=SIDE, deviceScaleFactor=1, mobile=False)
-        page.call("Page.enable")
-        page.call("Page.navigate", url=Path(svg).as_uri())
-        page.evaluate(
-            "new Promise(done => document.readyState === 'complete' ? done() : addEventListener('load', () => done()))"
-        )
-        shown = {k: _screenshot(page, k / FPS) for k in (9, 30)}
-    finally:
-        page.close()
+    page.call("Emulation.setDeviceMetricsOverride", width=SIDE, height=SIDE, deviceScaleFactor=1, mobile=False)
+    page.goto(Path(svg).as_uri())
+    shown = {k: _screenshot(page, k / FPS) for k in (9, 30)}
     for k, picture in shown.items():
         png = _png_frame(frames[k], container)
         assert picture.shape == png.shape
