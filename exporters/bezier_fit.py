@@ -11,9 +11,11 @@ interpolation of the two keys' curve points there, so its distance from the inte
 vertex is at most the larger of the two keys' distances: checking the keys bounds every frame
 in between, vertex by vertex.
 
-The bound is on the vertices (every vertex within `budget` of the curve point of its
-parameter, hence of the curve), as the key reduction's is; between vertices the curve runs
-smoothly where the polyline runs straight. Breakpoints are chosen greedily, loop by loop: from the
+The bound is on the vertices (every one within `budget` of the curve point of its parameter,
+hence of the curve), as the key reduction's is, and on points along every edge much longer than
+the loop's median edge (a rounded rectangle's straight side between its corner arcs): a cubic held
+only at the vertices clustered at such an edge's two ends is free to bow across the gap between
+them. Breakpoints are chosen greedily, loop by loop: from the
 loop's sharpest vertex, each segment is extended (doubling, then halving back to the last length
 that held) as far as its fit holds at every key; a vertex that turns by more than CORNER_DEGREES
 is always a breakpoint, so a corner stays a corner. A segment of one edge is the edge itself
@@ -32,6 +34,10 @@ import numpy as np
 CORNER_DEGREES = 60.0
 # Gauss-Newton steps on the vertices' parameters after the chord-length fit.
 REFINE_STEPS = 2
+# An edge longer than this many of the loop's median edges is held at points along it, one median
+# edge apart: a cubic held only at the vertices clustered at its two ends is free to bow across
+# it. Shorter edges are not: the chords of a finely sampled curve are the curve.
+LONG_EDGE = 2.0
 
 
 @dataclass(frozen=True)
@@ -65,12 +71,15 @@ def _bernstein(t: np.ndarray) -> np.ndarray:
     return np.column_stack([s**3, 3.0 * s * s * t, 3.0 * s * t * t, t**3])
 
 
-def fit_segment(points: np.ndarray, refine: int = REFINE_STEPS) -> tuple[np.ndarray, np.ndarray, float]:
+def fit_segment(
+    points: np.ndarray, refine: int = REFINE_STEPS, spacing: float = np.inf
+) -> tuple[np.ndarray, np.ndarray, float]:
     """One cubic from points[:, 0] to points[:, -1] through the polyline points (K, m + 1, 2) at
-    each key, its inner control points fitted by least squares to the vertices at parameters shared
-    by every key: (first control points (K, 2), second control points (K, 2), the farthest a vertex
-    lies from the curve point of its parameter, over the keys). Vectorised over the keys: the
-    design matrix is the same at every key, so one pseudo-inverse of it solves them all."""
+    each key, its inner control points fitted by least squares to the vertices, and to points
+    `spacing` apart along the edges longer than LONG_EDGE times that, at parameters shared by
+    every key: (first control points (K, 2), second control points (K, 2), the farthest a held
+    point lies from the curve point of its parameter, over the keys). Vectorised over the keys:
+    the design matrix is the same at every key, so one pseudo-inverse of it solves them all."""
     pts = np.asarray(points, dtype=np.float64)
     start, end = pts[:, 0], pts[:, -1]
     m = pts.shape[1] - 1
@@ -81,12 +90,13 @@ def fit_segment(points: np.ndarray, refine: int = REFINE_STEPS) -> tuple[np.ndar
     if not total > 0.0:
         spread = float(np.sqrt(((pts - start[:, None]) ** 2).sum(axis=-1)).max())
         return start.copy(), end.copy(), spread
+    pts, lengths = held_points(pts, lengths, spacing)
     t = np.concatenate([[0.0], np.cumsum(lengths)]) / total
     best = None
     for step in range(refine + 1):
         weights = _bernstein(t)
         first, second, control = _solve(pts, weights)
-        miss = weights @ control - pts  # (K, m + 1, 2): each vertex's curve point less the vertex
+        miss = weights @ control - pts  # (K, points, 2): each held point's curve point less the point
         vertex_error = float(np.sqrt((miss * miss).sum(axis=-1).max()))
         if best is None or vertex_error < best[2]:
             best = (first, second, vertex_error)
@@ -98,15 +108,40 @@ def fit_segment(points: np.ndarray, refine: int = REFINE_STEPS) -> tuple[np.ndar
     return best
 
 
+def held_points(pts: np.ndarray, lengths: np.ndarray, spacing: float) -> tuple[np.ndarray, np.ndarray]:
+    """The polyline (K, m + 1, 2) with points inserted evenly, `spacing` apart at most, along each
+    edge longer than LONG_EDGE times that (`lengths` (m,), over the keys); and the new edges'
+    lengths. An inserted point is a fixed blend of its edge's two vertices, so between two keys it
+    moves linearly as they do and the keys' bound still bounds every frame between them."""
+    long = lengths > LONG_EDGE * spacing
+    if not long.any():
+        return pts, lengths
+    pieces = np.where(long, np.ceil(lengths / spacing), 1).astype(np.int64)
+    edge = np.repeat(np.arange(len(lengths)), pieces)
+    fraction = np.concatenate([np.arange(p) / p for p in pieces])
+    inserted = pts[:, edge] + fraction[None, :, None] * (pts[:, edge + 1] - pts[:, edge])
+    dense = np.concatenate([inserted, pts[:, -1:]], axis=1)
+    return dense, np.repeat(lengths / pieces, pieces)
+
+
 def _solve(pts: np.ndarray, weights: np.ndarray):
-    """The inner control points fitted by least squares (the minimum-norm solution where the
-    vertices do not decide them) at the parameters whose Bernstein weights are `weights`, and
-    the control polygons (K, 4, 2)."""
+    """The inner control points fitted by least squares at the parameters whose Bernstein weights
+    are `weights`, and the control polygons (K, 4, 2). They are solved for as offsets from the
+    chord's thirds, the control points of the straight segment: where the vertices do not decide
+    them (a segment of two edges), the minimum-norm solution is then the curve nearest the
+    straight line, not the one whose control points lie nearest the coordinates' origin, whose
+    tangents reach out hundreds of units."""
     start, end = pts[:, 0], pts[:, -1]
     inner = weights[1:-1]
-    rest = pts[:, 1:-1] - inner[None, :, 0, None] * start[:, None] - inner[None, :, 3, None] * end[:, None]
-    solution = np.linalg.pinv(inner[:, 1:3]) @ rest  # (K, 2, 2): the two inner control points per key
-    first, second = solution[:, 0], solution[:, 1]
+    first_third, second_third = (2.0 * start + end) / 3.0, (start + 2.0 * end) / 3.0
+    straight = (
+        inner[None, :, 0, None] * start[:, None]
+        + inner[None, :, 1, None] * first_third[:, None]
+        + inner[None, :, 2, None] * second_third[:, None]
+        + inner[None, :, 3, None] * end[:, None]
+    )
+    offsets = np.linalg.pinv(inner[:, 1:3]) @ (pts[:, 1:-1] - straight)  # (K, 2, 2): per key
+    first, second = first_third + offsets[:, 0], second_third + offsets[:, 1]
     control = np.stack([start, first, second, end], axis=1)
     return first, second, control
 
@@ -138,6 +173,7 @@ def fit_loop(points: np.ndarray, budget: float) -> BezierLoop:
     if n < 4 or not budget > 0.0 or not np.isfinite(pts).all():
         return _polyline(pts)
     turns = turning_degrees(pts)
+    spacing = float(np.median(np.sqrt(((np.roll(pts, -1, axis=1) - pts) ** 2).sum(axis=-1)).mean(axis=0)))
     first = int(np.argmax(turns))
     order = (first + np.arange(n + 1)) % n  # around the loop and back to the start
     corners = np.flatnonzero(turns[order] > CORNER_DEGREES)
@@ -146,7 +182,7 @@ def fit_loop(points: np.ndarray, budget: float) -> BezierLoop:
     s = 0
     while s < n:
         limit = int(corners[corners > s].min()) if (corners > s).any() else n
-        e, held = _farthest_fit(pts, order, s, limit, budget)
+        e, held = _farthest_fit(pts, order, s, limit, budget, spacing)
         breakpoints.append(int(order[s]))
         outs.append(held[0])
         ins.append(held[1])
@@ -160,22 +196,22 @@ def fit_loop(points: np.ndarray, budget: float) -> BezierLoop:
     return BezierLoop(index, vertices, in_tangents, out_tangents, error)
 
 
-def _farthest_fit(pts: np.ndarray, order: np.ndarray, start: int, limit: int, budget: float):
+def _farthest_fit(pts: np.ndarray, order: np.ndarray, start: int, limit: int, budget: float, spacing: float):
     """(end, fit) of the longest segment from order[start] found to hold within `budget`, ending at
     order[limit] at the farthest: lengths doubling until one fails, then halving the gap between
     the last that held and the first that failed. Only segments checked to hold are returned."""
-    held_end, held = start + 1, fit_segment(pts[:, order[start : start + 2]])
+    held_end, held = start + 1, fit_segment(pts[:, order[start : start + 2]], spacing=spacing)
     step, failed = 2, None
     while held_end < limit:
         end = min(start + step, limit)
-        trial = fit_segment(pts[:, order[start : end + 1]])
+        trial = fit_segment(pts[:, order[start : end + 1]], spacing=spacing)
         if trial[2] > budget:
             failed = end
             break
         held_end, held, step = end, trial, step * 2
     while failed is not None and failed - held_end > 1:
         middle = (held_end + failed) // 2
-        trial = fit_segment(pts[:, order[start : middle + 1]])
+        trial = fit_segment(pts[:, order[start : middle + 1]], spacing=spacing)
         if trial[2] > budget:
             failed = middle
         else:

@@ -7,14 +7,20 @@ import json
 from pathlib import Path
 
 import numpy as np
+from PIL import Image, ImageDraw
 from rlottie_python import LottieAnimation
 
 from apak.cli import main as apak
+from exporters.raster import make_view
+from exporters.usd_stage import read_packed_stage
 
 ROOT = Path(__file__).resolve().parents[2]
 ICONS = ROOT / "examples" / "lottie_icons"
 BOUNDS = "crossing=0.1,overlap=0.005,size=1.15,size_max=1.5,outside=0.005"
 FRAMES = 16
+# rlottie's antialiased rim against a polygon filled at pixel centres: measured 0.986 at 160 x 120
+# px. The curve chain held only at its vertices, which bowed the straight sides in, scored 0.77.
+MIN_CONTAINER_IOU = 0.98
 
 
 def test_lottie_icons_import_pack_check_and_play(tmp_path, capsys):
@@ -40,3 +46,33 @@ def test_lottie_icons_import_pack_check_and_play(tmp_path, capsys):
     )
     assert first.std() > 10  # elements drawn over the container, not a blank frame
     assert np.abs(first.astype(int) - middle).mean() > 1  # and they move
+
+
+def _container_only(doc: dict) -> LottieAnimation:
+    alone = dict(doc, layers=[layer for layer in doc["layers"] if layer["nm"] == "container"])
+    assert len(alone["layers"]) == 1
+    animation = LottieAnimation.from_data(json.dumps(alone))
+    animation.lottie_configure_model_cache_size(0)
+    return LottieAnimation.from_data(json.dumps(alone))
+
+
+def test_the_played_container_is_the_scenes_container(tmp_path):
+    """The Lottie container layer, played alone in rlottie, covers the pixels of the packed
+    stage's container outline: the rounded rectangle, not a curve chain bowed in between its
+    corners."""
+    scene, packed, film = tmp_path / "icons.usda", tmp_path / "packed.usda", tmp_path / "packed.json"
+    files = [str(ICONS / "turning_star.json")]
+    assert apak(["import-lottie", *files, "--container", str(ICONS / "frame.json"), "-o", str(scene)]) == 0
+    pack = ["pack", str(scene), "-o", str(packed), "--preset", "draft", "--slices", "4", "--frames", "4"]
+    assert apak([*pack, "--set", "elementCount=2", "--threads", "1", "--quiet"]) == 0
+    assert apak(["render", str(packed), "--lottie", str(film), "--size", "160", "--quiet"]) == 0
+    doc = json.loads(film.read_text())
+    played = np.asarray(_container_only(doc).render_pillow_frame(frame_num=0, width=doc["w"], height=doc["h"]))
+    played_mask = played[..., 3] > 127
+    container, _, _ = read_packed_stage(packed)
+    view = make_view(container, (doc["w"], doc["h"]))
+    outline = Image.new("1", (doc["w"], doc["h"]))
+    ImageDraw.Draw(outline).polygon([tuple(p) for p in view.to_pixels(container.outer) - 0.5], fill=1)
+    outline_mask = np.asarray(outline)
+    iou = (played_mask & outline_mask).sum() / (played_mask | outline_mask).sum()
+    assert iou >= MIN_CONTAINER_IOU, iou

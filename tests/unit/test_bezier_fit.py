@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from exporters.bezier_fit import CORNER_DEGREES, fit_loop, turning_degrees
+from exporters.bezier_fit import CORNER_DEGREES, fit_loop, fit_segment, turning_degrees
 
 
 def circle(n, radius=100.0, center=(0.0, 0.0)):
@@ -101,3 +101,54 @@ def test_a_sharp_corner_stays_a_breakpoint():
     assert sorted(fit.breakpoints.tolist()) == [0, 10, 20, 30]
     curve = sampled_curve(fit.vertices[0], fit.in_tangents[0], fit.out_tangents[0])
     assert distance_to_curve(square, curve).max() <= 0.01
+
+
+def rounded_rectangle(width=380.0, height=280.0, radius=60.0, per_corner=8):
+    """The outline of examples/lottie_icons.usda's container: quarter arcs of a few vertices each,
+    joined by straight sides of one edge, far longer than the arcs' edges."""
+    corners = [(width - radius, height - radius), (radius, height - radius), (radius, radius), (width - radius, radius)]
+    points = []
+    for k, (cx, cy) in enumerate(corners):
+        a = np.linspace(0.5 * np.pi * k, 0.5 * np.pi * (k + 1), per_corner + 1)
+        points.append(np.column_stack([cx + radius * np.cos(a), cy + radius * np.sin(a)]))
+    return np.concatenate(points)
+
+
+def test_a_long_straight_side_between_clustered_vertices_stays_straight():
+    """A segment held only at its vertices may bow across a side with no vertex along it (the
+    Lottie container drawn as a bone, 60 px in from its straight sides). Every curve point lies
+    within the budget of the polyline, not only every vertex within it of the curve."""
+    points = rounded_rectangle()
+    for budget in (0.5, 2.0):
+        fit = fit_loop(points[None], budget)
+        assert len(fit.breakpoints) < len(points) and fit.error <= budget
+        curve = sampled_curve(fit.vertices[0], fit.in_tangents[0], fit.out_tangents[0])
+        assert distance_to_curve(points, curve).max() <= budget + 1e-6
+        dense_polyline = sampled_curve(points, np.zeros_like(points), np.zeros_like(points), 100)
+        assert distance_to_curve(curve, dense_polyline).max() <= budget + 1e-6, budget
+
+
+def test_a_segment_of_two_edges_far_from_the_origin_stays_near_its_polyline():
+    """Two edges leave the two inner control points undecided by the one vertex between them: the
+    least-squares solution nearest the straight segment, not the one nearest the origin (whose
+    tangents reached out 245 units and drew spikes off a flapping bird's wing in rlottie)."""
+    points = np.array([[[400.0, 300.0], [401.9, 300.4], [402.2, 300.6]]])
+    first, second, error = fit_segment(points)
+    assert error < 1e-9
+    chord = np.linalg.norm(points[0, -1] - points[0, 0])
+    for control in (first[0], second[0]):
+        assert np.linalg.norm(control - points[0, 0]) < chord and np.linalg.norm(control - points[0, -1]) < chord
+    # A whole loop with such short pairs of edges (a wing's tip), far from the origin: every
+    # curve point within a fraction of an edge of the polyline.
+    loop = circle(40, 30.0, center=(500.0, 300.0))
+    loop = np.insert(
+        loop,
+        np.arange(0, 40, 5) + 1,
+        loop[np.arange(0, 40, 5)] + 0.15 * (loop[np.arange(1, 40, 5)] - loop[np.arange(0, 40, 5)]),
+        axis=0,
+    )
+    fit = fit_loop(loop[None], 0.05)
+    curve = sampled_curve(fit.vertices[0], fit.in_tangents[0], fit.out_tangents[0])
+    dense_polyline = sampled_curve(loop, np.zeros_like(loop), np.zeros_like(loop), 50)
+    edge = np.median(np.linalg.norm(np.roll(loop, -1, axis=0) - loop, axis=1))
+    assert distance_to_curve(curve, dense_polyline).max() < 0.1 * edge
