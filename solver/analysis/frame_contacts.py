@@ -8,7 +8,7 @@ slab, side walls plus triangulated caps, between z = -h and z = +h with h the el
 bounding-box side: a point of the frame (z = 0) inside the element is nearer to a wall than
 to a cap, so the distance the test finds is the 2D distance to the element's outline. Every
 silhouette vertex (outer loop and holes) of every element is then tested against every other
-element's slab with `closest_point_on_triangle` from `solver.kernels.forces` and the solver's
+element's slab with `closest_point_in_frame` from `solver.kernels.collision` and the solver's
 tie-break at shared edges, in a Warp kernel, in the solver's 500-unit box. An element pair
 overlaps when some vertex of one is inside the other; its depth is the largest such
 vertex's distance to the other's outline, in scene units.
@@ -32,7 +32,7 @@ import warp as wp
 
 from apak_scene.polygon import even_odd_shape
 from solver.analysis.mujoco_reference import DEFAULT_TOLERANCE, length_scale, mujoco_overlaps
-from solver.kernels.collision import closest_point_on_triangle
+from solver.kernels.collision import closest_point_in_frame
 from solver.result.frames import ContainerShape, Frame
 from solver.types import BOX, NO_NEIGHBOUR, TIE_TOLERANCE
 
@@ -69,12 +69,12 @@ def frame_inside_kernel(
     nearest_side = float(0.0)
     for f in range(element_first_face[e], element_first_face[e + 1]):
         a = tri_a[f]
-        b = tri_b[f]
-        c = tri_c[f]
-        q = closest_point_on_triangle(p, a, b, c)
+        ab = tri_b[f] - a
+        ac = tri_c[f] - a
+        q = closest_point_in_frame(p, a, ab, ac, wp.vec3(wp.dot(ab, ab), wp.dot(ab, ac), wp.dot(ac, ac)))
         u = p - q
         d = wp.length(u)
-        n = wp.normalize(wp.cross(b - a, c - a))
+        n = wp.normalize(wp.cross(ab, ac))
         side = wp.dot(u, n)
         if d < nearest - TIE_TOLERANCE or (d < nearest + TIE_TOLERANCE and wp.abs(side) > wp.abs(nearest_side)):
             nearest = wp.min(d, nearest)

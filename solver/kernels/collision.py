@@ -36,47 +36,13 @@ PROBE_PRUNE_MARGIN = wp.constant(0.01)
 
 
 @wp.func
-def closest_point_on_triangle(p: wp.vec3, a: wp.vec3, b: wp.vec3, c: wp.vec3) -> wp.vec3:
-    """Ericson, Real-Time Collision Detection, 5.1.5: by Voronoi regions of the triangle."""
-    ab = b - a
-    ac = c - a
-    ap = p - a
-    d1 = wp.dot(ab, ap)
-    d2 = wp.dot(ac, ap)
-    if d1 <= 0.0 and d2 <= 0.0:
-        return a
-    bp = p - b
-    d3 = wp.dot(ab, bp)
-    d4 = wp.dot(ac, bp)
-    if d3 >= 0.0 and d4 <= d3:
-        return b
-    vc = d1 * d4 - d3 * d2
-    if vc <= 0.0 and d1 >= 0.0 and d3 <= 0.0:
-        return a + ab * (d1 / (d1 - d3))
-    cp = p - c
-    d5 = wp.dot(ab, cp)
-    d6 = wp.dot(ac, cp)
-    if d6 >= 0.0 and d5 <= d6:
-        return c
-    vb = d5 * d2 - d1 * d6
-    if vb <= 0.0 and d2 >= 0.0 and d6 <= 0.0:
-        return a + ac * (d2 / (d2 - d6))
-    va = d3 * d6 - d5 * d4
-    if va <= 0.0 and (d4 - d3) >= 0.0 and (d5 - d6) >= 0.0:
-        return b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6)))
-    denom = 1.0 / (va + vb + vc)
-    v = vb * denom
-    w = vc * denom
-    return a + ab * v + ac * w
-
-
-@wp.func
 def closest_point_in_frame(p: wp.vec3, a: wp.vec3, ab: wp.vec3, ac: wp.vec3, dots: wp.vec3) -> wp.vec3:
-    """`closest_point_on_triangle` from the triangle's frame (solver.kernels.spatial): corner a, edges
-    ab and ac, dots = (ab.ab, ab.ac, ac.ac). The same Voronoi regions tested in the same order, but
-    the six dot products come from two (ab.bp = ab.ap - ab.ab, and so on) and b, c from a plus an
-    edge: the same point, rounded differently. The collision search runs a hundred of these per
-    vertex, and they are most of its time (benchmarks/results/collision_aquatic_step.md)."""
+    """The point of a triangle nearest p (Ericson, Real-Time Collision Detection, 5.1.5: by the
+    Voronoi regions of the triangle), from the triangle's frame (solver.kernels.spatial): corner a,
+    edges ab and ac, dots = (ab.ab, ab.ac, ac.ac). Of Ericson's six dot products four come from the
+    other two (ab.bp = ab.ap - ab.ab, and so on), and b, c from a plus an edge. The collision search
+    runs a hundred of these per vertex, and they are most of its time
+    (benchmarks/results/collision_aquatic_step.md)."""
     ap = p - a
     d1 = wp.dot(ab, ap)
     d2 = wp.dot(ac, ap)

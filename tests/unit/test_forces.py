@@ -130,6 +130,41 @@ def test_closest_point_on_triangle_edge_region():
     assert gap == pytest.approx(5.0, rel=1e-6)
 
 
+@wp.func
+def closest_point_on_triangle(p: wp.vec3, a: wp.vec3, b: wp.vec3, c: wp.vec3) -> wp.vec3:
+    """The oracle: Ericson, Real-Time Collision Detection, 5.1.5, as printed, from the three corners."""
+    ab = b - a
+    ac = c - a
+    ap = p - a
+    d1 = wp.dot(ab, ap)
+    d2 = wp.dot(ac, ap)
+    if d1 <= 0.0 and d2 <= 0.0:
+        return a
+    bp = p - b
+    d3 = wp.dot(ab, bp)
+    d4 = wp.dot(ac, bp)
+    if d3 >= 0.0 and d4 <= d3:
+        return b
+    vc = d1 * d4 - d3 * d2
+    if vc <= 0.0 and d1 >= 0.0 and d3 <= 0.0:
+        return a + ab * (d1 / (d1 - d3))
+    cp = p - c
+    d5 = wp.dot(ab, cp)
+    d6 = wp.dot(ac, cp)
+    if d6 >= 0.0 and d5 <= d6:
+        return c
+    vb = d5 * d2 - d1 * d6
+    if vb <= 0.0 and d2 >= 0.0 and d6 <= 0.0:
+        return a + ac * (d2 / (d2 - d6))
+    va = d3 * d6 - d5 * d4
+    if va <= 0.0 and (d4 - d3) >= 0.0 and (d5 - d6) >= 0.0:
+        return b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6)))
+    denom = 1.0 / (va + vb + vc)
+    v = vb * denom
+    w = vc * denom
+    return a + ab * v + ac * w
+
+
 @wp.kernel
 def closest_points_kernel(
     frames: wp.array(dtype=wp.vec3),
@@ -141,7 +176,7 @@ def closest_points_kernel(
     i = wp.tid()
     p = points[i]
     in_frame[i] = Col.closest_point_in_frame(p, frames[0], frames[1], frames[2], frames[3])
-    on_triangle[i] = Col.closest_point_on_triangle(p, corners[0], corners[1], corners[2])
+    on_triangle[i] = closest_point_on_triangle(p, corners[0], corners[1], corners[2])
 
 
 def test_closest_point_in_the_grids_frame_in_every_voronoi_region():
@@ -162,7 +197,7 @@ def test_closest_point_in_the_grids_frame_in_every_voronoi_region():
         inputs=[grid.sorted_frames, vec3s(corners), vec3s(points), in_frame, on_triangle],
     )
     np.testing.assert_allclose(in_frame.numpy()[:7], expected, atol=1e-6)
-    # The corner form's point, to within rounding, wherever the point lies.
+    # Ericson's corner form's point, to within rounding, wherever the point lies.
     np.testing.assert_allclose(in_frame.numpy(), on_triangle.numpy(), atol=1e-5)
 
 
