@@ -15,7 +15,16 @@ import warp as wp
 
 from solver.kernels.launch import SplitFrom
 from solver.kernels.workspace import Workspace
-from solver.types import AREA_EPSILON, CLEARANCE_CELL, CLEARANCE_ORIGIN, NO_NEIGHBOUR, REFLEX_MARGIN, Model, State
+from solver.types import (
+    AREA_EPSILON,
+    CLEARANCE_CELL,
+    CLEARANCE_ORIGIN,
+    LENGTH_EPSILON,
+    NO_NEIGHBOUR,
+    REFLEX_MARGIN,
+    Model,
+    State,
+)
 
 # The largest margin a corner has (solver.model_build.container), for the kernels.
 MOST_MARGIN = wp.constant(REFLEX_MARGIN)
@@ -344,6 +353,104 @@ def corner_push_kernel(
 
 
 @wp.func
+def cross2(a: wp.vec2, b: wp.vec2) -> float:
+    return a[0] * b[1] - a[1] * b[0]
+
+
+@wp.func
+def ring_exit(c: wp.vec2, d: wp.vec2, positions: wp.array(dtype=wp.vec3), first: int, count: int):
+    """Whether c lies inside the closed ring of `count` vertices from `first` (1; even crossings to
+    its right: 0), and how far c must go along unit direction d to leave it: the nearest crossing
+    of the ray from c with an edge of the ring."""
+    crossings = int(0)
+    exit = float(NO_NEIGHBOUR)
+    for k in range(count):
+        a3 = positions[first + k]
+        b3 = positions[first + (k + 1) % count]
+        a = wp.vec2(a3[0], a3[1])
+        b = wp.vec2(b3[0], b3[1])
+        if (a[1] > c[1]) != (b[1] > c[1]):
+            if c[0] < a[0] + (c[1] - a[1]) * (b[0] - a[0]) / (b[1] - a[1]):
+                crossings += 1
+        e = b - a
+        denominator = cross2(d, e)
+        if wp.abs(denominator) > AREA_EPSILON:
+            t = cross2(a - c, e) / denominator
+            u = cross2(a - c, d) / denominator
+            if t > 0.0 and u >= 0.0 and u <= 1.0:
+                exit = wp.min(exit, t)
+    return crossings % 2, exit
+
+
+@wp.kernel
+def slice_corner_kernel(
+    offset: int,  # first index of this part of a split launch (solver.kernels.launch)
+    # Model:
+    slice_first_vertex: wp.array(dtype=wp.int32),
+    slice_boundary_count: wp.array(dtype=wp.int32),
+    slice_element: wp.array(dtype=wp.int32),
+    guided_elements: wp.array(dtype=wp.int32),
+    container_corners: wp.array(dtype=wp.vec2),
+    container_corner_margin: wp.array(dtype=wp.float32),
+    container_corner_inward: wp.array(dtype=wp.vec2),
+    key_t: wp.array(dtype=wp.float32),
+    period: float,
+    periodic: int,
+    # State in:
+    positions: wp.array(dtype=wp.vec3),
+    # Out:
+    slice_corner_move: wp.array(dtype=wp.vec2),
+):
+    """Slice s's move off the container's reflex corners that lie inside its outline: the whole
+    slice, along the inward bisector of the one deepest inside, as far as takes that corner out of
+    it and its margin clear. A reflex corner inside an element's outline is a place where the
+    element crosses the wall though its vertices may all be inside: an edge spanning a notch
+    above its corner, between two vertices the wall holds on the notch's two sides (a turning bee
+    in the heart's notch, 1 % of it outside over eight frames). Pushing that edge's ends off the
+    corner (corner_push_kernel) moves them outside, where the wall puts them back; moved whole,
+    into the container, the slice leaves the notch. Convex points are left out: one lies inside a
+    slice only while a vertex is outside, which the wall pulls in itself, and a whole-slice move
+    on top of that presses the slice into its neighbours (a ring's slices against its rim)."""
+    s = wp.tid() + offset
+    slice_corner_move[s] = wp.vec2(0.0)
+    for g in range(guided_elements.shape[0]):
+        if guided_elements[g] == slice_element[s]:
+            return  # its guide holds it to its path: moved whole, it is dragged back into its neighbours
+    first = slice_first_vertex[s]
+    count = slice_boundary_count[s]
+    k0, k1, w = container_keys_at(positions[first][2], key_t, period, periodic)
+    lo = wp.vec2(positions[first][0], positions[first][1])
+    hi = lo
+    for k in range(1, count):
+        x = positions[first + k]
+        lo = wp.vec2(wp.min(lo[0], x[0]), wp.min(lo[1], x[1]))
+        hi = wp.vec2(wp.max(hi[0], x[0]), wp.max(hi[1], x[1]))
+    corners = container_corners.shape[0] // key_t.shape[0]
+    move = wp.vec2(0.0)
+    deepest = float(0.0)
+    for r in range(corners):
+        margin = container_corner_margin[r]
+        if margin == 0.0:
+            continue  # a convex point: inside a slice only where a vertex is outside, which the wall pulls in
+        c = keyed_point(container_corners, k0, k1, w, corners, r)
+        if c[0] <= lo[0] or c[1] <= lo[1] or c[0] >= hi[0] or c[1] >= hi[1]:
+            continue
+        inward = keyed_point(container_corner_inward, k0, k1, w, corners, r)
+        if wp.length(inward) < LENGTH_EPSILON:
+            continue
+        inward = wp.normalize(inward)
+        inside, exit = ring_exit(c, -inward, positions, first, count)
+        if inside == 1 and exit < NO_NEIGHBOUR:
+            # The deepest point's move, not the sum: the points of one notch or one hole that lie
+            # inside the slice together come out with it.
+            depth = exit + margin
+            if depth > deepest:
+                deepest = depth
+                move = depth * inward
+    slice_corner_move[s] = move
+
+
+@wp.func
 def capped(move: wp.vec2, most: float) -> wp.vec2:
     length = wp.length(move)
     if length > most:
@@ -363,19 +470,22 @@ def contain_kernel(
     clearance: wp.array2d(dtype=wp.float32),
     clearance_origin: wp.vec2,
     clearance_cell: float,
+    vertex_slice: wp.array(dtype=wp.int32),
     corner_push: wp.array(dtype=wp.vec2),
+    slice_corner_move: wp.array(dtype=wp.vec2),
     max_move: float,
     # Out:
     positions: wp.array(dtype=wp.vec3),
     velocities: wp.array(dtype=wp.vec3),
     vertex_outside: wp.array(dtype=wp.int32),
 ):
-    """A vertex moves off the container's corners (corner_push_kernel), and where an animated
+    """A vertex moves off the container's corners (corner_push_kernel, and its slice's move off
+    them, slice_corner_kernel), and where an animated
     container has left it outside, back onto the boundary at the vertex's own time, losing the part
     of its velocity that carries it outward. Either way it is flagged outside, so its slice pauses
     growth as Eq. 4's pull would make it."""
     v = wp.tid() + offset
-    push = capped(corner_push[v], max_move)
+    push = capped(corner_push[v] + slice_corner_move[vertex_slice[v]], max_move)
     x = positions[v] + wp.vec3(push[0], push[1], 0.0)
     if push[0] != 0.0 or push[1] != 0.0:
         positions[v] = x
@@ -473,8 +583,34 @@ def contain(model: Model, state: State, work: Workspace, dt: float) -> None:
         device=model.device,
         min_split_dim=SplitFrom.MEDIUM,
     )
+    work.launcher.launch(
+        slice_corner_kernel,
+        model.slice_count,
+        inputs=[
+            model.slice_first_vertex,
+            model.slice_boundary_count,
+            model.slice_element,
+            model.guided_elements,
+            model.container_corners,
+            model.container_corner_margin,
+            model.container_corner_inward,
+            model.container_key_t,
+            model.time_extent,
+            model.container_periodic,
+            state.positions,
+        ],
+        outputs=[work.slice_corner_move],
+        device=model.device,
+        min_split_dim=SplitFrom.MEDIUM,
+    )
     # No k_boundary: the projection goes the whole way.
-    inputs = [*container_inputs(model)[:-1], work.corner_push, model.options.velocity_cap * dt]
+    inputs = [
+        *container_inputs(model)[:-1],
+        model.vertex_slice,
+        work.corner_push,
+        work.slice_corner_move,
+        model.options.velocity_cap * dt,
+    ]
     work.launcher.launch(
         contain_kernel,
         model.vertex_count,

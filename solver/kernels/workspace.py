@@ -39,6 +39,7 @@ class Workspace:
         # An animated container's corners push on element edges (solver.kernels.boundary.contain); interior
         # vertices never get a push: they keep zero.
         self.corner_push = wp.zeros(V, dtype=wp.vec2, device=device)
+        self.slice_corner_move = wp.zeros(S, dtype=wp.vec2, device=device)
         self.slice_centroid = wp.zeros(S, dtype=wp.vec2, device=device)
         self.slice_turn = wp.zeros(S, dtype=wp.float32, device=device)
         # The drift limit's (solver.kernels.constraints.limit_slice_drift): slice offsets from the scripted

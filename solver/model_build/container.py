@@ -108,7 +108,29 @@ def key_loops(container) -> list[list[np.ndarray]]:
 
 def corner_arrays(loops_per_key: list[list[np.ndarray]], frame: BoxFrame) -> dict[str, np.ndarray]:
     points, margins = container_corners(loops_per_key, frame)
-    return {"container_corners": points.reshape(-1, 2), "container_corner_margin": margins}
+    inward = np.stack(
+        [np.concatenate([corner_inward(frame.to_box(loop)) for loop in loops]) for loops in loops_per_key]
+    )
+    return {
+        "container_corners": points.reshape(-1, 2),
+        "container_corner_margin": margins,
+        "container_corner_inward": inward.reshape(-1, 2),
+    }
+
+
+def corner_inward(loop: np.ndarray) -> np.ndarray:
+    """(n, 2): at each point of a loop (the outer counter-clockwise, a hole clockwise), the unit
+    direction that bisects its angle on the container's side: away from both its edges, into the
+    room the elements fill. Where the two edges run straight on, the edges' common normal."""
+    into = loop - np.roll(loop, 1, axis=0)
+    out = np.roll(loop, -1, axis=0) - loop
+    into = into / np.maximum(np.linalg.norm(into, axis=1, keepdims=True), 1e-12)
+    out = out / np.maximum(np.linalg.norm(out, axis=1, keepdims=True), 1e-12)
+    # The inside lies left of the edges: each edge's left normal, summed, bisects the inside angle.
+    left = np.column_stack([-into[:, 1], into[:, 0]]) + np.column_stack([-out[:, 1], out[:, 0]])
+    length = np.linalg.norm(left, axis=1, keepdims=True)
+    fallback = np.column_stack([-out[:, 1], out[:, 0]])  # an edge that doubles back on itself
+    return np.where(length > 1e-9, left / np.maximum(length, 1e-12), fallback)
 
 
 def container_corners(loops_per_key: list[list[np.ndarray]], frame: BoxFrame) -> tuple[np.ndarray, np.ndarray]:

@@ -482,3 +482,65 @@ def test_only_a_corner_inside_the_outline_or_near_it_pushes_it():
     # A convex outline point keeps no margin: inside, it moves the edge onto itself; outside, nothing.
     np.testing.assert_allclose(corner_pushes(bar, (10.0, 1.0), margin=0.0), [[0, 1], [0, 1], [0, 0], [0, 0]], atol=1e-5)
     np.testing.assert_array_equal(corner_pushes(bar, (10.0, -1.0), margin=0.0), np.zeros((4, 2)))
+
+
+def test_a_corners_inward_direction_bisects_the_containers_side_of_it():
+    from solver.model_build.container import corner_inward
+
+    # The ell (counter-clockwise): its reflex corner (1, 1) looks into the room diagonally down-left,
+    # the convex corner (0, 0) up-right; a point mid-edge on (0, 0) -> (2, 0), as the edge's normal.
+    ell = np.array([[0, 0], [1, 0], [2, 0], [2, 1], [1, 1], [1, 2], [0, 2]], dtype=np.float64)
+    inward = corner_inward(ell)
+    half = np.sqrt(0.5)
+    np.testing.assert_allclose(inward[[0, 1, 4]], [[half, half], [0.0, 1.0], [-half, -half]], atol=1e-12)
+
+
+def slice_corner_move(ring: np.ndarray, corner, inward, margin: float = 2.0, guided=()) -> np.ndarray:
+    """slice_corner_kernel on one slice of element 0 whose outline is `ring` (counter-clockwise), one
+    static corner; `guided` lists the guided elements."""
+    return slice_corner_moves(ring, [corner], inward, margin, guided)
+
+
+def slice_corner_moves(ring: np.ndarray, corners, inward, margin: float = 2.0, guided=()) -> np.ndarray:
+    """`slice_corner_move` with several static corners, all looking into the room along `inward`."""
+    n, count = len(ring), len(corners)
+    out = wp.zeros(1, dtype=wp.vec2, device="cpu")
+    wp.launch(
+        B.slice_corner_kernel,
+        1,
+        device="cpu",
+        inputs=[
+            0,
+            wp.zeros(1, dtype=wp.int32),
+            wp.full(1, n, dtype=wp.int32),
+            wp.zeros(1, dtype=wp.int32),  # the slice's element, 0
+            wp.array(np.array(guided, np.int32), dtype=wp.int32),
+            wp.array(np.array(corners, np.float32), dtype=wp.vec2),
+            wp.full(count, margin, dtype=wp.float32),
+            wp.array(np.array([inward] * count, np.float32), dtype=wp.vec2),
+            wp.zeros(1, dtype=wp.float32),
+            500.0,
+            1,
+            wp.array(np.column_stack([ring, np.zeros(n)]).astype(np.float32), dtype=wp.vec3),
+        ],
+        outputs=[out],
+    )
+    return out.numpy()[0]
+
+
+def test_a_slice_over_a_notch_moves_whole_off_its_corner():
+    # A notch's corner at (10, 8), its room below (inward (0, -1)), inside a bar 20 by 10: the corner
+    # leaves the bar along +y through its top edge, 2 away, so the bar moves 2 + the margin 2 down.
+    # Slanted inward (0.6, -0.8): the ray from the corner along (-0.6, 0.8) meets y = 10 after 2.5.
+    bar = np.array([[0.0, 0.0], [20.0, 0.0], [20.0, 10.0], [0.0, 10.0]])
+    np.testing.assert_allclose(slice_corner_move(bar, (10.0, 8.0), (0.0, -1.0)), [0.0, -4.0], atol=1e-5)
+    np.testing.assert_allclose(slice_corner_move(bar, (10.0, 8.0), (0.6, -0.8)), [2.7, -3.6], atol=1e-5)
+    # A corner outside the bar, or a convex outline point (no margin: the wall pulls in the vertex
+    # that left it inside), moves nothing.
+    np.testing.assert_array_equal(slice_corner_move(bar, (10.0, 11.0), (0.0, -1.0)), [0.0, 0.0])
+    np.testing.assert_array_equal(slice_corner_move(bar, (10.0, 8.0), (0.0, -1.0), margin=0.0), [0.0, 0.0])
+    # Two reflex corners inside: the deeper one's move, not the sum (the bar's top edge 2 and 1 away).
+    two = slice_corner_moves(bar, [(10.0, 8.0), (12.0, 9.0)], (0.0, -1.0))
+    np.testing.assert_allclose(two, [0.0, -4.0], atol=1e-5)
+    # A guided slice is left to its guide.
+    np.testing.assert_array_equal(slice_corner_move(bar, (10.0, 8.0), (0.0, -1.0), guided=[0]), [0.0, 0.0])
