@@ -196,7 +196,7 @@ class Model:
     # over one with both ends inside), and how far edges keep clear of each (solver.model_build.container).
     container_corners: wp.array = device_array(wp.vec2)  # (K * R), box units
     container_corner_margin: wp.array = device_array(wp.float32)  # (R)
-    container_corner_inward: wp.array = device_array(wp.vec2)  # (K * R): unit, into the container
+    container_corner_inward: wp.array = device_array(wp.vec2)  # (K * R): unit, into the container; 0 on holes
     # 2D (K * n, n): per key interval (from key k to the next), how far each clearance cell lies inside
     # over the whole interval; rows k * n to (k + 1) * n - 1 are interval k's grid.
     container_clearance: wp.array = device_array(wp.float32)

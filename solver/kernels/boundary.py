@@ -410,12 +410,15 @@ def slice_corner_kernel(
     corner (corner_push_kernel) moves them outside, where the wall puts them back; moved whole,
     into the container, the slice leaves the notch. Convex points are left out: one lies inside a
     slice only while a vertex is outside, which the wall pulls in itself, and a whole-slice move
-    on top of that presses the slice into its neighbours (a ring's slices against its rim)."""
+    on top of that presses the slice into its neighbours (a ring's slices against its rim). So are
+    a hole's (their inward direction is zero): an element wrapped part way round a round hole
+    holds several of its points, each pointing another way, and moved off them step after step
+    a snake in a ring was crushed to a seventeenth of its size."""
     s = wp.tid() + offset
     slice_corner_move[s] = wp.vec2(0.0)
     for g in range(guided_elements.shape[0]):
         if guided_elements[g] == slice_element[s]:
-            return  # its guide holds it to its path: moved whole, it is dragged back into its neighbours
+            return  # its guide holds it to its path and would pull it straight back
     first = slice_first_vertex[s]
     count = slice_boundary_count[s]
     k0, k1, w = container_keys_at(positions[first][2], key_t, period, periodic)

@@ -108,8 +108,13 @@ def key_loops(container) -> list[list[np.ndarray]]:
 
 def corner_arrays(loops_per_key: list[list[np.ndarray]], frame: BoxFrame) -> dict[str, np.ndarray]:
     points, margins = container_corners(loops_per_key, frame)
+    # A slice moves whole off the outer loop's corners only (solver.kernels.boundary.slice_corner_kernel):
+    # a hole's points are left zero.
     inward = np.stack(
-        [np.concatenate([corner_inward(frame.to_box(loop)) for loop in loops]) for loops in loops_per_key]
+        [
+            np.concatenate([corner_inward(frame.to_box(loops[0]))] + [np.zeros((len(h), 2)) for h in loops[1:]])
+            for loops in loops_per_key
+        ]
     )
     return {
         "container_corners": points.reshape(-1, 2),

@@ -493,6 +493,14 @@ def test_a_corners_inward_direction_bisects_the_containers_side_of_it():
     inward = corner_inward(ell)
     half = np.sqrt(0.5)
     np.testing.assert_allclose(inward[[0, 1, 4]], [[half, half], [0.0, 1.0], [-half, -half]], atol=1e-12)
+    # The model's arrays carry the outer loop's, and zero on a hole's points: slices move whole off
+    # the outer loop's corners only.
+    from solver.model_build.container import corner_arrays
+
+    hole = square(0.2, (0.5, 0.5))[::-1]
+    arrays = corner_arrays([[ell, hole]], IDENTITY)
+    np.testing.assert_allclose(arrays["container_corner_inward"][:7], inward, atol=1e-12)
+    np.testing.assert_array_equal(arrays["container_corner_inward"][7:], np.zeros((4, 2)))
 
 
 def slice_corner_move(ring: np.ndarray, corner, inward, margin: float = 2.0, guided=()) -> np.ndarray:
