@@ -46,27 +46,8 @@ def test_lottie_icons_import_pack_check_and_play(tmp_path, capsys):
     )
     assert first.std() > 10  # elements drawn over the container, not a blank frame
     assert np.abs(first.astype(int) - middle).mean() > 1  # and they move
-
-
-def _container_only(doc: dict) -> LottieAnimation:
-    alone = dict(doc, layers=[layer for layer in doc["layers"] if layer["nm"] == "container"])
-    assert len(alone["layers"]) == 1
-    animation = LottieAnimation.from_data(json.dumps(alone))
-    animation.lottie_configure_model_cache_size(0)
-    return LottieAnimation.from_data(json.dumps(alone))
-
-
-def test_the_played_container_is_the_scenes_container(tmp_path):
-    """The Lottie container layer, played alone in rlottie, covers the pixels of the packed
-    stage's container outline: the rounded rectangle, not a curve chain bowed in between its
-    corners."""
-    scene, packed, film = tmp_path / "icons.usda", tmp_path / "packed.usda", tmp_path / "packed.json"
-    files = [str(ICONS / "turning_star.json")]
-    assert apak(["import-lottie", *files, "--container", str(ICONS / "frame.json"), "-o", str(scene)]) == 0
-    pack = ["pack", str(scene), "-o", str(packed), "--preset", "draft", "--slices", "4", "--frames", "4"]
-    assert apak([*pack, "--set", "elementCount=2", "--threads", "1", "--quiet"]) == 0
-    assert apak(["render", str(packed), "--lottie", str(film), "--size", "160", "--quiet"]) == 0
-    doc = json.loads(film.read_text())
+    # The container layer, played alone, covers the pixels of the packed stage's container outline:
+    # the rounded rectangle, not a curve chain bowed in between its corners.
     played = np.asarray(_container_only(doc).render_pillow_frame(frame_num=0, width=doc["w"], height=doc["h"]))
     played_mask = played[..., 3] > 127
     container, _, _ = read_packed_stage(packed)
@@ -76,3 +57,11 @@ def test_the_played_container_is_the_scenes_container(tmp_path):
     outline_mask = np.asarray(outline)
     iou = (played_mask & outline_mask).sum() / (played_mask | outline_mask).sum()
     assert iou >= MIN_CONTAINER_IOU, iou
+
+
+def _container_only(doc: dict) -> LottieAnimation:
+    alone = dict(doc, layers=[layer for layer in doc["layers"] if layer["nm"] == "container"])
+    assert len(alone["layers"]) == 1
+    animation = LottieAnimation.from_data(json.dumps(alone))
+    animation.lottie_configure_model_cache_size(0)
+    return LottieAnimation.from_data(json.dumps(alone))
