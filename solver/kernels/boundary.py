@@ -258,6 +258,22 @@ def corner_share(c: wp.vec2, a: wp.vec2, b: wp.vec2, at_a: int, depth: float) ->
 
 
 @wp.func
+def ring_point(positions: wp.array(dtype=wp.vec3), first: int, count: int, k: int) -> wp.vec2:
+    """Vertex k (modulo count) of the closed ring of `count` vertices from `first`, in x and y."""
+    x = positions[first + k % count]
+    return wp.vec2(x[0], x[1])
+
+
+@wp.func
+def crosses_right_of(c: wp.vec2, a: wp.vec2, b: wp.vec2) -> int:
+    """1 where edge a -> b crosses the ray from c to +x (the even-odd test's count), else 0."""
+    if (a[1] > c[1]) != (b[1] > c[1]):
+        if c[0] < a[0] + (c[1] - a[1]) * (b[0] - a[0]) / (b[1] - a[1]):
+            return 1
+    return 0
+
+
+@wp.func
 def ring_nearest(c: wp.vec2, positions: wp.array(dtype=wp.vec3), first: int, count: int):
     """Whether c lies inside the closed ring of `count` vertices from `first` (1; even crossings to
     its right: 0), and the least depth of c in front of one of its edges (`corner_depth`, no margin):
@@ -265,13 +281,9 @@ def ring_nearest(c: wp.vec2, positions: wp.array(dtype=wp.vec3), first: int, cou
     crossings = int(0)
     nearest = float(NO_NEIGHBOUR)
     for k in range(count):
-        a3 = positions[first + k]
-        b3 = positions[first + (k + 1) % count]
-        a = wp.vec2(a3[0], a3[1])
-        b = wp.vec2(b3[0], b3[1])
-        if (a[1] > c[1]) != (b[1] > c[1]):
-            if c[0] < a[0] + (c[1] - a[1]) * (b[0] - a[0]) / (b[1] - a[1]):
-                crossings += 1
+        a = ring_point(positions, first, count, k)
+        b = ring_point(positions, first, count, k + 1)
+        crossings += crosses_right_of(c, a, b)
         depth = corner_depth(c, a, b, 0.0)
         if depth > 0.0:
             nearest = wp.min(nearest, depth)
@@ -365,13 +377,9 @@ def ring_exit(c: wp.vec2, d: wp.vec2, positions: wp.array(dtype=wp.vec3), first:
     crossings = int(0)
     exit = float(NO_NEIGHBOUR)
     for k in range(count):
-        a3 = positions[first + k]
-        b3 = positions[first + (k + 1) % count]
-        a = wp.vec2(a3[0], a3[1])
-        b = wp.vec2(b3[0], b3[1])
-        if (a[1] > c[1]) != (b[1] > c[1]):
-            if c[0] < a[0] + (c[1] - a[1]) * (b[0] - a[0]) / (b[1] - a[1]):
-                crossings += 1
+        a = ring_point(positions, first, count, k)
+        b = ring_point(positions, first, count, k + 1)
+        crossings += crosses_right_of(c, a, b)
         e = b - a
         denominator = cross2(d, e)
         if wp.abs(denominator) > AREA_EPSILON:
