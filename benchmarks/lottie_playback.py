@@ -24,6 +24,8 @@ import numpy as np
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
+from apak_scene.lottie.baked import rlottie_player  # noqa: E402
+
 # A channel off by more than this is not an antialiasing difference: rlottie and the rasteriser
 # both write the same 8-bit colour inside flat areas.
 STRONG = 0.3
@@ -34,14 +36,6 @@ def _on_white(rgba: np.ndarray) -> np.ndarray:
     return rgba[..., :3] * rgba[..., 3:] + (1.0 - rgba[..., 3:])
 
 
-def _player(document: dict):
-    from rlottie_python import LottieAnimation
-
-    # rlottie caches models by an empty key when loaded from data: turn the cache off first.
-    LottieAnimation.from_data(json.dumps(document)).lottie_configure_model_cache_size(0)
-    return LottieAnimation.from_data(json.dumps(document))
-
-
 def container_iou(document: dict, stage_path) -> float:
     """The container layer played alone against the packed stage's outer outline, both as masks."""
     from PIL import Image, ImageDraw
@@ -50,8 +44,11 @@ def container_iou(document: dict, stage_path) -> float:
     from exporters.usd_stage import read_packed_stage
 
     alone = dict(document, layers=[layer for layer in document["layers"] if layer["nm"] == "container"])
+    if len(alone["layers"]) != 1:
+        raise ValueError(f"the document has {len(alone['layers'])} layers named container, not one")
     width, height = document["w"], document["h"]
-    played = np.asarray(_player(alone).render_pillow_frame(frame_num=0, width=width, height=height))[..., 3] > 127
+    frame = rlottie_player(alone).render_pillow_frame(frame_num=0, width=width, height=height)
+    played = np.asarray(frame)[..., 3] > 127
     container, _, _ = read_packed_stage(stage_path)
     outline = Image.new("1", (width, height))
     pixels = make_view(container, (width, height)).to_pixels(container.outer) - 0.5
@@ -64,7 +61,7 @@ def strong_pixels(document: dict, png_folder, indices) -> list[tuple[int, int]]:
     """(frame index, pixels off by more than STRONG) for each frame index."""
     from exporters.images import read_image
 
-    player = _player(document)
+    player = rlottie_player(document)
     counts = []
     for index in indices:
         played = _on_white(

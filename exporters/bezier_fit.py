@@ -118,7 +118,8 @@ def held_points(pts: np.ndarray, lengths: np.ndarray, spacing: float) -> tuple[n
         return pts, lengths
     pieces = np.where(long, np.ceil(lengths / spacing), 1).astype(np.int64)
     edge = np.repeat(np.arange(len(lengths)), pieces)
-    fraction = np.concatenate([np.arange(p) / p for p in pieces])
+    first_piece = np.repeat(np.cumsum(pieces) - pieces, pieces)  # each inserted point's edge's first
+    fraction = (np.arange(len(edge)) - first_piece) / pieces[edge]
     inserted = pts[:, edge] + fraction[None, :, None] * (pts[:, edge + 1] - pts[:, edge])
     dense = np.concatenate([inserted, pts[:, -1:]], axis=1)
     return dense, np.repeat(lengths / pieces, pieces)

@@ -32,7 +32,10 @@ MAX_OUTLINE_POINTS = 400
 _SIMPLIFY_PX = 0.25
 
 
-def _renderer(doc: dict, path: str):
+def rlottie_player(doc: dict, path: str | None = None):
+    """rlottie (rlottie-python's LottieAnimation) playing the Lottie document `doc`, read from `path`
+    (named in the error where rlottie-python is missing), with rlottie's model cache off. For
+    --flatten, and for anything else that plays a document in rlottie (benchmarks.lottie_playback)."""
     try:
         from rlottie_python import LottieAnimation
     except ImportError:
@@ -52,7 +55,7 @@ def read_baked_element(path: str, name: str, *, loop_close: bool = False) -> Ele
     ip, op = float(doc["ip"]), float(doc["op"])
     count = int(min(np.ceil(op - ip), MAX_BAKED_FRAMES))
     times = np.arange(count) / count
-    animation = _renderer(doc, path)
+    animation = rlottie_player(doc, path)
     outlines, colours = [], []
     for t in times:
         frame = int(np.floor(ip + t * (op - ip)))

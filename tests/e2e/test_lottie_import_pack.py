@@ -7,12 +7,10 @@ import json
 from pathlib import Path
 
 import numpy as np
-from PIL import Image, ImageDraw
 from rlottie_python import LottieAnimation
 
 from apak.cli import main as apak
-from exporters.raster import make_view
-from exporters.usd_stage import read_packed_stage
+from benchmarks.lottie_playback import container_iou
 
 ROOT = Path(__file__).resolve().parents[2]
 ICONS = ROOT / "examples" / "lottie_icons"
@@ -48,20 +46,5 @@ def test_lottie_icons_import_pack_check_and_play(tmp_path, capsys):
     assert np.abs(first.astype(int) - middle).mean() > 1  # and they move
     # The container layer, played alone, covers the pixels of the packed stage's container outline:
     # the rounded rectangle, not a curve chain bowed in between its corners.
-    played = np.asarray(_container_only(doc).render_pillow_frame(frame_num=0, width=doc["w"], height=doc["h"]))
-    played_mask = played[..., 3] > 127
-    container, _, _ = read_packed_stage(packed)
-    view = make_view(container, (doc["w"], doc["h"]))
-    outline = Image.new("1", (doc["w"], doc["h"]))
-    ImageDraw.Draw(outline).polygon([tuple(p) for p in view.to_pixels(container.outer) - 0.5], fill=1)
-    outline_mask = np.asarray(outline)
-    iou = (played_mask & outline_mask).sum() / (played_mask | outline_mask).sum()
+    iou = container_iou(doc, packed)
     assert iou >= MIN_CONTAINER_IOU, iou
-
-
-def _container_only(doc: dict) -> LottieAnimation:
-    alone = dict(doc, layers=[layer for layer in doc["layers"] if layer["nm"] == "container"])
-    assert len(alone["layers"]) == 1
-    animation = LottieAnimation.from_data(json.dumps(alone))
-    animation.lottie_configure_model_cache_size(0)
-    return LottieAnimation.from_data(json.dumps(alone))
