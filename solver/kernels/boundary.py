@@ -399,7 +399,6 @@ def slice_corner_kernel(
     slice_element: wp.array(dtype=wp.int32),
     guided_elements: wp.array(dtype=wp.int32),
     container_corners: wp.array(dtype=wp.vec2),
-    container_corner_margin: wp.array(dtype=wp.float32),
     container_corner_inward: wp.array(dtype=wp.vec2),
     key_t: wp.array(dtype=wp.float32),
     period: float,
@@ -409,19 +408,19 @@ def slice_corner_kernel(
     # Out:
     slice_corner_move: wp.array(dtype=wp.vec2),
 ):
-    """Slice s's move off the container's reflex corners that lie inside its outline: the whole
-    slice, along the inward bisector of the one deepest inside, as far as takes that corner out of
-    it and its margin clear. A reflex corner inside an element's outline is a place where the
-    element crosses the wall though its vertices may all be inside: an edge spanning a notch
-    above its corner, between two vertices the wall holds on the notch's two sides (a turning bee
-    in the heart's notch, 1 % of it outside over eight frames). Pushing that edge's ends off the
-    corner (corner_push_kernel) moves them outside, where the wall puts them back; moved whole,
-    into the container, the slice leaves the notch. Convex points are left out: one lies inside a
-    slice only while a vertex is outside, which the wall pulls in itself, and a whole-slice move
-    on top of that presses the slice into its neighbours (a ring's slices against its rim). So are
-    a hole's (their inward direction is zero): an element wrapped part way round a round hole
-    holds several of its points, each pointing another way, and moved off them step after step
-    a snake in a ring was crushed to a seventeenth of its size."""
+    """Slice s's move off the container's outline points that lie inside its outline, of those that
+    slices move off (reflex corners and the sides of notches, solver.model_build.container
+    .slice_move_inward): the whole slice, along the inward bisector of the one deepest inside, as
+    far as takes that point out of it and REFLEX_MARGIN clear. Such a point inside an element's
+    outline is a place where the element crosses the wall though its vertices may all be inside:
+    an edge spanning a notch above its corner, between two vertices the wall holds on the notch's
+    two sides (a turning bee in the heart's notch, 1 % of it outside over eight frames), or an arm
+    spanning the notch with its tip on the far side (a star over the heart's notch). Pushing an
+    edge's ends off the point (corner_push_kernel) moves them outside, where the wall puts them
+    back; moved whole, into the container, the slice leaves the notch. A hole's points are left
+    out: an element wrapped part way round a round hole holds several of its points, each pointing
+    another way, and moved off them step after step a snake in a ring was crushed to a seventeenth
+    of its size."""
     s = wp.tid() + offset
     slice_corner_move[s] = wp.vec2(0.0)
     for g in range(guided_elements.shape[0]):
@@ -440,21 +439,18 @@ def slice_corner_kernel(
     move = wp.vec2(0.0)
     deepest = float(0.0)
     for r in range(corners):
-        margin = container_corner_margin[r]
-        if margin == 0.0:
-            continue  # a convex point: inside a slice only where a vertex is outside, which the wall pulls in
         c = keyed_point(container_corners, k0, k1, w, corners, r)
         if c[0] <= lo[0] or c[1] <= lo[1] or c[0] >= hi[0] or c[1] >= hi[1]:
             continue
         inward = keyed_point(container_corner_inward, k0, k1, w, corners, r)
         if wp.length(inward) < LENGTH_EPSILON:
-            continue
+            continue  # neither a reflex corner nor a notch's side (solver.model_build.container.slice_move_inward)
         inward = wp.normalize(inward)
         inside, exit = ring_exit(c, -inward, positions, first, count)
         if inside == 1 and exit < NO_NEIGHBOUR:
-            # The deepest point's move, not the sum: the points of one notch or one hole that lie
-            # inside the slice together come out with it.
-            depth = exit + margin
+            # The deepest point's move, not the sum: the points of one notch that lie inside the
+            # slice together come out with it.
+            depth = exit + MOST_MARGIN
             if depth > deepest:
                 deepest = depth
                 move = depth * inward
@@ -603,7 +599,6 @@ def contain(model: Model, state: State, work: Workspace, dt: float) -> None:
             model.slice_element,
             model.guided_elements,
             model.container_corners,
-            model.container_corner_margin,
             model.container_corner_inward,
             model.container_key_t,
             model.time_extent,

@@ -108,11 +108,11 @@ def key_loops(container) -> list[list[np.ndarray]]:
 
 def corner_arrays(loops_per_key: list[list[np.ndarray]], frame: BoxFrame) -> dict[str, np.ndarray]:
     points, margins = container_corners(loops_per_key, frame)
-    # A slice moves whole off the outer loop's corners only (solver.kernels.boundary.slice_corner_kernel):
-    # a hole's points are left zero.
+    # A slice moves whole off the outer loop's reflex corners and the points of its notches' sides
+    # (solver.kernels.boundary.slice_corner_kernel); every other point, and a hole's, is left zero.
     inward = np.stack(
         [
-            np.concatenate([corner_inward(frame.to_box(loops[0]))] + [np.zeros((len(h), 2)) for h in loops[1:]])
+            np.concatenate([slice_move_inward(frame.to_box(loops[0]))] + [np.zeros((len(h), 2)) for h in loops[1:]])
             for loops in loops_per_key
         ]
     )
@@ -136,6 +136,36 @@ def corner_inward(loop: np.ndarray) -> np.ndarray:
     length = np.linalg.norm(left, axis=1, keepdims=True)
     fallback = np.column_stack([-out[:, 1], out[:, 0]])  # an edge that doubles back on itself
     return np.where(length > 1e-9, left / np.maximum(length, 1e-12), fallback)
+
+
+def slice_move_inward(outer: np.ndarray) -> np.ndarray:
+    """(n, 2): `corner_inward` at the outer loop's points that a slice moves whole off, zero at the
+    others. Those are its reflex corners and the convex points that face the container across the
+    outside (`faces_across`): the sides of a notch, which an element's arm can span with every
+    vertex inside, its tip on the far side (a star over the heart's notch). Any other convex point
+    lies inside a slice only while a vertex is outside, which the wall pulls in itself; a whole-slice
+    move on top of that presses the slice into its neighbours (a ring's slices against its rim)."""
+    inward = corner_inward(outer)
+    keep = _right_turns(outer) | faces_across(outer, inward)
+    return np.where(keep[:, None], inward, 0.0)
+
+
+def faces_across(loop: np.ndarray, inward: np.ndarray) -> np.ndarray:
+    """(n,) bool: the ray out of the container from each point of `loop`, along -inward, meets the
+    loop again (an edge other than the point's own two): across the outside there is container."""
+    n = len(loop)
+    a, b = loop, np.roll(loop, -1, axis=0)  # edge j runs from point j to point j + 1
+    d = -inward  # (n, 2) each point's ray
+    e = b - a  # (n, 2) each edge
+    # Point i + s d_i = a_j + u e_j, solved for s and u by Cramer's rule over every (i, j).
+    cross = d[:, None, 0] * e[None, :, 1] - d[:, None, 1] * e[None, :, 0]
+    w = a[None, :, :] - loop[:, None, :]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = (w[..., 0] * e[None, :, 1] - w[..., 1] * e[None, :, 0]) / cross
+        u = (w[..., 0] * d[:, None, 1] - w[..., 1] * d[:, None, 0]) / cross
+    hit = (np.abs(cross) > 1e-12) & (s > 1e-9) & (u >= 0.0) & (u <= 1.0)
+    own = (np.arange(n)[None, :] == np.arange(n)[:, None]) | (np.arange(n)[None, :] == (np.arange(n)[:, None] - 1) % n)
+    return np.any(hit & ~own, axis=1)
 
 
 def container_corners(loops_per_key: list[list[np.ndarray]], frame: BoxFrame) -> tuple[np.ndarray, np.ndarray]:

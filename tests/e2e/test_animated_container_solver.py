@@ -499,17 +499,38 @@ def test_a_corners_inward_direction_bisects_the_containers_side_of_it():
 
     hole = square(0.2, (0.5, 0.5))[::-1]
     arrays = corner_arrays([[ell, hole]], IDENTITY)
-    np.testing.assert_allclose(arrays["container_corner_inward"][:7], inward, atol=1e-12)
-    np.testing.assert_array_equal(arrays["container_corner_inward"][7:], np.zeros((4, 2)))
+    # The ell's one reflex corner keeps its direction; its convex points face no container across
+    # the outside, and a hole's points are left zero.
+    expected = np.zeros((11, 2))
+    expected[4] = inward[4]
+    np.testing.assert_allclose(arrays["container_corner_inward"], expected, atol=1e-12)
 
 
-def slice_corner_move(ring: np.ndarray, corner, inward, margin: float = 2.0, guided=()) -> np.ndarray:
+def test_slices_move_off_a_notchs_corner_and_sides_only():
+    from solver.model_build.container import corner_inward, slice_move_inward
+
+    # A square with a V notch from the top: the notch's corner (5, 5) is reflex; the points mid-way
+    # down its sides, (5.5, 7.5) and (4.5, 7.5), look out across the notch at its other side (from
+    # (5.5, 7.5) along -inward = (-5, 1) / sqrt(26), the left side x = 5 - (y - 5) / 5 comes at
+    # y = 7.71). The notch's rim (6, 10), (4, 10) looks up out of it, and the square's corners out
+    # of the container: their rays meet nothing.
+    loop = np.array(
+        [[0, 0], [10, 0], [10, 10], [6, 10], [5.5, 7.5], [5, 5], [4.5, 7.5], [4, 10], [0, 10]], dtype=np.float64
+    )
+    moved = slice_move_inward(loop)
+    kept = np.linalg.norm(moved, axis=1) > 0
+    np.testing.assert_array_equal(np.flatnonzero(kept), [4, 5, 6])
+    np.testing.assert_allclose(moved[kept], corner_inward(loop)[kept], atol=1e-12)
+    np.testing.assert_allclose(moved[4], np.array([5.0, -1.0]) / np.sqrt(26.0), atol=1e-12)
+
+
+def slice_corner_move(ring: np.ndarray, corner, inward, guided=()) -> np.ndarray:
     """slice_corner_kernel on one slice of element 0 whose outline is `ring` (counter-clockwise), one
     static corner; `guided` lists the guided elements."""
-    return slice_corner_moves(ring, [corner], inward, margin, guided)
+    return slice_corner_moves(ring, [corner], inward, guided)
 
 
-def slice_corner_moves(ring: np.ndarray, corners, inward, margin: float = 2.0, guided=()) -> np.ndarray:
+def slice_corner_moves(ring: np.ndarray, corners, inward, guided=()) -> np.ndarray:
     """`slice_corner_move` with several static corners, all looking into the room along `inward`."""
     n, count = len(ring), len(corners)
     out = wp.zeros(1, dtype=wp.vec2, device="cpu")
@@ -524,7 +545,6 @@ def slice_corner_moves(ring: np.ndarray, corners, inward, margin: float = 2.0, g
             wp.zeros(1, dtype=wp.int32),  # the slice's element, 0
             wp.array(np.array(guided, np.int32), dtype=wp.int32),
             wp.array(np.array(corners, np.float32), dtype=wp.vec2),
-            wp.full(count, margin, dtype=wp.float32),
             wp.array(np.array([inward] * count, np.float32), dtype=wp.vec2),
             wp.zeros(1, dtype=wp.float32),
             500.0,
@@ -543,10 +563,10 @@ def test_a_slice_over_a_notch_moves_whole_off_its_corner():
     bar = np.array([[0.0, 0.0], [20.0, 0.0], [20.0, 10.0], [0.0, 10.0]])
     np.testing.assert_allclose(slice_corner_move(bar, (10.0, 8.0), (0.0, -1.0)), [0.0, -4.0], atol=1e-5)
     np.testing.assert_allclose(slice_corner_move(bar, (10.0, 8.0), (0.6, -0.8)), [2.7, -3.6], atol=1e-5)
-    # A corner outside the bar, or a convex outline point (no margin: the wall pulls in the vertex
-    # that left it inside), moves nothing.
+    # A corner outside the bar, or a point slices do not move off (its direction zero: a convex
+    # point that faces no container across the outside), moves nothing.
     np.testing.assert_array_equal(slice_corner_move(bar, (10.0, 11.0), (0.0, -1.0)), [0.0, 0.0])
-    np.testing.assert_array_equal(slice_corner_move(bar, (10.0, 8.0), (0.0, -1.0), margin=0.0), [0.0, 0.0])
+    np.testing.assert_array_equal(slice_corner_move(bar, (10.0, 8.0), (0.0, 0.0)), [0.0, 0.0])
     # Two reflex corners inside: the deeper one's move, not the sum (the bar's top edge 2 and 1 away).
     two = slice_corner_moves(bar, [(10.0, 8.0), (12.0, 9.0)], (0.0, -1.0))
     np.testing.assert_allclose(two, [0.0, -4.0], atol=1e-5)

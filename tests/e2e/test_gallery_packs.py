@@ -10,11 +10,13 @@ import pytest
 from apak.pipeline import run
 from apak_scene.examples import example_scenes
 
-# Fewer slices and elements than the examples, and 500 iterations: the bounds are those of every
+# Fewer slices and elements than the examples, and 500 iterations (or fewer): the bounds are those of every
 # frame, not of a finished pack. The scenes whose guides sweep far between two slices keep more of
 # them: a guide's step from one slice to the next grows as the slices thin out, and a pack stopped
-# mid-growth can have it drag its element through a neighbour between two slices.
+# mid-growth can have it drag its element through a neighbour between two slices. Those many
+# slices make snake_bird the lane's longest pack, so it stops at 300 iterations (17 s, not 27).
 SLICES = {"snake_bird": 48}
+ITERATIONS = {"snake_bird": 300}
 REDUCED = {
     name: replace(
         scene,
@@ -22,7 +24,7 @@ REDUCED = {
             scene.options,
             slices=SLICES.get(name, 16) if scene.options.slices > 1 else 1,
             boundary_samples=14,
-            max_iterations=500,
+            max_iterations=ITERATIONS.get(name, 500),
         ),
     )
     for name, scene in example_scenes(reduced=True).items()
