@@ -390,14 +390,21 @@ def ring_exit(c: wp.vec2, d: wp.vec2, positions: wp.array(dtype=wp.vec3), first:
     return crossings % 2, exit
 
 
+@wp.func
+def moves_off(c: wp.vec2, inward: wp.vec2, lo: wp.vec2, hi: wp.vec2) -> bool:
+    """Whether container point c, looking into the room along `inward`, is one slices move off
+    (its direction not zero) and lies within a slice's box lo..hi."""
+    if c[0] <= lo[0] or c[1] <= lo[1] or c[0] >= hi[0] or c[1] >= hi[1]:
+        return False
+    return wp.length(inward) >= LENGTH_EPSILON
+
+
 @wp.kernel
 def slice_corner_kernel(
     offset: int,  # first index of this part of a split launch (solver.kernels.launch)
     # Model:
     slice_first_vertex: wp.array(dtype=wp.int32),
     slice_boundary_count: wp.array(dtype=wp.int32),
-    slice_element: wp.array(dtype=wp.int32),
-    guided_elements: wp.array(dtype=wp.int32),
     container_corners: wp.array(dtype=wp.vec2),
     container_corner_inward: wp.array(dtype=wp.vec2),
     key_t: wp.array(dtype=wp.float32),
@@ -410,8 +417,8 @@ def slice_corner_kernel(
 ):
     """Slice s's move off the container's outline points that lie inside its outline, of those that
     slices move off (reflex corners and the sides of notches, solver.model_build.container
-    .slice_move_inward): the whole slice, along the inward bisector of the one deepest inside, as
-    far as takes that point out of it and REFLEX_MARGIN clear. Such a point inside an element's
+    .slice_move_inward): the whole slice, along one such point's inward bisector, as far as takes
+    that point out of it and REFLEX_MARGIN clear. Such a point inside an element's
     outline is a place where the element crosses the wall though its vertices may all be inside:
     an edge spanning a notch above its corner, between two vertices the wall holds on the notch's
     two sides (a turning bee in the heart's notch, 1 % of it outside over eight frames), or an arm
@@ -420,12 +427,11 @@ def slice_corner_kernel(
     back; moved whole, into the container, the slice leaves the notch. A hole's points are left
     out: an element wrapped part way round a round hole holds several of its points, each pointing
     another way, and moved off them step after step a snake in a ring was crushed to a seventeenth
-    of its size."""
+    of its size. A guided slice moves too: the wall is hard and the guide is a spring, and a guide
+    that leads its element over a notch would otherwise press it across (a penguin over the
+    heart's cusp, 9 % of it outside)."""
     s = wp.tid() + offset
     slice_corner_move[s] = wp.vec2(0.0)
-    for g in range(guided_elements.shape[0]):
-        if guided_elements[g] == slice_element[s]:
-            return  # its guide holds it to its path and would pull it straight back
     first = slice_first_vertex[s]
     count = slice_boundary_count[s]
     k0, k1, w = container_keys_at(positions[first][2], key_t, period, periodic)
@@ -436,23 +442,41 @@ def slice_corner_kernel(
         lo = wp.vec2(wp.min(lo[0], x[0]), wp.min(lo[1], x[1]))
         hi = wp.vec2(wp.max(hi[0], x[0]), wp.max(hi[1], x[1]))
     corners = container_corners.shape[0] // key_t.shape[0]
+    # Of the points' moves, the shortest that takes every such point out of the slice: the
+    # points of one notch that lie inside it come out together, by the way that needs least room
+    # (off the notch's corner, or sideways into one lobe or the other). Where none does, the
+    # deepest point's move.
     move = wp.vec2(0.0)
     deepest = float(0.0)
+    shortest = float(NO_NEIGHBOUR)
     for r in range(corners):
         c = keyed_point(container_corners, k0, k1, w, corners, r)
-        if c[0] <= lo[0] or c[1] <= lo[1] or c[0] >= hi[0] or c[1] >= hi[1]:
-            continue
         inward = keyed_point(container_corner_inward, k0, k1, w, corners, r)
-        if wp.length(inward) < LENGTH_EPSILON:
-            continue  # neither a reflex corner nor a notch's side (solver.model_build.container.slice_move_inward)
+        if not moves_off(c, inward, lo, hi):
+            continue
         inward = wp.normalize(inward)
         inside, exit = ring_exit(c, -inward, positions, first, count)
-        if inside == 1 and exit < NO_NEIGHBOUR:
-            # The deepest point's move, not the sum: the points of one notch that lie inside the
-            # slice together come out with it.
-            depth = exit + MOST_MARGIN
-            if depth > deepest:
-                deepest = depth
+        if inside == 0 or exit >= NO_NEIGHBOUR:
+            continue
+        depth = exit + MOST_MARGIN
+        if shortest == NO_NEIGHBOUR and depth > deepest:
+            deepest = depth
+            move = depth * inward
+        if depth < shortest:
+            # Every other point out of the slice moved this way by all but the margin: out by the
+            # margin along the move, so a shallower point's move clears a deeper one only with room.
+            clear = int(1)
+            for k in range(corners):
+                other = keyed_point(container_corners, k0, k1, w, corners, k) - exit * inward
+                if (
+                    clear == 1
+                    and k != r
+                    and moves_off(other, keyed_point(container_corner_inward, k0, k1, w, corners, k), lo, hi)
+                ):
+                    still, _reach = ring_exit(other, inward, positions, first, count)
+                    clear = 1 - still
+            if clear == 1:
+                shortest = depth
                 move = depth * inward
     slice_corner_move[s] = move
 
@@ -596,8 +620,6 @@ def contain(model: Model, state: State, work: Workspace, dt: float) -> None:
         inputs=[
             model.slice_first_vertex,
             model.slice_boundary_count,
-            model.slice_element,
-            model.guided_elements,
             model.container_corners,
             model.container_corner_inward,
             model.container_key_t,

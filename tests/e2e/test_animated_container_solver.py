@@ -524,15 +524,16 @@ def test_slices_move_off_a_notchs_corner_and_sides_only():
     np.testing.assert_allclose(moved[4], np.array([5.0, -1.0]) / np.sqrt(26.0), atol=1e-12)
 
 
-def slice_corner_move(ring: np.ndarray, corner, inward, guided=()) -> np.ndarray:
-    """slice_corner_kernel on one slice of element 0 whose outline is `ring` (counter-clockwise), one
-    static corner; `guided` lists the guided elements."""
-    return slice_corner_moves(ring, [corner], inward, guided)
+def slice_corner_move(ring: np.ndarray, corner, inward) -> np.ndarray:
+    """slice_corner_kernel on one slice whose outline is `ring` (counter-clockwise), one static
+    container point that slices move off."""
+    return slice_corner_moves(ring, [corner], [inward])
 
 
-def slice_corner_moves(ring: np.ndarray, corners, inward, guided=()) -> np.ndarray:
-    """`slice_corner_move` with several static corners, all looking into the room along `inward`."""
-    n, count = len(ring), len(corners)
+def slice_corner_moves(ring: np.ndarray, corners, inward) -> np.ndarray:
+    """`slice_corner_move` with several static container points, each looking into the room along
+    its `inward`."""
+    n = len(ring)
     out = wp.zeros(1, dtype=wp.vec2, device="cpu")
     wp.launch(
         B.slice_corner_kernel,
@@ -542,10 +543,8 @@ def slice_corner_moves(ring: np.ndarray, corners, inward, guided=()) -> np.ndarr
             0,
             wp.zeros(1, dtype=wp.int32),
             wp.full(1, n, dtype=wp.int32),
-            wp.zeros(1, dtype=wp.int32),  # the slice's element, 0
-            wp.array(np.array(guided, np.int32), dtype=wp.int32),
             wp.array(np.array(corners, np.float32), dtype=wp.vec2),
-            wp.array(np.array([inward] * count, np.float32), dtype=wp.vec2),
+            wp.array(np.array(inward, np.float32), dtype=wp.vec2),
             wp.zeros(1, dtype=wp.float32),
             500.0,
             1,
@@ -563,12 +562,27 @@ def test_a_slice_over_a_notch_moves_whole_off_its_corner():
     bar = np.array([[0.0, 0.0], [20.0, 0.0], [20.0, 10.0], [0.0, 10.0]])
     np.testing.assert_allclose(slice_corner_move(bar, (10.0, 8.0), (0.0, -1.0)), [0.0, -4.0], atol=1e-5)
     np.testing.assert_allclose(slice_corner_move(bar, (10.0, 8.0), (0.6, -0.8)), [2.7, -3.6], atol=1e-5)
-    # A corner outside the bar, or a point slices do not move off (its direction zero: a convex
-    # point that faces no container across the outside), moves nothing.
+    # A point outside the bar, or one slices do not move off (its direction zero: a convex point
+    # that faces no container across the outside), moves nothing.
     np.testing.assert_array_equal(slice_corner_move(bar, (10.0, 11.0), (0.0, -1.0)), [0.0, 0.0])
     np.testing.assert_array_equal(slice_corner_move(bar, (10.0, 8.0), (0.0, 0.0)), [0.0, 0.0])
-    # Two reflex corners inside: the deeper one's move, not the sum (the bar's top edge 2 and 1 away).
-    two = slice_corner_moves(bar, [(10.0, 8.0), (12.0, 9.0)], (0.0, -1.0))
+    # Two points inside looking the same way: the deeper one's move, which takes both out (the bar's
+    # top edge 2 and 1 away), not the sum, nor the shallower one's, which leaves the deeper inside.
+    two = slice_corner_moves(bar, [(10.0, 8.0), (12.0, 9.0)], [(0.0, -1.0)] * 2)
     np.testing.assert_allclose(two, [0.0, -4.0], atol=1e-5)
-    # A guided slice is left to its guide.
-    np.testing.assert_array_equal(slice_corner_move(bar, (10.0, 8.0), (0.0, -1.0), guided=[0]), [0.0, 0.0])
+
+
+def test_a_slice_over_a_notch_takes_the_shortest_way_that_clears_every_point():
+    # A notch's corner at (10, 2) looking up (its ray down leaves the bar at y = 0: 2 + 2 = 4 up) and
+    # a point of its side at (11, 5) looking right (its ray left leaves at x = 0: 11 + 2 = 13 right).
+    bar = np.array([[0.0, 0.0], [20.0, 0.0], [20.0, 10.0], [0.0, 10.0]])
+    corner, side = ((10.0, 2.0), (0.0, 1.0)), ((11.0, 5.0), (1.0, 0.0))
+    # 4 up leaves the side's point inside (at (11, 1) of the bar); 13 right clears both.
+    np.testing.assert_allclose(slice_corner_moves(bar, *zip(corner, side)), [13.0, 0.0], atol=1e-5)
+    # With the side's point at (11, 1.5), 4 up clears it too (to (11, -2.5)), and is the shorter.
+    low = ((11.0, 1.5), (1.0, 0.0))
+    np.testing.assert_allclose(slice_corner_moves(bar, *zip(corner, low)), [0.0, 4.0], atol=1e-5)
+    # Where no one move clears every point, the deepest point's (the first found of equals): (10, 2)
+    # looking up and (10, 8) looking down, 4 each way, each move leaving the other inside.
+    both = slice_corner_moves(bar, [(10.0, 2.0), (10.0, 8.0)], [(0.0, 1.0), (0.0, -1.0)])
+    np.testing.assert_allclose(both, [0.0, 4.0], atol=1e-5)
