@@ -391,12 +391,49 @@ def ring_exit(c: wp.vec2, d: wp.vec2, positions: wp.array(dtype=wp.vec3), first:
 
 
 @wp.func
+def ring_contains(c: wp.vec2, positions: wp.array(dtype=wp.vec3), first: int, count: int) -> int:
+    """1 where c lies inside the closed ring of `count` vertices from `first` (even-odd), else 0."""
+    crossings = int(0)
+    for k in range(count):
+        crossings += crosses_right_of(
+            c, ring_point(positions, first, count, k), ring_point(positions, first, count, k + 1)
+        )
+    return crossings % 2
+
+
+@wp.func
 def moves_off(c: wp.vec2, inward: wp.vec2, lo: wp.vec2, hi: wp.vec2) -> bool:
     """Whether container point c, looking into the room along `inward`, is one slices move off
     (its direction not zero) and lies within a slice's box lo..hi."""
     if c[0] <= lo[0] or c[1] <= lo[1] or c[0] >= hi[0] or c[1] >= hi[1]:
         return False
     return wp.length(inward) >= LENGTH_EPSILON
+
+
+@wp.func
+def clears_the_others(
+    r: int,
+    step: wp.vec2,
+    container_corners: wp.array(dtype=wp.vec2),
+    container_corner_inward: wp.array(dtype=wp.vec2),
+    k0: int,
+    k1: int,
+    w: float,
+    corners: int,
+    positions: wp.array(dtype=wp.vec3),
+    first: int,
+    count: int,
+    lo: wp.vec2,
+    hi: wp.vec2,
+) -> bool:
+    """Whether the slice (box lo..hi), moved by `step`, holds none of the points it moves off but r."""
+    for k in range(corners):
+        other = keyed_point(container_corners, k0, k1, w, corners, k) - step
+        inward = keyed_point(container_corner_inward, k0, k1, w, corners, k)
+        if k != r and moves_off(other, inward, lo, hi):
+            if ring_contains(other, positions, first, count) == 1:
+                return False
+    return True
 
 
 @wp.kernel
@@ -431,7 +468,6 @@ def slice_corner_kernel(
     that leads its element over a notch would otherwise press it across (a penguin over the
     heart's cusp, 9 % of it outside)."""
     s = wp.tid() + offset
-    slice_corner_move[s] = wp.vec2(0.0)
     first = slice_first_vertex[s]
     count = slice_boundary_count[s]
     k0, k1, w = container_keys_at(positions[first][2], key_t, period, periodic)
@@ -446,9 +482,10 @@ def slice_corner_kernel(
     # points of one notch that lie inside it come out together, by the way that needs least room
     # (off the notch's corner, or sideways into one lobe or the other). Where none does, the
     # deepest point's move.
-    move = wp.vec2(0.0)
     deepest = float(0.0)
+    deepest_move = wp.vec2(0.0)
     shortest = float(NO_NEIGHBOUR)
+    shortest_move = wp.vec2(0.0)
     for r in range(corners):
         c = keyed_point(container_corners, k0, k1, w, corners, r)
         inward = keyed_point(container_corner_inward, k0, k1, w, corners, r)
@@ -459,26 +496,22 @@ def slice_corner_kernel(
         if inside == 0 or exit >= NO_NEIGHBOUR:
             continue
         depth = exit + MOST_MARGIN
-        if shortest == NO_NEIGHBOUR and depth > deepest:
+        if depth > deepest:
             deepest = depth
-            move = depth * inward
+            deepest_move = depth * inward
+        # The others are tested moved by all but the margin: out by the margin along the move, so a
+        # shallower point's move clears a deeper one only with room to spare.
         if depth < shortest:
-            # Every other point out of the slice moved this way by all but the margin: out by the
-            # margin along the move, so a shallower point's move clears a deeper one only with room.
-            clear = int(1)
-            for k in range(corners):
-                other = keyed_point(container_corners, k0, k1, w, corners, k) - exit * inward
-                if (
-                    clear == 1
-                    and k != r
-                    and moves_off(other, keyed_point(container_corner_inward, k0, k1, w, corners, k), lo, hi)
-                ):
-                    still, _reach = ring_exit(other, inward, positions, first, count)
-                    clear = 1 - still
-            if clear == 1:
+            step = exit * inward
+            if clears_the_others(
+                r, step, container_corners, container_corner_inward, k0, k1, w, corners, positions, first, count, lo, hi
+            ):
                 shortest = depth
-                move = depth * inward
-    slice_corner_move[s] = move
+                shortest_move = depth * inward
+    if shortest < NO_NEIGHBOUR:
+        slice_corner_move[s] = shortest_move
+    else:
+        slice_corner_move[s] = deepest_move
 
 
 @wp.func

@@ -164,7 +164,8 @@ def faces_across(loop: np.ndarray, inward: np.ndarray) -> np.ndarray:
         s = (w[..., 0] * e[None, :, 1] - w[..., 1] * e[None, :, 0]) / cross
         u = (w[..., 0] * d[:, None, 1] - w[..., 1] * d[:, None, 0]) / cross
     hit = (np.abs(cross) > 1e-12) & (s > 1e-9) & (u >= 0.0) & (u <= 1.0)
-    own = (np.arange(n)[None, :] == np.arange(n)[:, None]) | (np.arange(n)[None, :] == (np.arange(n)[:, None] - 1) % n)
+    point, edge = np.arange(n)[:, None], np.arange(n)[None, :]
+    own = (edge == point) | (edge == (point - 1) % n)  # the edges into and out of the point
     return np.any(hit & ~own, axis=1)
 
 
