@@ -67,24 +67,28 @@ def timed_steps(args, threads: int) -> dict:
 
 
 def collision_split(args) -> dict:
-    """The collision kernel over the boundary vertices, then over the probes, after one step."""
+    """The vertices' collision kernel, then the probes', after one step."""
     import warp as wp
 
-    from solver.kernels.collision import collision_kernel
-    from solver.kernels.forces import collision_arguments
+    from solver.kernels.collision import probe_collision_kernel, vertex_collision_kernel
+    from solver.kernels.forces import probe_collision_arguments, vertex_collision_arguments
     from solver.run.step import Solver
 
     cp, model, state = prepared(args.checkpoint, args.scene, args.slices)
     solver = Solver(model)
     solver.step(state, cp.timestep)  # builds this state's grid and lists
-    inputs, outputs = collision_arguments(model, state, solver.work)
     boundary, probes = model.boundary_vertices.shape[0], model.probe_a.shape[0]
     out = {"boundary_vertices": boundary, "probes": probes}
-    for name, start, count in (("vertex", 0, boundary), ("probe", boundary, probes)):
+    kinds = (
+        ("vertex", vertex_collision_kernel, vertex_collision_arguments, boundary),
+        ("probe", probe_collision_kernel, probe_collision_arguments, probes),
+    )
+    for name, kernel, arguments, count in kinds:
+        inputs, outputs = arguments(model, state, solver.work)
         best = float("inf")
         for _ in range(3):
             started = time.perf_counter()
-            wp.launch(collision_kernel, dim=count, inputs=[start, *inputs], outputs=outputs, device="cpu")
+            wp.launch(kernel, dim=count, inputs=[0, *inputs], outputs=outputs, device="cpu")
             wp.synchronize()
             best = min(best, time.perf_counter() - started)
         out[f"us_per_{name}"] = 1e6 * best / max(count, 1)

@@ -7,7 +7,7 @@ depend on the machine's load.
                                          [--grown-from-slices 10 [--grow-max-iterations N] [--after 300]]
                                          [--grown-cache NPZ] [--json FILE]
 
-`count_kernel` walks the collision grid as solver.kernels.collision.collision_kernel does (a vertex the
+`count_kernel` walks the collision grid as solver.kernels.collision.collision_search does (a vertex the
 5x5x5 block of cells, a probe the inner 3x3x3; own-element segments skipped; a segment of the inner block
 tested triangle by triangle when its box is within a cell width of the point, else, for a vertex, counted
 as one weighted far-field point; a probe skipping a segment whose box is farther than its nearest

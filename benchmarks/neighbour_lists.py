@@ -1,7 +1,7 @@
 """Neighbour lists (solver.kernels.neighbours): collision time per iteration and rebuild rate by skin.
 
     python -m benchmarks.neighbour_lists [--row aquatic | --example NAME] [--slices N]
-                                         [--skins 0,5,10,20] [--before REV]
+                                         [--skins 0,5,10,20]
                                          [--iterations 20] [--rounds 3] [--after 300]
                                          [--early-iterations 200] [--grown-from-slices 10]
                                          [--grown-cache NPZ] [--json FILE]
@@ -9,10 +9,8 @@
 Two states of the row: early growth (the initial configuration, --early-iterations iterations) and
 late (a grown packing carried onto every slice and relaxed for --after iterations, as
 benchmarks.profile_iteration does). From each, every variant steps its own copy of the same state:
-`skin S` is the solver with `Workspace(neighbour_skin=S)` (0: the grid walk every step), and
-`--before REV` adds the collision kernel of git revision REV (its solver/collision.py, read with
-`git show`, launched in place of today's with the arguments it names; the rest of the step is
-today's). Late, the variants take turns, --rounds rounds of --iterations iterations each, so that
+`skin S` is the solver with `Workspace(neighbour_skin=S)` (0: the grid walk every step). Late,
+the variants take turns, --rounds rounds of --iterations iterations each, so that
 a change in the machine's load falls on all alike; early, each runs its iterations in one go.
 `--example NAME` takes a gallery example at its reduced resolution instead of a Table 1 row,
 `--slices` sets the slice count, and `--rounds 0` leaves out the grown state.
@@ -28,13 +26,10 @@ the end (they must be: the lists change no result).
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import json
 import os
 import statistics
-import subprocess
 import sys
-import tempfile
 import time
 from dataclasses import replace
 
@@ -67,28 +62,10 @@ class StageClock:
         return out
 
 
-def kernel_of_revision(rev: str):
-    """solver/collision.py's collision_kernel as it was at `rev`, loaded as a module of its own."""
-    from benchmarks.provenance import REPO
-
-    source = subprocess.run(
-        ["git", "show", f"{rev}:solver/collision.py"], cwd=REPO, capture_output=True, text=True, check=True
-    ).stdout
-    folder = tempfile.mkdtemp(prefix="apak_before_")
-    path = os.path.join(folder, f"collision_{rev}.py")
-    with open(path, "w") as f:
-        f.write(source)
-    spec = importlib.util.spec_from_file_location(f"collision_{rev}", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module.collision_kernel
-
-
 class Variant:
     """One solver configuration stepping its own copy of the state, with its collision stage timed."""
 
-    def __init__(self, name: str, model, state, skin: float, kernel=None):
-        from solver.kernels import collision
+    def __init__(self, name: str, model, state, skin: float):
         from solver.kernels.workspace import Workspace
         from solver.run.step import Solver
 
@@ -98,34 +75,7 @@ class Variant:
         self.lists = self.solver.work.neighbours
         self.collision, self.upkeep = StageClock(), StageClock()
         self.lists.update = self.upkeep.wrap(self.lists.update)
-        if kernel is not None:
-            self._swap_kernel(collision.collision_kernel, kernel)
         self.rows: list[dict] = []
-
-    def _swap_kernel(self, today, before) -> None:
-        """Launch `before` wherever today's collision kernel is launched, its arguments matched by name."""
-        launcher = self.solver.work.launcher
-        launch = launcher.launch
-        names = [a.label for a in today.adj.args]
-        wanted = [a.label for a in before.adj.args]
-        # Its outputs start at `forces` (an older kernel writes no vertex_inside_element: the
-        # whole-slice push then sees no slice inside another, as that revision had no such push).
-        outputs_from = wanted.index("forces")
-
-        def swapped(kernel, dim, inputs, outputs, device, **kw):
-            if kernel is not today:
-                return launch(kernel, dim, inputs, outputs, device, **kw)
-            values = dict(zip(names[1:], [*inputs, *outputs]))
-            return launch(
-                before,
-                dim,
-                [values[n] for n in wanted[1:outputs_from]],
-                [values[n] for n in wanted[outputs_from:]],
-                device,
-                **kw,
-            )
-
-        launcher.launch = swapped
 
     def run(self, iterations: int, dt: float, phase: str) -> dict:
         from solver.kernels import forces
@@ -224,7 +174,6 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--example", help="a gallery example (reduced) instead of a Table 1 row")
     parser.add_argument("--slices", type=int, help="override the scene's slice count")
     parser.add_argument("--skins", default="0,5,10,20", help="comma-separated skins in box units; 0 = no lists")
-    parser.add_argument("--before", metavar="REV", help="also run the collision kernel of this git revision")
     parser.add_argument("--iterations", type=int, default=20, help="late: iterations per variant per round")
     parser.add_argument("--rounds", type=int, default=3)
     parser.add_argument("--after", type=int, default=300, help="iterations relaxing the grown state first")
@@ -252,11 +201,9 @@ def main(argv: list[str] | None = None) -> int:
         scene = replace(scene, options=replace(scene.options, slices=args.slices))
     dt = scene.options.timestep
     skins = [float(s) for s in args.skins.split(",")]
-    before = kernel_of_revision(args.before) if args.before else None
 
     def variants_from(model, state) -> list[Variant]:
-        out = [Variant(f"collision kernel of {args.before}", model, state.copy(), 0.0, before)] if before else []
-        out += [Variant(f"skin {s:g}" if s > 0 else "skin 0 (grid walk)", model, state.copy(), s) for s in skins]
+        out = [Variant(f"skin {s:g}" if s > 0 else "skin 0 (grid walk)", model, state.copy(), s) for s in skins]
         for v in out:  # one step each, not counted: loads the kernels; every variant takes it alike
             v.run(1, dt, "warm-up")
         return out

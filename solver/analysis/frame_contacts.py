@@ -2,7 +2,7 @@
 
 The solver decides overlap in spacetime: a vertex is inside another element when the outward
 normal of the nearest triangle of that element's envelope points away from it
-(`solver.kernels.forces.collision_kernel`). Here the same test runs on a frame. Each element's outer
+(`solver.kernels.collision.collision_search`). Here the same test runs on a frame. Each element's outer
 silhouette (the Outline's first loop, made counter-clockwise) is extruded into a closed prism
 slab, side walls plus triangulated caps, between z = -h and z = +h with h the element's larger
 bounding-box side: a point of the frame (z = 0) inside the element is nearer to a wall than
@@ -53,7 +53,7 @@ def frame_inside_kernel(
 ):
     """depth[i, e]: the distance from point i to element e's slab when i is inside it, else -1.
 
-    The nearest-triangle rule and its tie-break are those of `collision_kernel`; a point
+    The nearest-triangle rule and its tie-break are those of `solver.kernels.collision.collision_search`; a point
     outside the element's bounding box cannot be inside and is skipped.
     """
     i, e = wp.tid()

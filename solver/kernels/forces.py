@@ -19,7 +19,7 @@ import warp as wp
 
 from solver.elements.spacetime import SpringClass
 from solver.kernels.boundary import eval_boundary_forces, eval_probe_boundary_forces
-from solver.kernels.collision import collision_kernel, gather_probes_kernel
+from solver.kernels.collision import gather_probes_kernel, probe_collision_kernel, vertex_collision_kernel
 from solver.kernels.launch import SplitFrom
 from solver.kernels.workspace import Workspace
 from solver.types import LENGTH_EPSILON, NOT_IN_FIELD, TIE_TOLERANCE, Model, State
@@ -448,24 +448,10 @@ def temporal_kernel(
     forces[v] = forces[v] + wp.vec3(0.0, 0.0, k_temporal * dt)
 
 
-def collision_arguments(model: Model, state: State, work: Workspace) -> tuple[list, list]:
-    """`collision_kernel`'s inputs (after its offset) and outputs, for this step's grid and lists
-    (built by `eval_collision_forces`)."""
-    o, grid, lists = model.options, work.grid, work.neighbours
-    inputs = [
-        model.vertex_element,
-        model.boundary_vertices,
-        model.probe_a,
-        model.probe_b,
-        model.probe_w,
-        grid.origin,
-        grid.inv_cell,
-        grid.dims,
-        lists.element_bits,
-        o.k_repulsion,
-        o.repulsion_softness,
-        o.k_penetration,
-        state.positions,
+def collision_grid_arguments(work: Workspace) -> list:
+    """The collision grid and neighbour lists as both collision kernels read them (after positions)."""
+    grid, lists = work.grid, work.neighbours
+    return [
         grid.sorted_frames,
         grid.sorted_normals,
         grid.segment_start,
@@ -480,37 +466,75 @@ def collision_arguments(model: Model, state: State, work: Workspace) -> tuple[li
         lists.resolved,
         lists.resolved_count,
     ]
-    outputs = [
-        work.forces,
-        work.vertex_gap,
-        work.vertex_overlap,
-        work.probe_force,
-        work.probe_overlap,
-        work.vertex_inside_element,
+
+
+def vertex_collision_arguments(model: Model, state: State, work: Workspace) -> tuple[list, list]:
+    """`vertex_collision_kernel`'s inputs (after its offset) and outputs, for this step's grid and lists."""
+    o, grid = model.options, work.grid
+    inputs = [
+        model.vertex_element,
+        model.boundary_vertices,
+        grid.origin,
+        grid.inv_cell,
+        grid.dims,
+        work.neighbours.element_bits,
+        o.k_repulsion,
+        o.repulsion_softness,
+        o.k_penetration,
+        state.positions,
+        *collision_grid_arguments(work),
     ]
+    outputs = [work.forces, work.vertex_gap, work.vertex_overlap, work.vertex_inside_element, work.vertex_clear]
     return inputs, outputs
 
 
+def probe_collision_arguments(model: Model, state: State, work: Workspace) -> tuple[list, list]:
+    """`probe_collision_kernel`'s inputs (after its offset) and outputs, for this step's grid and lists."""
+    grid = work.grid
+    inputs = [
+        model.vertex_element,
+        model.probe_a,
+        model.probe_b,
+        model.probe_w,
+        grid.origin,
+        grid.inv_cell,
+        grid.dims,
+        work.neighbours.element_bits,
+        model.options.k_penetration,
+        state.positions,
+        work.vertex_clear,
+        *collision_grid_arguments(work),
+    ]
+    return inputs, [work.probe_force, work.probe_overlap]
+
+
 def eval_collision_forces(model: Model, state: State, work: Workspace) -> None:
-    """Repulsion, penetration and overlap flags for slice vertices and probes; run after
-    `eval_boundary_forces`, whose outside flags the probes' add to."""
+    """Repulsion, penetration and overlap flags for slice vertices, then for probes (which read
+    the vertices' clear radii); run after `eval_boundary_forces`, whose outside flags the probes'
+    add to."""
     work.grid.build(state.positions, model.envelope, model.envelope_element)
     work.neighbours.update(model, state.positions, work.grid)
-    probes = model.probe_a.shape[0]
-    boundary = model.boundary_vertices.shape[0]
-    # A vertex searches 5x5x5 cells, a probe 3x3x3: each thread gets its share of both kinds.
-    inputs, outputs = collision_arguments(model, state, work)
+    inputs, outputs = vertex_collision_arguments(model, state, work)
     work.launcher.launch(
-        collision_kernel,
-        boundary + probes,
+        vertex_collision_kernel,
+        model.boundary_vertices.shape[0],
+        inputs=inputs,
+        outputs=outputs,
+        device=model.device,
+        min_split_dim=SplitFrom.SEARCH,
+    )
+    probes = model.probe_a.shape[0]
+    if probes == 0:
+        return
+    inputs, outputs = probe_collision_arguments(model, state, work)
+    work.launcher.launch(
+        probe_collision_kernel,
+        probes,
         inputs=inputs,
         outputs=outputs,
         device=model.device,
         min_split_dim=SplitFrom.HEAVY,
-        segments=(boundary,),
     )
-    if probes == 0:
-        return
     eval_probe_boundary_forces(model, state, work)
     work.launcher.launch(
         gather_probes_kernel,

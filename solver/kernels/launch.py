@@ -65,7 +65,8 @@ class SplitFrom:
 
     LIGHT = 32768  # a few flops per index: integration, one vertex's target or temporal term
     MEDIUM = 2048  # a loop over the container's edges or over a slice's vertices, or trigonometry
-    HEAVY = 1024  # a neighbour gather: the collision search, the springs at a vertex
+    HEAVY = 1024  # a neighbour gather: a probe's collision search, the springs at a vertex
+    SEARCH = 256  # a vertex's collision search over the 5x5x5 cells around it
 
 
 def part_bounds(start: int, stop: int, parts: int) -> list[tuple[int, int]]:

@@ -161,7 +161,7 @@ class CollisionPoints:
 
 @wp.func
 def point_cell(i: int, points: CollisionPoints, origin: wp.vec3, inv_cell: wp.vec3, dims: wp.vec3i) -> int:
-    """The cell of collision point i, as collision_kernel finds it."""
+    """The cell of collision point i, as the collision search (collision.collision_search) finds it."""
     p, _element = collision_point(
         i,
         points.positions,
@@ -212,7 +212,7 @@ def count_listed_kernel(
 
 @wp.func
 def block_cell(home: wp.vec3i, b: int, dims: wp.vec3i):
-    """Cell b of the 5x5x5 block around `home` in the order collision_kernel walks it (dz, then dy,
+    """Cell b of the 5x5x5 block around `home` in the order the collision search walks it (dz, then dy,
     then dx ascending), and 1 if it is in the inner 3x3x3 block; -1 off the grid."""
     width = 2 * SHELL + 1
     dx = b % width - SHELL

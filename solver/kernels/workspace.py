@@ -34,6 +34,9 @@ class Workspace:
         # Interior vertices never get a gap or an overlap: they keep these values.
         self.vertex_gap = wp.full(V, NO_NEIGHBOUR, dtype=wp.float32, device=device)
         self.vertex_overlap = wp.zeros(V, dtype=wp.int32, device=device)
+        # How far around each slice-boundary vertex no other surface lies; interior vertices keep 0,
+        # so a probe never skips its search on their account.
+        self.vertex_clear = wp.zeros(V, dtype=wp.float32, device=device)
         self.vertex_inside_element = wp.full(V, -1, dtype=wp.int32, device=device)  # interior vertices keep -1
         self.vertex_outside = wp.zeros(V, dtype=wp.int32, device=device)
         # An animated container's corners push on element edges (solver.kernels.boundary.contain); interior

@@ -507,7 +507,8 @@ def _centroids(frames) -> np.ndarray:
 
 
 def test_the_reduced_stage_checks_as_the_full_one(packed):
-    """Every figure of `apak check` within 1e-4 of the full stage's, but the centroid accelerations:
+    """Every figure of `apak check` within 1e-4 of the full stage's, but the shapes' areas (within
+    their perimeter times the tolerance, as far as their outlines may move) and the centroid accelerations:
     a second difference of centroids c_{k+1} - 2 c_k + c_{k-1}, which moves by up to 4 d when the
     centroids move by d, times fps^2 / L (L the container's larger side), far more than 1e-4 for a
     d within the tolerance. Those are held to that bound, d measured on the two stages' frames."""
@@ -518,8 +519,19 @@ def test_the_reduced_stage_checks_as_the_full_one(packed):
     assert reduced.keys() == full.keys() and len(full) > 10
     accelerations = {k for k in full if k.startswith("/temporal_coherence/") and "acceleration" in k}
     assert accelerations
-    far = {k: (reduced[k], full[k]) for k in full.keys() - accelerations if not abs(reduced[k] - full[k]) <= 1e-4}
+    # A shape's area moves by at most its perimeter times the distance its outline moves.
+    areas = {k for k in full if k.startswith("/size_steadiness/per_frame_area/")}
+    assert areas
+    far = {
+        k: (reduced[k], full[k]) for k in full.keys() - accelerations - areas if not abs(reduced[k] - full[k]) <= 1e-4
+    }
     assert far == {}
+    frames = packed["frames"]
+    for key in areas:
+        name, f = key.split("/")[-2], int(key.split("/")[-1])
+        (element,) = [e for e in frames[f].elements if e.name == name]
+        bound = even_odd_shape(element.silhouette).length * packed["tolerance"]
+        assert abs(reduced[key] - full[key]) <= max(bound, 1e-4), (key, reduced[key], full[key], bound)
     moved = _centroids(read_packed_stage(packed["stage"])[1]) - _centroids(packed["frames"])
     lo, hi = packed["container"].bounds
     bound = 4.0 * float(np.linalg.norm(moved, axis=-1).max()) * packed["fps"] ** 2 / float(np.max(hi - lo))

@@ -40,7 +40,7 @@ def threads_scene():
 def force_splits(monkeypatch) -> None:
     """Every launch through a launcher of several threads is split, however small: the small
     test scene would otherwise leave the light kernels whole."""
-    for name in ("LIGHT", "MEDIUM", "HEAVY"):
+    for name in ("LIGHT", "MEDIUM", "HEAVY", "SEARCH"):
         monkeypatch.setattr(SplitFrom, name, 2)
 
 
@@ -86,7 +86,7 @@ def test_pack_is_bit_identical_for_every_thread_count(forced, monkeypatch, count
         force_splits(monkeypatch)
     packings = {t: pack(threads_scene(), threads=t) for t in THREAD_COUNTS}
     # The collision search and the springs are split even at the default sizes on this scene.
-    assert {"collision_kernel", "spring_kernel"} <= set(count_split_launches)
+    assert {"vertex_collision_kernel", "probe_collision_kernel", "spring_kernel"} <= set(count_split_launches)
     if forced:
         assert {"integrate_kernel", "slice_time_kernel", "growth_kernel", "triangle_keys_kernel"} <= set(
             count_split_launches
@@ -148,7 +148,7 @@ def _collision_then(stage):
 # solver.kernels.constraints, and the collision grid's build in solver.kernels.spatial).
 STAGES = {
     "boundary_kernel": eval_boundary_forces,
-    "collision_kernel+probe_boundary_kernel+gather_probes_kernel+triangle_keys_kernel+segment_heads_kernel"
+    "vertex_collision_kernel+probe_collision_kernel+probe_boundary_kernel+gather_probes_kernel+triangle_keys_kernel+segment_heads_kernel"
     "+segments_kernel": _collision_then(lambda model, state, work: None),
     "overlap_kernel": _collision_then(eval_overlap_forces),
     "spring_kernel": eval_spring_forces,
@@ -185,6 +185,7 @@ GRID_OUTPUTS = (
 OUTPUTS = (
     "forces",
     "vertex_gap",
+    "vertex_clear",
     "vertex_overlap",
     "vertex_outside",
     "slice_centroid",

@@ -44,54 +44,55 @@ def launch_collision(
     k_penetration=0.0,
     probes=((), (), ()),
     with_inside=False,
+    with_clear=False,
 ):
-    """The collision kernel over `boundary` vertices and `probes` (a, b, w); returns the per-vertex
+    """The collision kernels over `boundary` vertices, then `probes` (a, b, w); returns the per-vertex
     forces, gaps and overlap flags and the per-probe forces and overlap flags (and, `with_inside`,
-    the element each vertex is inside: -1 for none, -2 where the kernel wrote nothing)."""
+    the element each vertex is inside: -1 for none, -2 where the kernel wrote nothing; `with_clear`,
+    each vertex's clear radius)."""
     n = positions.shape[0]
     forces = wp.zeros(n, dtype=wp.vec3)
     gap = wp.zeros(n, dtype=wp.float32)
     overlap = wp.zeros(n, dtype=wp.int32)
+    clear = wp.zeros(n, dtype=wp.float32)
     probe_a, probe_b = ints(probes[0]), ints(probes[1])
     probe_w = wp.array(np.asarray(probes[2], dtype=np.float32), dtype=wp.float32)
     count = len(probes[0])
     probe_force = wp.zeros(count, dtype=wp.vec3)
     probe_overlap = wp.zeros(count, dtype=wp.int32)
     inside_element = wp.full(n, -2, dtype=wp.int32)  # -2: never written
+    grid_arrays = [
+        grid.sorted_frames,
+        grid.sorted_normals,
+        grid.segment_start,
+        grid.segment_end,
+        grid.segment_point,
+        grid.segment_weight,
+        grid.segment_element,
+        grid.segment_lo,
+        grid.segment_hi,
+        grid.cell_start,
+        *NO_LISTS,
+    ]
+    cells = [grid.origin, grid.inv_cell, grid.dims, 1]
     wp.launch(
-        Col.collision_kernel,
-        len(boundary) + count,
-        inputs=[
-            0,
-            ints(vertex_element),
-            ints(boundary),
-            probe_a,
-            probe_b,
-            probe_w,
-            grid.origin,
-            grid.inv_cell,
-            grid.dims,
-            1,
-            k,
-            softness,
-            k_penetration,
-            positions,
-            grid.sorted_frames,
-            grid.sorted_normals,
-            grid.segment_start,
-            grid.segment_end,
-            grid.segment_point,
-            grid.segment_weight,
-            grid.segment_element,
-            grid.segment_lo,
-            grid.segment_hi,
-            grid.cell_start,
-            *NO_LISTS,
-        ],
-        outputs=[forces, gap, overlap, probe_force, probe_overlap, inside_element],
+        Col.vertex_collision_kernel,
+        len(boundary),
+        inputs=[0, ints(vertex_element), ints(boundary), *cells, k, softness, k_penetration, positions, *grid_arrays],
+        outputs=[forces, gap, overlap, inside_element, clear],
     )
+    if count:
+        wp.launch(
+            Col.probe_collision_kernel,
+            count,
+            inputs=[0, ints(vertex_element), probe_a, probe_b, probe_w, *cells, k_penetration, positions, clear]
+            + grid_arrays,
+            outputs=[probe_force, probe_overlap],
+        )
     out = (forces.numpy(), gap.numpy(), overlap.numpy()), (probe_force.numpy(), probe_overlap.numpy())
-    return (*out, inside_element.numpy()) if with_inside else out
+    if with_inside:
+        out = (*out, inside_element.numpy())
+    return (*out, clear.numpy()) if with_clear else out
 
 
 def run_collision(points, triangle, k=10.0, softness=1.0, cell=20.0, k_penetration=0.0):
@@ -217,6 +218,47 @@ def test_far_shell_uses_centroid_only():
     expected = 10.0 * u / np.linalg.norm(u) / (1.0 + u @ u)
     np.testing.assert_allclose(force, expected, rtol=1e-5)
     assert gap > 1e8 and overlap == 0
+
+
+def vertex_clear(points, triangle):
+    """The clear radius of vertex 0 (element 0) beside one triangle of element 1 (vertices 1..3)."""
+    positions = vec3s(points)
+    envelope = wp.array(np.array([triangle], dtype=np.int32), dtype=wp.vec3i)
+    grid = CollisionGrid(1, 2, 20.0, 500.0, 500.0, "cpu")
+    grid.build(positions, envelope, ints([1]))
+    *_, clear = launch_collision(positions, [0, 1, 1, 1], [0], envelope, grid, with_clear=True)
+    return clear[0]
+
+
+def test_clear_radius_is_the_nearest_tested_surface_or_an_untested_box_or_the_reach():
+    assert vertex_clear(FACING_VERTEX, [1, 2, 3]) == pytest.approx(3.0)  # the nearest triangle
+    assert vertex_clear(FACING_VERTEX, [1, 3, 2]) == 0.0  # inside it (facing away)
+    # The centroid (41, 10, 10) is two cells from the vertex's (the grid starts at -60): a far-shell
+    # segment, counted by its centroid, whose box reaches to x = 30, 11 from the vertex.
+    assert vertex_clear([[19, 10, 10], [30, 5, 5], [47, 10, 20], [46, 15, 5]], [1, 2, 3]) == pytest.approx(11.0)
+    # Only a triangle 40 away in the shell: no nearer than the search's reach, one cell (20).
+    assert vertex_clear([[10, 10, 10], [50, 5, 5], [50, 10, 20], [50, 15, 5]], [1, 2, 3]) == pytest.approx(20.0)
+
+
+def test_a_probe_inside_an_end_vertexs_clear_ball_is_outside_whatever_its_own_search_finds():
+    # One triangle of element 1 in the plane x = 13 over y in [9, 11], t in [9, 12], facing -x.
+    # Element 0's edge runs at t = 30 from (10, 10, 30), in front of the plane, to (20, 10, 30)
+    # behind it. The first vertex's nearest point is the corner (13, 10, 12), sqrt(333) = 18.25
+    # away: its clear radius. The probe at w = 0.5, (15, 10, 30), is 5 from it, so it is outside.
+    # Its own search finds the same corner nearest, with the probe behind the plane: a lone open
+    # triangle reads as "inside" there, and does when neither end is a slice-boundary vertex
+    # (no clear radius).
+    points = [[10, 10, 30], [20, 10, 30], [13, 9, 9], [13, 10, 12], [13, 11, 9]]
+    positions = vec3s(points)
+    envelope = wp.array(np.array([[2, 3, 4]], dtype=np.int32), dtype=wp.vec3i)
+    grid = CollisionGrid(1, 2, 20.0, 500.0, 500.0, "cpu")
+    grid.build(positions, envelope, ints([1]))
+    probe = ([0], [1], [0.5])
+    elements = [0, 0, 1, 1, 1]
+    _, (_, with_ends) = launch_collision(positions, elements, [0, 1], envelope, grid, k_penetration=5.0, probes=probe)
+    _, (_, alone) = launch_collision(positions, elements, [], envelope, grid, k_penetration=5.0, probes=probe)
+    assert with_ends[0] == 0
+    assert alone[0] == 1
 
 
 def test_beyond_far_shell_ignored():

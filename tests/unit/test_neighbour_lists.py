@@ -20,7 +20,16 @@ wp.init()
 
 # What the collision pass writes (the probes' outside flags and the forces include the other terms,
 # which see the same positions, so any difference would still be the collision's).
-OUTPUTS = ("forces", "vertex_gap", "vertex_overlap", "vertex_outside", "probe_force", "probe_overlap", "probe_outside")
+OUTPUTS = (
+    "forces",
+    "vertex_gap",
+    "vertex_clear",
+    "vertex_overlap",
+    "vertex_outside",
+    "probe_force",
+    "probe_overlap",
+    "probe_outside",
+)
 
 
 def scene():
@@ -128,7 +137,7 @@ def test_points_past_the_capacity_walk_the_grid():
 
 def test_split_list_kernels_give_the_bits_of_one_launch(monkeypatch):
     """The lists' kernels split over threads as solver.kernels.launch splits them (every launch, here)."""
-    for name in ("LIGHT", "MEDIUM", "HEAVY"):
+    for name in ("LIGHT", "MEDIUM", "HEAVY", "SEARCH"):
         monkeypatch.setattr(SplitFrom, name, 2)
     split = set()
     run_parts = launch_module._launch_parts
@@ -149,7 +158,8 @@ def test_split_list_kernels_give_the_bits_of_one_launch(monkeypatch):
         assert solver.work.neighbours.rebuilds >= 2
         results.append((outputs(solver.work), state.positions.numpy().tobytes()))
     assert {
-        "collision_kernel",
+        "vertex_collision_kernel",
+        "probe_collision_kernel",
         "compact_pairs_kernel",
         "list_kernel",
         "resolve_kernel",
