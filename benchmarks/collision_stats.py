@@ -13,7 +13,9 @@ tested triangle by triangle when its box is within a cell width of the point, el
 as one weighted far-field point; a probe skipping a segment whose box is farther than its nearest
 triangle so far) and keeps the kernel's running nearest triangle with the kernel's own tie rule, so
 that it counts what the kernel computes. The neighbour lists visit the same segments in the same order.
-If the kernel's traversal changes, update `count_kernel` with it.
+If the kernel's traversal changes, update `count_kernel` with it. A probe within an end vertex's clear
+radius does no search (solver.kernels.collision.probe_collision_kernel): its counts are zero, and
+`clear_radius_skips` is the share of the probes that skip so.
 
 Besides the work done, two figures bound what a search for the nearest triangle alone could save:
 `box_skippable_triangles`, the exact tests whose triangle's box is already farther than the running
@@ -173,11 +175,24 @@ def count_kernel(
                                     nearest_side = side
 
 
+def probe_skips(model, state, work) -> np.ndarray:
+    """Which probes lie within an end vertex's clear radius (by the margin), as probe_collision_kernel tests."""
+    x = state.positions.numpy()
+    a, b, w = model.probe_a.numpy(), model.probe_b.numpy(), model.probe_w.numpy()[:, None]
+    p = (1.0 - w) * x[a] + w * x[b]
+    clear = work.vertex_clear.numpy()
+    margin = float(PROBE_PRUNE_MARGIN)
+    near_a = clear[a] > np.linalg.norm(p - x[a], axis=1) + margin
+    return near_a | (clear[b] > np.linalg.norm(p - x[b], axis=1) + margin)
+
+
 def collision_counts(model, state, work) -> dict:
     """Per collision point work of the collision kernel at the current positions, for the slice-boundary
     vertices and for the probes: mean, median, p90 and max of each counter, and the exact tests by distance."""
+    from solver.kernels.forces import eval_collision_forces
+
     grid = work.grid
-    grid.build(state.positions, model.envelope, model.envelope_element)
+    eval_collision_forces(model, state, work)  # this grid, and the vertices' clear radii
     boundary = model.boundary_vertices.shape[0]
     n = boundary + model.probe_a.shape[0]
     counts = wp.zeros((n, len(COUNTERS)), dtype=wp.int32, device=model.device)
@@ -209,6 +224,9 @@ def collision_counts(model, state, work) -> dict:
         device=model.device,
     )
     c, h = counts.numpy(), histogram.numpy()
+    skips = probe_skips(model, state, work)
+    c[boundary:][skips] = 0
+    h[boundary:][skips] = 0
     edges = ("0",) + tuple(f"{b:g}" for b in BINS)
     labels = [f"{lo}-{hi}" for lo, hi in zip(edges, edges[1:])] + [f">={BINS[-1]:g}"]
     out = {}
@@ -226,6 +244,8 @@ def collision_counts(model, state, work) -> dict:
                 "max": int(col.max()),
                 "total": int(col.sum()),
             }
+        if kind == "probes":
+            figures["clear_radius_skips"] = float(skips.mean())
         total = max(int(hist.sum()), 1)
         figures["exact_distance_share"] = {label: float(hist[:, k].sum()) / total for k, label in enumerate(labels)}
         out[kind] = figures
@@ -239,6 +259,8 @@ def markdown(results: dict) -> str:
     for name in COUNTERS:
         cells = [f"{results[s][k][name]['mean']:.1f} / {results[s][k][name]['p90']:.0f}" for s, k in columns]
         lines.append(f"| {name.replace('_', ' ')} | " + " | ".join(cells) + " |")
+    cells = [f"{100 * results[s][k]['clear_radius_skips']:.1f}%" if k == "probes" else "—" for s, k in columns]
+    lines.append("| probes skipped by an end's clear radius | " + " | ".join(cells) + " |")
     lines.append("")
     lines.append("| exact tests by distance (box units) | " + " | ".join(f"{s}: {k}" for s, k in columns) + " |")
     lines.append("|---|" + "---|" * len(columns))

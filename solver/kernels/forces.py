@@ -226,8 +226,10 @@ def escape_kernel(
     inside. The per-vertex pushes toward the nearest surface point (solver.kernels.collision) cancel for a
     slice inside a larger one, and even hold it at the larger one's middle, while the guide pulls
     it on. And a guided slice has right of way: a slice that a guided element's slice of the same
-    index lies in by `min_share` or more is pushed away from it, so the crowd makes way along the
-    guide's path rather than letting the guide drag its element through a neighbour.
+    index lies in by `min_share` or more is pushed away from it, and so is a slice with a part inside
+    the guided one (by that part's share of its outline: a fish's fin sweeping across a guided
+    penguin holds no penguin vertex, and springs back from per-vertex pushes), so the crowd makes
+    way along the guide's path rather than letting the guide drag its element through a neighbour.
 
     Unguided pairs get neither: pushed whole, the slices of a full packing press each other out of
     their places, which stalls growth early and presses elements through the container's wall.
@@ -259,7 +261,11 @@ def escape_kernel(
             continue
         o = element_first_slice[guide] + index
         share = share_inside(vertex_inside_element, slice_first_vertex[o], slice_boundary_count[o], own)
-        if share >= min_share:
+        if share < min_share:
+            share = 0.0
+        # A part of this slice inside the guided one (a fin across the guide's path) makes way too.
+        share += share_inside(vertex_inside_element, first, outline, guide)
+        if share > 0.0:
             push += share * direction_away(centre, slice_centroid[o])
     if push[0] == 0.0 and push[1] == 0.0:
         return

@@ -270,3 +270,25 @@ def test_user_pack_on_tiny_runs_each_thread_count_and_compares_the_stages(tmp_pa
     assert [r["threads"] for r in data["runs"]] == [1, 2] and data["same_stage"]
     assert [r["threads"] for r in data["medians"]] == [1, 2] and data["medians"][0]["speed"] == 1.0
     assert all(r["peak_rss_mib"] > 10 and r["wall_s"] > 0 for r in data["runs"])
+
+
+def test_collision_stats_counts_no_search_for_a_probe_its_end_vertex_clears():
+    import numpy as np
+
+    from benchmarks.collision_stats import collision_counts, probe_skips
+    from solver.model_build import build_model
+    from solver.run.step import Solver
+
+    scene = build_scene("tiny")
+    model, state, _ = build_model(scene, device="cpu")
+    solver = Solver(model)
+    for _ in range(5):
+        solver.step(state, scene.options.timestep)
+    counts = collision_counts(model, state, solver.work)
+    skips = probe_skips(model, state, solver.work)
+    assert 0.0 < skips.mean() < 1.0  # at the start most probes lie in clear space, not all
+    assert counts["probes"]["clear_radius_skips"] == pytest.approx(float(skips.mean()))
+    # The searched probes walk their 27 cells; the skipped ones none, so the mean is that share of 27.
+    cells = counts["probes"]["cells"]["mean"]
+    assert cells <= 27.0 * (1.0 - skips.mean()) + 1e-9
+    assert cells > 0.0 and np.isfinite(cells)

@@ -188,11 +188,11 @@ def test_the_full_stage_settles_on_while_a_pair_crosses(monkeypatch):
 
 def test_the_coarse_stage_runs_without_outline_probes():
     """Outline probes act at full resolution only: a scene with them steps its coarse stage exactly
-    as the same scene without them (the same progress figures, bit for bit), and its full stage
-    differs (the probes push and pause growth there)."""
+    as the same scene without them (the same progress figures, bit for bit), and its full stage's
+    model has them (on the stars' thin points)."""
     assert coarse_options(replace(Options(), outline_probes=2)) == replace(Options(), outline_probes=0)
 
-    def run(outline_probes):
+    def scene(outline_probes):
         scene = small_scene(
             count=3,
             slices=9,
@@ -203,15 +203,23 @@ def test_the_coarse_stage_runs_without_outline_probes():
             refine_until_stalled=False,
             outline_probes=outline_probes,
         )
-        scene = replace(scene, library=[e for e in scene.library if e.name == "star"])  # thin points: probed
-        figures = []
-        pack(scene, progress=lambda p: figures.append((p.stage, p.iteration, p.mean_scale, p.closest_gap)))
-        return ([f for f in figures if f[0] == "coarse"], [f for f in figures if f[0] == "full"])
+        return replace(scene, library=[e for e in scene.library if e.name == "star"])  # thin points: probed
 
-    coarse_without, full_without = run(0)
-    coarse_with, full_with = run(2)
-    assert len(coarse_with) > 10 and coarse_with == coarse_without
-    assert full_with != full_without
+    def coarse_figures(outline_probes):
+        figures = []
+        pack(
+            scene(outline_probes),
+            progress=lambda p: figures.append((p.stage, p.iteration, p.mean_scale, p.closest_gap)),
+        )
+        return [f for f in figures if f[0] == "coarse"]
+
+    def full_probes(outline_probes):
+        model, _, _ = build_model(scene(outline_probes), device="cpu")
+        return model.probe_a.shape[0]
+
+    coarse_with = coarse_figures(2)
+    assert len(coarse_with) > 10 and coarse_with == coarse_figures(0)
+    assert full_probes(2) > full_probes(0)
 
 
 def test_an_automatic_coarse_stage_has_six_slices_from_twenty_slices_up():

@@ -71,9 +71,9 @@ def escape_forces(model, state, min_share: float = ESCAPE_SHARE) -> tuple[np.nda
     return work.forces.numpy(), work.vertex_inside_element.numpy()
 
 
-def expected_push(model, positions, inside, s: int, away_from_slice: int, share_of_slice: int, element: int):
-    """k_penetration x mean outline radius of slice s x the share of slice `share_of_slice`'s outline
-    inside `element`, along the unit vector from slice `away_from_slice`'s centroid to s's."""
+def unit_push(model, positions, s: int, away_from_slice: int) -> np.ndarray:
+    """k_penetration x mean outline radius of slice s, along the unit vector from slice
+    `away_from_slice`'s centroid to s's: the push of a share of 1."""
     first, count = model.slice_first_vertex.numpy(), model.slice_vertex_count.numpy()
     outline = model.slice_boundary_count.numpy()
 
@@ -82,10 +82,21 @@ def expected_push(model, positions, inside, s: int, away_from_slice: int, share_
 
     ring = positions[first[s] : first[s] + outline[s], :2]
     radius = np.linalg.norm(ring - centroid(s), axis=1).mean()
-    flags = inside[first[share_of_slice] : first[share_of_slice] + outline[share_of_slice]]
-    share = np.mean(flags == element)
     away = centroid(s) - centroid(away_from_slice)
-    return model.options.k_penetration * radius * share * away / np.linalg.norm(away), share
+    return model.options.k_penetration * radius * away / np.linalg.norm(away)
+
+
+def outline_share(model, inside, s: int, element: int) -> float:
+    """The share of slice s's outline vertices inside `element`."""
+    first, outline = model.slice_first_vertex.numpy()[s], model.slice_boundary_count.numpy()[s]
+    return float(np.mean(inside[first : first + outline] == element))
+
+
+def expected_push(model, positions, inside, s: int, away_from_slice: int, share_of_slice: int, element: int):
+    """unit_push of slice s away from `away_from_slice` x the share of slice `share_of_slice`'s
+    outline inside `element`, and that share."""
+    share = outline_share(model, inside, share_of_slice, element)
+    return unit_push(model, positions, s, away_from_slice) * share, share
 
 
 def slice_forces(model, forces, s: int) -> np.ndarray:
@@ -112,10 +123,19 @@ def guided_and_unguided(scene):
     return model, state, int(guided[0]), unguided[0]
 
 
+def crowd_push(model, positions, inside, a: int, b: int, u: int, g: int, min_share: float) -> np.ndarray:
+    """The push on unguided slice a beside guided slice b of the same index: away from b, by the
+    share of b's outline inside u (from min_share on) plus the share of a's outline inside g."""
+    guided_share = outline_share(model, inside, b, u)
+    share = (guided_share if guided_share >= min_share else 0.0) + outline_share(model, inside, a, g)
+    return unit_push(model, positions, a, b) * share
+
+
 def test_the_push_waits_for_its_share_of_the_outline():
     # The guided element at full size, slid toward the unguided one until some of its outline
-    # vertices lie inside (a grazing overlap): no push below the share threshold; from it on, the
-    # guided slice is pushed out and the unguided one away.
+    # vertices lie inside (a grazing overlap): below the share threshold the guided slice gets no
+    # push, from it on it is pushed out; the unguided one makes way by the guided outline's share
+    # inside it (from the threshold on) and by its own outline's share inside the guided one.
     scene = small_scene(count=1, slices=4, guided=True)
     for distance in np.arange(30.0, 5.0, -0.25):  # box units between the centroids
         model, state, g, u = guided_and_unguided(scene)
@@ -126,18 +146,45 @@ def test_the_push_waits_for_its_share_of_the_outline():
         if shares.max() > 0.0:
             break
     assert 0.0 < shares.max() <= 0.25, shares
-    forces, _ = escape_forces(model, state, min_share=shares.max() + 0.01)
-    assert np.all(forces == 0.0)
-    forces, _ = escape_forces(model, state, min_share=shares.max())
     positions = state.positions.numpy()
-    for a, b, share in zip(slices_of(model, u), slices_of(model, g), shares):
-        for s, away_from in ((b, a), (a, b)):
-            got = slice_forces(model, forces, s)
-            if share < shares.max():
+    for min_share in (shares.max() + 0.01, shares.max()):
+        forces, _ = escape_forces(model, state, min_share=min_share)
+        for a, b, share in zip(slices_of(model, u), slices_of(model, g), shares):
+            got = slice_forces(model, forces, b)
+            if share < min_share:
                 assert np.all(got == 0.0)
-                continue
-            push, _ = expected_push(model, positions, inside, s, away_from, b, element=u)
+            else:
+                push, _ = expected_push(model, positions, inside, b, a, b, element=u)
+                np.testing.assert_allclose(got[:, :2], np.broadcast_to(push, got[:, :2].shape), rtol=1e-4, atol=1e-4)
+            got = slice_forces(model, forces, a)
+            push = crowd_push(model, positions, inside, a, b, u, g, min_share)
             np.testing.assert_allclose(got[:, :2], np.broadcast_to(push, got[:, :2].shape), rtol=1e-4, atol=1e-4)
+    # The grazing overlap puts crowd vertices inside the guided slice too: that share alone moves it.
+    own = [np.mean(inside[first[a] : first[a] + outline[a]] == g) for a in slices_of(model, u)]
+    assert max(own) > 0.0
+
+
+def test_a_crowd_slice_partly_inside_a_guided_one_makes_way_by_that_share():
+    # The unguided element shrunk and set half over the guided one: some of its outline lies inside
+    # the guided slice, none of the guided outline inside it (below any share threshold).
+    model, state, g, u = guided_and_unguided(small_scene(count=1, slices=4, guided=True))
+    nest(model, state, inner=u, outer=g, shrink=0.3, shift=(9.0, 0.0))
+    forces, inside = escape_forces(model, state)
+    positions = state.positions.numpy()
+    first, outline = model.slice_first_vertex.numpy(), model.slice_boundary_count.numpy()
+    moved = 0
+    for a, b in zip(slices_of(model, u), slices_of(model, g)):
+        assert np.mean(inside[first[b] : first[b] + outline[b]] == u) < ESCAPE_SHARE
+        own = np.mean(inside[first[a] : first[a] + outline[a]] == g)
+        got = slice_forces(model, forces, a)
+        push = crowd_push(model, positions, inside, a, b, u, g, ESCAPE_SHARE)
+        np.testing.assert_allclose(got[:, :2], np.broadcast_to(push, got[:, :2].shape), rtol=1e-4, atol=1e-4)
+        if own > 0.0:
+            moved += 1
+            centre_a = positions[first[a] : first[a] + model.slice_vertex_count.numpy()[a], :2].mean(axis=0)
+            centre_b = positions[first[b] : first[b] + model.slice_vertex_count.numpy()[b], :2].mean(axis=0)
+            assert np.dot(got[0, :2], centre_a - centre_b) > 0.0  # away from the guided slice
+    assert moved > 0
 
 
 def test_a_slice_a_guided_one_lies_in_makes_way():
