@@ -34,7 +34,7 @@ import sys
 import numpy as np
 import warp as wp
 
-from solver.kernels.collision import PROBE_PRUNE_MARGIN, closest_point_in_frame, collision_point
+from solver.kernels.collision import PROBE_PRUNE_MARGIN, box_distance, closest_point_in_frame, collision_point
 from solver.kernels.spatial import SHELL, cell_coords, grid_cell
 from solver.types import NO_NEIGHBOUR, TIE_TOLERANCE
 
@@ -65,11 +65,6 @@ COUNTERS = (
     WITHIN_NEAREST_TRIANGLES,
 ) = (wp.constant(k) for k in range(len(COUNTERS)))
 SHELL_CELLS = wp.constant(SHELL)
-
-
-@wp.func
-def box_distance(p: wp.vec3, lo: wp.vec3, hi: wp.vec3) -> float:
-    return wp.length(wp.max(wp.max(lo - p, p - hi), wp.vec3(0.0)))
 
 
 @wp.func
