@@ -159,6 +159,7 @@ class Model:
     vertex_target: wp.array = device_array(wp.int32)  # (V): index into target_points, or -1
     target_points: wp.array = device_array(wp.vec3)  # (G)
     guided_elements: wp.array = device_array(wp.int32)  # (E_g): the elements that follow a guide
+    element_guided: wp.array = device_array(wp.int32)  # (E): 1 for an element that follows a guide
     slice_first_vertex: wp.array = device_array(wp.int32)  # (S)
     slice_vertex_count: wp.array = device_array(wp.int32)  # (S)
     slice_boundary_count: wp.array = device_array(

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import warp as wp
 
-from solver.kernels.forces import slice_centroid_kernel
+from solver.kernels.forces import ESCAPE_SHARE, share_inside, slice_centroid_kernel
 from solver.kernels.launch import SplitFrom
 from solver.kernels.workspace import Workspace
 from solver.types import NO_NEIGHBOUR, Model, SliceKind, State
@@ -208,20 +208,64 @@ def growth_cap(
     return wp.min(element_min_scale[slice_element[s]] * (1.0 + growth_spread), max_scale)
 
 
+@wp.func
+def crowd_scale(element_guided: wp.array(dtype=wp.int32), element_min_scale: wp.array(dtype=wp.float32)) -> float:
+    """The mean over the unguided elements of their smallest g, in element order; -1 with none."""
+    total = float(0.0)
+    counted = int(0)
+    for e in range(element_min_scale.shape[0]):
+        if element_guided[e] == 0:
+            total += element_min_scale[e]
+            counted += 1
+    if counted == 0:
+        return -1.0
+    return total / float(counted)
+
+
+@wp.func
+def deep_overlap(
+    s: int,
+    slice_first_vertex: wp.array(dtype=wp.int32),
+    slice_boundary_count: wp.array(dtype=wp.int32),
+    slice_element: wp.array(dtype=wp.int32),
+    element_first_slice: wp.array(dtype=wp.int32),
+    element_slice_count: wp.array(dtype=wp.int32),
+    vertex_inside_element: wp.array(dtype=wp.int32),
+    min_share: float,
+) -> int:
+    """1 where `min_share` or more of the outline of another element's slice of the same index lies
+    inside slice s's element: s has grown round it."""
+    own = slice_element[s]
+    index = s - element_first_slice[own]
+    for e in range(element_first_slice.shape[0]):
+        if e == own or index >= element_slice_count[e]:
+            continue
+        o = element_first_slice[e] + index
+        if share_inside(vertex_inside_element, slice_first_vertex[o], slice_boundary_count[o], own) >= min_share:
+            return 1
+    return 0
+
+
 @wp.kernel
 def growth_kernel(
     offset: int,  # first index of this part of a split launch (solver.kernels.launch)
     # Model:
     slice_first_vertex: wp.array(dtype=wp.int32),
     slice_vertex_count: wp.array(dtype=wp.int32),
+    slice_boundary_count: wp.array(dtype=wp.int32),
     slice_element: wp.array(dtype=wp.int32),
     slice_grows: wp.array(dtype=wp.int32),
+    element_first_slice: wp.array(dtype=wp.int32),
+    element_slice_count: wp.array(dtype=wp.int32),
+    element_guided: wp.array(dtype=wp.int32),
     growth_step: float,
     growth_threshold: float,
     growth_spread: float,
     max_scale: float,
+    min_share: float,
     # State in:
     element_min_scale: wp.array(dtype=wp.float32),
+    vertex_inside_element: wp.array(dtype=wp.int32),
     vertex_gap: wp.array(dtype=wp.float32),
     vertex_overlap: wp.array(dtype=wp.int32),
     vertex_outside: wp.array(dtype=wp.int32),
@@ -239,9 +283,38 @@ def growth_kernel(
 
     The cap couples growth along the tube: each slice growing on its own (the paper) lets slices
     with room swell while their neighbours in time are held back, and the element pulses in size
-    over the loop."""
+    over the loop.
+
+    A guided element's slice grows with the crowd instead: by the step up to the crowd's mean
+    smallest g (`crowd_scale`) and the cap, whatever its gaps and its own overlaps, pausing only
+    while another element lies deep in it (`deep_overlap`, the share at which the right-of-way
+    push starts); it counts as touching for the stop criterion. It has
+    right of way (solver.kernels.forces.escape_kernel) and the crowd makes way; paused by every
+    overlap (its tube crossing the crowd between slices, which is what the crowd has to clear), it
+    stayed near its initial size and, thinner than it moves in a slice, passed through the crowd
+    (benchmarks/results/guided_growth.md); grown on its gaps alone, a lone beam whose way the crowd
+    clears outgrew everything; grown without the deep pause, a large guided element swallowed an
+    element it had pinned against the wall. Its guide's scales set its size relative to the crowd."""
     s = wp.tid() + offset
     first = slice_first_vertex[s]
+    if element_guided[slice_element[s]] != 0 and slice_grows[s] != 0:
+        crowd = crowd_scale(element_guided, element_min_scale)
+        if crowd > 0.0:
+            slice_gap[s] = 0.0
+            deep = deep_overlap(
+                s,
+                slice_first_vertex,
+                slice_boundary_count,
+                slice_element,
+                element_first_slice,
+                element_slice_count,
+                vertex_inside_element,
+                min_share,
+            )
+            if deep == 0:
+                cap = wp.min(growth_cap(s, slice_element, element_min_scale, growth_spread, max_scale), crowd)
+                slice_scale[s] = wp.max(slice_scale[s], wp.min(slice_scale[s] + growth_step, cap))
+            return
     gap = float(NO_NEIGHBOUR)
     overlapping = int(0)
     for k in range(slice_vertex_count[s]):
@@ -285,6 +358,8 @@ def progress_kernel(
     max_scale: float,
     stop_distance: float,
     slice_grows: wp.array(dtype=wp.int32),
+    slice_element: wp.array(dtype=wp.int32),
+    element_guided: wp.array(dtype=wp.int32),
     # State in:
     slice_scale: wp.array(dtype=wp.float32),
     slice_gap: wp.array(dtype=wp.float32),
@@ -297,14 +372,20 @@ def progress_kernel(
     how many slices are still free to grow; and whether any velocity or position is not finite.
     A slice held at its growth cap with room around it counts as free: its element's tightest
     slice may still be pushed clear and let the whole element grow on. Slices that keep their
-    size (slice_grows 0) are left out: the figures are those of the slices that grow."""
+    size (slice_grows 0) are left out: the figures are those of the slices that grow. So are a
+    guided element's where there is a crowd: they follow the crowd's growth (`growth_kernel`), and
+    the pack stops on the crowd's."""
+    crowd = int(0)
+    for e in range(element_guided.shape[0]):
+        if element_guided[e] == 0:
+            crowd = 1
     total = float(0.0)
     smallest = float(NO_NEIGHBOUR)
     widest = float(0.0)
     open_slices = int(0)
     n = int(0)
     for s in range(slice_scale.shape[0]):
-        if slice_grows[s] == 0:
+        if slice_grows[s] == 0 or (crowd == 1 and element_guided[slice_element[s]] != 0):
             continue
         n += 1
         g = slice_scale[s]
@@ -428,13 +509,19 @@ def grow(model: Model, state: State, work: Workspace, slice_gap: wp.array, dt: f
         inputs=[
             model.slice_first_vertex,
             model.slice_vertex_count,
+            model.slice_boundary_count,
             model.slice_element,
             model.slice_grows,
+            model.element_first_slice,
+            model.element_slice_count,
+            model.element_guided,
             o.growth_rate * dt,
             o.growth_threshold,
             o.growth_spread,
             o.max_scale,
+            ESCAPE_SHARE,
             work.element_min_scale,
+            work.vertex_inside_element,
             work.vertex_gap,
             work.vertex_overlap,
             work.vertex_outside,
@@ -462,6 +549,8 @@ def progress_figures(model: Model, state: State, slice_gap: wp.array, figures: w
             o.max_scale,
             o.stop_distance,
             model.slice_grows,
+            model.slice_element,
+            model.element_guided,
             state.slice_scale,
             slice_gap,
             state.velocities,

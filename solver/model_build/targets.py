@@ -27,4 +27,5 @@ def target_arrays(layout: Layout, options: Options) -> dict[str, np.ndarray]:
         "vertex_target": vertex_target,
         "target_points": target_points.reshape(-1, 3),
         "guided_elements": np.asarray(guided, dtype=np.int32),
+        "element_guided": np.isin(np.arange(len(layout.placed)), guided).astype(np.int32),
     }

@@ -190,6 +190,9 @@ def test_a_crowd_slice_partly_inside_a_guided_one_makes_way_by_that_share():
 def test_a_slice_a_guided_one_lies_in_makes_way():
     model, state, g, u = guided_and_unguided(small_scene(count=1, slices=4, guided=True))
     assert len(model.guided_elements.numpy()) == 2 and model.element_count == 3
+    flags = np.zeros(3, np.int32)
+    flags[model.guided_elements.numpy()] = 1
+    np.testing.assert_array_equal(model.element_guided.numpy(), flags)  # growth's per-element view of the same
     nest(model, state, inner=g, outer=u, shrink=0.4, shift=(-3.0, 2.0))
     forces, inside = escape_forces(model, state)
     positions = state.positions.numpy()

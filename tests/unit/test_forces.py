@@ -589,30 +589,66 @@ def test_loop_constraint_moves_both_to_midpoint():
     np.testing.assert_array_equal(velocities.numpy(), [[2, 1, 0], [2, 1, 0]])
 
 
+
+def launch_growth(scale, gap_out, *, first_vertex, vertex_count, slice_element, slice_grows, element_guided,
+                  step, threshold, spread, max_scale, min_scale, vertex_gap, vertex_overlap, vertex_outside,
+                  vertex_inside=None):
+    """growth_kernel over every slice: each slice's vertices all on its outline, an element's slices
+    consecutive, and no vertex inside another element unless `vertex_inside` says so."""
+    elements = np.asarray(slice_element.numpy())
+    first_slice = [int(np.argmax(elements == e)) for e in range(len(element_guided.numpy()))]
+    slice_count = [int(np.sum(elements == e)) for e in range(len(element_guided.numpy()))]
+    if vertex_inside is None:
+        vertex_inside = ints([-1] * len(vertex_gap.numpy()))
+    wp.launch(
+        C.growth_kernel,
+        len(elements),
+        inputs=[
+            0,
+            first_vertex,
+            vertex_count,
+            vertex_count,
+            slice_element,
+            slice_grows,
+            ints(first_slice),
+            ints(slice_count),
+            element_guided,
+            step,
+            threshold,
+            spread,
+            max_scale,
+            F.ESCAPE_SHARE,
+            min_scale,
+            vertex_inside,
+            vertex_gap,
+            vertex_overlap,
+            vertex_outside,
+        ],
+        outputs=[scale, gap_out],
+    )
+
+
 def test_growth_pauses_on_overlap_and_near_neighbours():
     scale = wp.array(np.ones(3, np.float32), dtype=wp.float32)
     gap_out = wp.zeros(3, dtype=wp.float32)
     # Slice 0 free (gap 10), slice 1 overlapping, slice 2 too close (gap 2 < 3).
     # Each slice its own element, so the steady-size cap does not bind.
-    wp.launch(
-        C.growth_kernel,
-        3,
-        inputs=[
-            0,
-            ints([0, 2, 4]),
-            ints([2, 2, 2]),
-            ints([0, 1, 2]),
-            ints([1, 1, 1]),
-            0.01,
-            3.0,
-            0.05,
-            15.0,
-            floats([1, 1, 1]),
-            floats([10, 20, 10, 20, 2, 20]),
-            ints([0, 0, 1, 0, 0, 0]),
-            ints([0] * 6),
-        ],
-        outputs=[scale, gap_out],
+    launch_growth(
+        scale,
+        gap_out,
+        first_vertex=ints([0, 2, 4]),
+        vertex_count=ints([2, 2, 2]),
+        slice_element=ints([0, 1, 2]),
+        slice_grows=ints([1, 1, 1]),
+        element_guided=ints([0, 0, 0]),
+        step=0.01,
+        threshold=3.0,
+        spread=0.05,
+        max_scale=15.0,
+        min_scale=floats([1, 1, 1]),
+        vertex_gap=floats([10, 20, 10, 20, 2, 20]),
+        vertex_overlap=ints([0, 0, 1, 0, 0, 0]),
+        vertex_outside=ints([0] * 6),
     )
     np.testing.assert_allclose(scale.numpy(), [1.01, 1.0, 1.0], rtol=1e-6)
     np.testing.assert_allclose(gap_out.numpy(), [10, 10, 2])
@@ -623,60 +659,84 @@ def test_a_slice_that_keeps_its_size_does_not_grow_and_leaves_the_progress_figur
     # elements in the secondary pass). Only slice 0 grows, and the figures are slice 0's alone.
     scale = floats([1.0, 2.0])
     gap_out = wp.zeros(2, dtype=wp.float32)
-    wp.launch(
-        C.growth_kernel,
-        2,
-        inputs=[
-            0,
-            ints([0, 2]),
-            ints([2, 2]),
-            ints([0, 1]),
-            ints([1, 0]),
-            0.01,
-            3.0,
-            0.05,
-            15.0,
-            floats([1, 2]),
-            floats(np.full(4, 50)),
-            ints([0] * 4),
-            ints([0] * 4),
-        ],
-        outputs=[scale, gap_out],
+    launch_growth(
+        scale,
+        gap_out,
+        first_vertex=ints([0, 2]),
+        vertex_count=ints([2, 2]),
+        slice_element=ints([0, 1]),
+        slice_grows=ints([1, 0]),
+        element_guided=ints([0, 0]),
+        step=0.01,
+        threshold=3.0,
+        spread=0.05,
+        max_scale=15.0,
+        min_scale=floats([1, 2]),
+        vertex_gap=floats(np.full(4, 50)),
+        vertex_overlap=ints([0] * 4),
+        vertex_outside=ints([0] * 4),
     )
     np.testing.assert_allclose(scale.numpy(), [1.01, 2.0], rtol=1e-6)
     figures = wp.zeros(5, dtype=wp.float32)
     wp.launch(
         C.progress_kernel,
         1,
-        inputs=[15.0, 3.0, ints([1, 0]), scale, floats([40.0, 80.0]), vec3s([[0, 0, 0]]), vec3s([[0, 0, 0]])],
+        inputs=[
+            15.0,
+            3.0,
+            ints([1, 0]),
+            ints([0, 1]),
+            ints([0, 0]),
+            scale,
+            floats([40.0, 80.0]),
+            vec3s([[0, 0, 0]]),
+            vec3s([[0, 0, 0]]),
+        ],
         outputs=[figures],
     )
     np.testing.assert_allclose(figures.numpy(), [1.01, 1.01, 40.0, 1.0, 0.0], rtol=1e-6)
+
+
+def progress_of(scales, gaps, element_guided):
+    figures = wp.zeros(5, dtype=wp.float32)
+    n = len(scales)
+    wp.launch(
+        C.progress_kernel,
+        1,
+        inputs=[15.0, 3.0, ints([1] * n), ints(range(n)), ints(element_guided), floats(scales), floats(gaps)]
+        + [vec3s([[0, 0, 0]])] * 2,
+        outputs=[figures],
+    )
+    return figures.numpy()
+
+
+def test_the_progress_figures_are_the_crowds_where_there_is_one():
+    # Slice 1's element is guided: it follows the crowd's growth, so the figures (min, mean g, widest
+    # gap, open slices) are slices 0 and 2's. With every element guided they are all three's.
+    np.testing.assert_allclose(progress_of([1.0, 3.0, 2.0], [5.0, 0.0, 4.0], [0, 1, 0]), [1.0, 1.5, 5.0, 2.0, 0.0])
+    np.testing.assert_allclose(progress_of([1.0, 3.0, 2.0], [5.0, 0.0, 4.0], [1, 1, 1]), [1.0, 2.0, 5.0, 2.0, 0.0])
 
 
 def test_growth_pauses_for_a_slice_outside_the_container():
     scale = wp.array(np.ones(2, np.float32), dtype=wp.float32)
     gap_out = wp.zeros(2, dtype=wp.float32)
     # Both slices far from any neighbour; one vertex of slice 1 lies outside the container.
-    wp.launch(
-        C.growth_kernel,
-        2,
-        inputs=[
-            0,
-            ints([0, 2]),
-            ints([2, 2]),
-            ints([0, 1]),
-            ints([1, 1]),
-            0.01,
-            3.0,
-            0.05,
-            15.0,
-            floats([1, 1]),
-            floats(np.full(4, 50)),
-            ints([0, 0, 0, 0]),
-            ints([0, 0, 0, 1]),
-        ],
-        outputs=[scale, gap_out],
+    launch_growth(
+        scale,
+        gap_out,
+        first_vertex=ints([0, 2]),
+        vertex_count=ints([2, 2]),
+        slice_element=ints([0, 1]),
+        slice_grows=ints([1, 1]),
+        element_guided=ints([0, 0]),
+        step=0.01,
+        threshold=3.0,
+        spread=0.05,
+        max_scale=15.0,
+        min_scale=floats([1, 1]),
+        vertex_gap=floats(np.full(4, 50)),
+        vertex_overlap=ints([0, 0, 0, 0]),
+        vertex_outside=ints([0, 0, 0, 1]),
     )
     np.testing.assert_allclose(scale.numpy(), [1.01, 1.0], rtol=1e-6)
     # The slice against the wall is touching: it no longer counts as open for the stop criterion.
@@ -775,27 +835,109 @@ def test_growth_cap_holds_a_slice_near_its_elements_smallest_scale():
     wp.launch(C.element_min_scale_kernel, 1, inputs=[ints([0]), ints([3]), scale], outputs=[minimum])
     assert minimum.numpy()[0] == pytest.approx(1.0)
     gap_out = wp.zeros(3, dtype=wp.float32)
-    wp.launch(
-        C.growth_kernel,
-        3,
-        inputs=[
-            0,
-            ints([0, 2, 4]),
-            ints([2, 2, 2]),
-            ints([0, 0, 0]),
-            ints([1, 1, 1]),
-            0.02,
-            3.0,
-            0.05,
-            15.0,
-            minimum,
-            floats(np.full(6, 50)),
-            ints([0] * 6),
-            ints([0] * 6),
-        ],
-        outputs=[scale, gap_out],
+    launch_growth(
+        scale,
+        gap_out,
+        first_vertex=ints([0, 2, 4]),
+        vertex_count=ints([2, 2, 2]),
+        slice_element=ints([0, 0, 0]),
+        slice_grows=ints([1, 1, 1]),
+        element_guided=ints([0]),
+        step=0.02,
+        threshold=3.0,
+        spread=0.05,
+        max_scale=15.0,
+        min_scale=minimum,
+        vertex_gap=floats(np.full(6, 50)),
+        vertex_overlap=ints([0] * 6),
+        vertex_outside=ints([0] * 6),
     )
     np.testing.assert_allclose(scale.numpy(), [1.02, 1.05, 1.06], rtol=1e-6)
+
+
+def test_a_guided_slice_grows_toward_the_crowds_mean_smallest_scale_whatever_its_gaps():
+    # Element 0 is guided (slices 0, 1, 2; smallest g 1.9, spread 0.1: cap 2.09); elements 1 and 2 are
+    # the crowd, smallest g 1.5 and 2.5: the crowd's scale is 2.0. Slice 0 grazes another element
+    # (overlap, no gap), yet grows by the step; slice 1 grows only to the crowd's 2.0; slice 2, above
+    # it, keeps its g. Slice 3 (element 1) is free and grows as before, to at most 1.65.
+    # Every guided slice counts as touching (gap 0) for the stop criterion.
+    scale = floats([1.9, 1.99, 2.1, 1.5])
+    gap_out = wp.zeros(4, dtype=wp.float32)
+    launch_growth(
+        scale,
+        gap_out,
+        first_vertex=ints([0, 2, 4, 6]),
+        vertex_count=ints([2, 2, 2, 2]),
+        slice_element=ints([0, 0, 0, 1]),
+        slice_grows=ints([1, 1, 1, 1]),
+        element_guided=ints([1, 0, 0]),
+        step=0.02,
+        threshold=3.0,
+        spread=0.1,
+        max_scale=15.0,
+        min_scale=floats([1.9, 1.5, 2.5]),
+        vertex_gap=floats([0, 0, 50, 50, 50, 50, 50, 50]),
+        vertex_overlap=ints([1, 1, 0, 0, 0, 0, 0, 0]),
+        vertex_outside=ints([0] * 8),
+    )
+    np.testing.assert_allclose(scale.numpy(), [1.92, 2.0, 2.1, 1.52], rtol=1e-6)
+    np.testing.assert_allclose(gap_out.numpy(), [0, 0, 0, 50])
+
+
+def test_a_guided_slice_pauses_while_another_element_lies_deep_in_it():
+    # Guided element 0 and crowd element 1 (smallest g 2.0), three slices each, two outline vertices
+    # a slice. Index 0: a vertex of crowd slice 3 lies inside element 0 (half its outline, past the
+    # 10 % share): guided slice 0 pauses. Index 1: a vertex of guided slice 1 lies inside element 1,
+    # its own overlap, which does not pause it. Index 2 is clear. The crowd grows as its gaps allow.
+    scale = floats([1.0, 1.0, 1.0, 2.0, 2.0, 2.0])
+    gap_out = wp.zeros(6, dtype=wp.float32)
+    inside = [-1] * 12
+    inside[6] = 0  # slice 3's first vertex, inside element 0
+    inside[2] = 1  # slice 1's first vertex, inside element 1
+    launch_growth(
+        scale,
+        gap_out,
+        first_vertex=ints([0, 2, 4, 6, 8, 10]),
+        vertex_count=ints([2] * 6),
+        slice_element=ints([0, 0, 0, 1, 1, 1]),
+        slice_grows=ints([1] * 6),
+        element_guided=ints([1, 0]),
+        step=0.01,
+        threshold=3.0,
+        spread=0.05,
+        max_scale=15.0,
+        min_scale=floats([1.0, 2.0]),
+        vertex_gap=floats([50] * 12),
+        vertex_overlap=ints([0] * 12),
+        vertex_outside=ints([0] * 12),
+        vertex_inside=ints(inside),
+    )
+    np.testing.assert_allclose(scale.numpy(), [1.0, 1.01, 1.01, 2.01, 2.01, 2.01], rtol=1e-6)
+
+
+def test_with_no_crowd_a_guided_slice_grows_on_its_own_gaps():
+    # Every element guided: there is no crowd to follow, and the usual pause and cap apply.
+    scale = floats([1.0, 1.0])
+    gap_out = wp.zeros(2, dtype=wp.float32)
+    launch_growth(
+        scale,
+        gap_out,
+        first_vertex=ints([0, 2]),
+        vertex_count=ints([2, 2]),
+        slice_element=ints([0, 1]),
+        slice_grows=ints([1, 1]),
+        element_guided=ints([1, 1]),
+        step=0.01,
+        threshold=3.0,
+        spread=0.05,
+        max_scale=15.0,
+        min_scale=floats([1, 1]),
+        vertex_gap=floats([50, 50, 50, 2]),
+        vertex_overlap=ints([0] * 4),
+        vertex_outside=ints([0] * 4),
+    )
+    np.testing.assert_allclose(scale.numpy(), [1.01, 1.0], rtol=1e-6)
+    np.testing.assert_allclose(gap_out.numpy(), [50, 2])
 
 
 def test_time_torsion_turns_a_slice_toward_its_neighbour_in_time():
