@@ -589,43 +589,65 @@ def test_loop_constraint_moves_both_to_midpoint():
     np.testing.assert_array_equal(velocities.numpy(), [[2, 1, 0], [2, 1, 0]])
 
 
-
-def launch_growth(scale, gap_out, *, first_vertex, vertex_count, slice_element, slice_grows, element_guided,
-                  step, threshold, spread, max_scale, min_scale, vertex_gap, vertex_overlap, vertex_outside,
-                  vertex_inside=None):
-    """growth_kernel over every slice: each slice's vertices all on its outline, an element's slices
-    consecutive, and no vertex inside another element unless `vertex_inside` says so."""
-    elements = np.asarray(slice_element.numpy())
-    first_slice = [int(np.argmax(elements == e)) for e in range(len(element_guided.numpy()))]
-    slice_count = [int(np.sum(elements == e)) for e in range(len(element_guided.numpy()))]
-    if vertex_inside is None:
-        vertex_inside = ints([-1] * len(vertex_gap.numpy()))
+def launch_growth(
+    scale,
+    gap_out,
+    slice_element,
+    *,
+    step,
+    min_scale,
+    vertex_gap,
+    vertex_overlap=None,
+    vertex_outside=None,
+    vertex_inside=None,
+    slice_grows=None,
+    element_guided=None,
+    spread=0.05,
+):
+    """growth_kernel over every slice of two outline vertices (threshold 3, maxScale 15): an
+    element's slices consecutive, every slice growing, no element guided, no vertex overlapping,
+    outside or inside another element, unless told otherwise."""
+    elements = np.asarray(slice_element)
+    n, count = len(elements), 2 * len(elements)
+    element_count = int(elements.max()) + 1 if element_guided is None else len(element_guided)
+    first_slice = [int(np.argmax(elements == e)) for e in range(element_count)]
+    slice_count = [int(np.sum(elements == e)) for e in range(element_count)]
     wp.launch(
         C.growth_kernel,
-        len(elements),
+        n,
         inputs=[
             0,
-            first_vertex,
-            vertex_count,
-            vertex_count,
-            slice_element,
-            slice_grows,
+            ints(range(0, count, 2)),
+            ints([2] * n),
+            ints([2] * n),
+            ints(elements),
+            ints([1] * n if slice_grows is None else slice_grows),
             ints(first_slice),
             ints(slice_count),
-            element_guided,
+            ints([0] * element_count if element_guided is None else element_guided),
             step,
-            threshold,
+            3.0,
             spread,
-            max_scale,
+            15.0,
             F.ESCAPE_SHARE,
-            min_scale,
-            vertex_inside,
-            vertex_gap,
-            vertex_overlap,
-            vertex_outside,
+            min_scale if isinstance(min_scale, wp.array) else floats(min_scale),
+            ints([-1] * count if vertex_inside is None else vertex_inside),
+            floats(vertex_gap),
+            ints([0] * count if vertex_overlap is None else vertex_overlap),
+            ints([0] * count if vertex_outside is None else vertex_outside),
         ],
         outputs=[scale, gap_out],
     )
+
+
+def progress_of(scales, gaps, element_guided, slice_grows=None):
+    """progress_kernel's figures (maxScale 15, stopDistance 3) over slices that are each their own element."""
+    figures = wp.zeros(5, dtype=wp.float32)
+    n = len(scales)
+    grows = [1] * n if slice_grows is None else slice_grows
+    inputs = [15.0, 3.0, ints(grows), ints(range(n)), ints(element_guided), floats(scales), floats(gaps)]
+    wp.launch(C.progress_kernel, 1, inputs=inputs + [vec3s([[0, 0, 0]])] * 2, outputs=[figures])
+    return figures.numpy()
 
 
 def test_growth_pauses_on_overlap_and_near_neighbours():
@@ -636,19 +658,11 @@ def test_growth_pauses_on_overlap_and_near_neighbours():
     launch_growth(
         scale,
         gap_out,
-        first_vertex=ints([0, 2, 4]),
-        vertex_count=ints([2, 2, 2]),
-        slice_element=ints([0, 1, 2]),
-        slice_grows=ints([1, 1, 1]),
-        element_guided=ints([0, 0, 0]),
+        slice_element=[0, 1, 2],
         step=0.01,
-        threshold=3.0,
-        spread=0.05,
-        max_scale=15.0,
-        min_scale=floats([1, 1, 1]),
-        vertex_gap=floats([10, 20, 10, 20, 2, 20]),
-        vertex_overlap=ints([0, 0, 1, 0, 0, 0]),
-        vertex_outside=ints([0] * 6),
+        min_scale=[1, 1, 1],
+        vertex_gap=[10, 20, 10, 20, 2, 20],
+        vertex_overlap=[0, 0, 1, 0, 0, 0],
     )
     np.testing.assert_allclose(scale.numpy(), [1.01, 1.0, 1.0], rtol=1e-6)
     np.testing.assert_allclose(gap_out.numpy(), [10, 10, 2])
@@ -662,52 +676,15 @@ def test_a_slice_that_keeps_its_size_does_not_grow_and_leaves_the_progress_figur
     launch_growth(
         scale,
         gap_out,
-        first_vertex=ints([0, 2]),
-        vertex_count=ints([2, 2]),
-        slice_element=ints([0, 1]),
-        slice_grows=ints([1, 0]),
-        element_guided=ints([0, 0]),
+        slice_element=[0, 1],
         step=0.01,
-        threshold=3.0,
-        spread=0.05,
-        max_scale=15.0,
-        min_scale=floats([1, 2]),
-        vertex_gap=floats(np.full(4, 50)),
-        vertex_overlap=ints([0] * 4),
-        vertex_outside=ints([0] * 4),
+        min_scale=[1, 2],
+        vertex_gap=np.full(4, 50),
+        slice_grows=[1, 0],
     )
     np.testing.assert_allclose(scale.numpy(), [1.01, 2.0], rtol=1e-6)
-    figures = wp.zeros(5, dtype=wp.float32)
-    wp.launch(
-        C.progress_kernel,
-        1,
-        inputs=[
-            15.0,
-            3.0,
-            ints([1, 0]),
-            ints([0, 1]),
-            ints([0, 0]),
-            scale,
-            floats([40.0, 80.0]),
-            vec3s([[0, 0, 0]]),
-            vec3s([[0, 0, 0]]),
-        ],
-        outputs=[figures],
-    )
-    np.testing.assert_allclose(figures.numpy(), [1.01, 1.01, 40.0, 1.0, 0.0], rtol=1e-6)
-
-
-def progress_of(scales, gaps, element_guided):
-    figures = wp.zeros(5, dtype=wp.float32)
-    n = len(scales)
-    wp.launch(
-        C.progress_kernel,
-        1,
-        inputs=[15.0, 3.0, ints([1] * n), ints(range(n)), ints(element_guided), floats(scales), floats(gaps)]
-        + [vec3s([[0, 0, 0]])] * 2,
-        outputs=[figures],
-    )
-    return figures.numpy()
+    figures = progress_of(scale.numpy(), [40.0, 80.0], [0, 0], slice_grows=[1, 0])
+    np.testing.assert_allclose(figures, [1.01, 1.01, 40.0, 1.0, 0.0], rtol=1e-6)
 
 
 def test_the_progress_figures_are_the_crowds_where_there_is_one():
@@ -724,19 +701,11 @@ def test_growth_pauses_for_a_slice_outside_the_container():
     launch_growth(
         scale,
         gap_out,
-        first_vertex=ints([0, 2]),
-        vertex_count=ints([2, 2]),
-        slice_element=ints([0, 1]),
-        slice_grows=ints([1, 1]),
-        element_guided=ints([0, 0]),
+        slice_element=[0, 1],
         step=0.01,
-        threshold=3.0,
-        spread=0.05,
-        max_scale=15.0,
-        min_scale=floats([1, 1]),
-        vertex_gap=floats(np.full(4, 50)),
-        vertex_overlap=ints([0, 0, 0, 0]),
-        vertex_outside=ints([0, 0, 0, 1]),
+        min_scale=[1, 1],
+        vertex_gap=np.full(4, 50),
+        vertex_outside=[0, 0, 0, 1],
     )
     np.testing.assert_allclose(scale.numpy(), [1.01, 1.0], rtol=1e-6)
     # The slice against the wall is touching: it no longer counts as open for the stop criterion.
@@ -838,19 +807,10 @@ def test_growth_cap_holds_a_slice_near_its_elements_smallest_scale():
     launch_growth(
         scale,
         gap_out,
-        first_vertex=ints([0, 2, 4]),
-        vertex_count=ints([2, 2, 2]),
-        slice_element=ints([0, 0, 0]),
-        slice_grows=ints([1, 1, 1]),
-        element_guided=ints([0]),
+        slice_element=[0, 0, 0],
         step=0.02,
-        threshold=3.0,
-        spread=0.05,
-        max_scale=15.0,
         min_scale=minimum,
-        vertex_gap=floats(np.full(6, 50)),
-        vertex_overlap=ints([0] * 6),
-        vertex_outside=ints([0] * 6),
+        vertex_gap=np.full(6, 50),
     )
     np.testing.assert_allclose(scale.numpy(), [1.02, 1.05, 1.06], rtol=1e-6)
 
@@ -866,19 +826,13 @@ def test_a_guided_slice_grows_toward_the_crowds_mean_smallest_scale_whatever_its
     launch_growth(
         scale,
         gap_out,
-        first_vertex=ints([0, 2, 4, 6]),
-        vertex_count=ints([2, 2, 2, 2]),
-        slice_element=ints([0, 0, 0, 1]),
-        slice_grows=ints([1, 1, 1, 1]),
-        element_guided=ints([1, 0, 0]),
+        slice_element=[0, 0, 0, 1],
         step=0.02,
-        threshold=3.0,
         spread=0.1,
-        max_scale=15.0,
-        min_scale=floats([1.9, 1.5, 2.5]),
-        vertex_gap=floats([0, 0, 50, 50, 50, 50, 50, 50]),
-        vertex_overlap=ints([1, 1, 0, 0, 0, 0, 0, 0]),
-        vertex_outside=ints([0] * 8),
+        min_scale=[1.9, 1.5, 2.5],
+        vertex_gap=[0, 0, 50, 50, 50, 50, 50, 50],
+        vertex_overlap=[1, 1, 0, 0, 0, 0, 0, 0],
+        element_guided=[1, 0, 0],
     )
     np.testing.assert_allclose(scale.numpy(), [1.92, 2.0, 2.1, 1.52], rtol=1e-6)
     np.testing.assert_allclose(gap_out.numpy(), [0, 0, 0, 50])
@@ -897,20 +851,12 @@ def test_a_guided_slice_pauses_while_another_element_lies_deep_in_it():
     launch_growth(
         scale,
         gap_out,
-        first_vertex=ints([0, 2, 4, 6, 8, 10]),
-        vertex_count=ints([2] * 6),
-        slice_element=ints([0, 0, 0, 1, 1, 1]),
-        slice_grows=ints([1] * 6),
-        element_guided=ints([1, 0]),
+        slice_element=[0, 0, 0, 1, 1, 1],
         step=0.01,
-        threshold=3.0,
-        spread=0.05,
-        max_scale=15.0,
-        min_scale=floats([1.0, 2.0]),
-        vertex_gap=floats([50] * 12),
-        vertex_overlap=ints([0] * 12),
-        vertex_outside=ints([0] * 12),
-        vertex_inside=ints(inside),
+        min_scale=[1.0, 2.0],
+        vertex_gap=[50] * 12,
+        vertex_inside=inside,
+        element_guided=[1, 0],
     )
     np.testing.assert_allclose(scale.numpy(), [1.0, 1.01, 1.01, 2.01, 2.01, 2.01], rtol=1e-6)
 
@@ -922,19 +868,11 @@ def test_with_no_crowd_a_guided_slice_grows_on_its_own_gaps():
     launch_growth(
         scale,
         gap_out,
-        first_vertex=ints([0, 2]),
-        vertex_count=ints([2, 2]),
-        slice_element=ints([0, 1]),
-        slice_grows=ints([1, 1]),
-        element_guided=ints([1, 1]),
+        slice_element=[0, 1],
         step=0.01,
-        threshold=3.0,
-        spread=0.05,
-        max_scale=15.0,
-        min_scale=floats([1, 1]),
-        vertex_gap=floats([50, 50, 50, 2]),
-        vertex_overlap=ints([0] * 4),
-        vertex_outside=ints([0] * 4),
+        min_scale=[1, 1],
+        vertex_gap=[50, 50, 50, 2],
+        element_guided=[1, 1],
     )
     np.testing.assert_allclose(scale.numpy(), [1.01, 1.0], rtol=1e-6)
     np.testing.assert_allclose(gap_out.numpy(), [50, 2])
