@@ -630,7 +630,7 @@ def launch_growth(
             spread,
             15.0,
             F.ESCAPE_SHARE,
-            min_scale if isinstance(min_scale, wp.array) else floats(min_scale),
+            floats(min_scale),
             ints([-1] * count if vertex_inside is None else vertex_inside),
             floats(vertex_gap),
             ints([0] * count if vertex_overlap is None else vertex_overlap),
@@ -809,7 +809,7 @@ def test_growth_cap_holds_a_slice_near_its_elements_smallest_scale():
         gap_out,
         slice_element=[0, 0, 0],
         step=0.02,
-        min_scale=minimum,
+        min_scale=minimum.numpy(),
         vertex_gap=np.full(6, 50),
     )
     np.testing.assert_allclose(scale.numpy(), [1.02, 1.05, 1.06], rtol=1e-6)
