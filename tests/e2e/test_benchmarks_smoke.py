@@ -6,7 +6,7 @@ from pathlib import Path
 import pytest
 
 # benchmarks/ is not an installed package; make it importable however pytest was started.
-from benchmarks import profile_iteration, scaling, table1  # noqa: E402
+from benchmarks import profile_iteration, scaling, step_threads, table1  # noqa: E402
 from benchmarks.scenes import PAPER, ROWS, build_scene, scene_sizes, sizes_table  # noqa: E402
 
 
@@ -292,3 +292,14 @@ def test_collision_stats_counts_no_search_for_a_probe_its_end_vertex_clears():
     cells = counts["probes"]["cells"]["mean"]
     assert cells <= 27.0 * (1.0 - skips.mean()) + 1e-9
     assert cells > 0.0 and np.isfinite(cells)
+
+
+def test_step_threads_on_tiny_is_bit_identical_and_writes_its_medians(tmp_path, capsys):
+    out = tmp_path / "steps.json"
+    argv = ["--row", "tiny", "--grown-from-slices", "0", "--warm-up", "5", "--steps", "3", "--rounds", "2"]
+    assert step_threads.main([*argv, "--threads", "1,2", "--json", str(out)]) == 0
+    data = json.loads(out.read_text())
+    assert data["bit_identical"] is True and data["vertices"] > 0
+    assert [(r["round"], r["threads"]) for r in data["runs"]] == [(0, 1), (0, 2), (1, 1), (1, 2)]
+    assert data["medians"]["1"]["speedup_wall"] == 1.0 and data["medians"]["2"]["wall_ms"] > 0.0
+    assert "the same positions at every count: True" in capsys.readouterr().out
