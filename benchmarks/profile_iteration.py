@@ -243,6 +243,24 @@ def start_from_grown(state, layout, grown: dict) -> None:
     lift_into(state, grown["layout"], cp.positions, cp.slice_scale, layout, grown["indices"], BOX)
 
 
+def row_model(row: str, slices: int | None = None, grown_from_slices: int = 0, **grow):
+    """Row `row` of benchmarks.scenes (at `slices` slices if given) built into (scene, model, state,
+    layout); with `grown_from_slices`, its state starts from the packing grown at that many slices
+    (`grown_start`, given `grow`: max_iterations, cache, ...)."""
+    from dataclasses import replace
+
+    from benchmarks.scenes import build_scene
+    from solver.model_build import build_model
+
+    scene = build_scene(row)
+    if slices:
+        scene = replace(scene, options=replace(scene.options, slices=slices))
+    model, state, layout = build_model(scene)
+    if grown_from_slices:
+        start_from_grown(state, layout, grown_start(scene, grown_from_slices, **grow))
+    return scene, model, state, layout
+
+
 def profile(
     scene,
     device: str = "cpu",

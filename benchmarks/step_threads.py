@@ -22,7 +22,6 @@ import json
 import statistics
 import sys
 import time
-from dataclasses import replace
 
 import numpy as np
 import warp as wp
@@ -51,9 +50,8 @@ def time_steps(model, state, timestep: float, threads: int, steps: int) -> dict:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from benchmarks.profile_iteration import grown_start, start_from_grown
-    from benchmarks.scenes import ROWS, build_scene
-    from solver.model_build import build_model
+    from benchmarks.profile_iteration import row_model
+    from benchmarks.scenes import ROWS
     from solver.run.step import Solver
 
     parser = argparse.ArgumentParser(prog="python -m benchmarks.step_threads", description=__doc__.split("\n\n")[0])
@@ -73,13 +71,9 @@ def main(argv: list[str] | None = None) -> int:
         parser.error("--steps, --rounds and every thread count must be at least 1")
     wp.config.log_level = wp.LOG_WARNING
     wp.init()
-    scene = build_scene(args.row)
-    if args.slices:
-        scene = replace(scene, options=replace(scene.options, slices=args.slices))
-    model, state, layout = build_model(scene)
-    if args.grown_from_slices:
-        grown = grown_start(scene, args.grown_from_slices, max_iterations=args.grow_max_iterations, cache=args.grown_cache)
-        start_from_grown(state, layout, grown)
+    scene, model, state, _ = row_model(
+        args.row, args.slices, args.grown_from_slices, max_iterations=args.grow_max_iterations, cache=args.grown_cache
+    )
     solver = Solver(model)
     for _ in range(args.warm_up):
         solver.step(state, scene.options.timestep)
@@ -88,18 +82,27 @@ def main(argv: list[str] | None = None) -> int:
     for rnd in range(args.rounds):
         for threads in counts:
             state.assign(start)
-            run = {"round": rnd, "threads": threads, **time_steps(model, state, scene.options.timestep, threads, args.steps)}
+            run = {
+                "round": rnd,
+                "threads": threads,
+                **time_steps(model, state, scene.options.timestep, threads, args.steps),
+            }
             runs.append(run)
             ends.setdefault(threads, state.positions.numpy().copy())
-            print(f"round {rnd} threads {threads}: wall {run['wall_ms']:.1f} ms a step, cpu {run['cpu_ms']:.1f}", flush=True)
+            print(
+                f"round {rnd} threads {threads}: wall {run['wall_ms']:.1f} ms a step, cpu {run['cpu_ms']:.1f}",
+                flush=True,
+            )
     medians = {
-        t: {k: statistics.median(r[k] for r in runs if r["threads"] == t) for k in ("wall_ms", "cpu_ms")} for t in counts
+        t: {k: statistics.median(r[k] for r in runs if r["threads"] == t) for k in ("wall_ms", "cpu_ms")}
+        for t in counts
     }
     first = counts[0]
     for t in counts:
         medians[t]["speedup_wall"] = medians[first]["wall_ms"] / medians[t]["wall_ms"]
     same = all(np.array_equal(ends[first], ends[t]) for t in counts)
-    print(f"{model.vertex_count:,} vertices, {model.slice_count:,} slices; medians of {args.rounds} rounds of {args.steps} steps")
+    print(f"{model.vertex_count:,} vertices, {model.slice_count:,} slices;", end=" ")
+    print(f"medians of {args.rounds} rounds of {args.steps} steps")
     for t in counts:
         m = medians[t]
         print(f"  {t} threads: wall {m['wall_ms']:.1f} ms a step, cpu {m['cpu_ms']:.1f}, {m['speedup_wall']:.2f}x")
@@ -107,8 +110,14 @@ def main(argv: list[str] | None = None) -> int:
     if args.json:
         with open(args.json, "w") as f:
             json.dump(
-                {"args": vars(args), "machine": machine("cpu"), "vertices": model.vertex_count, "medians": medians,
-                 "bit_identical": same, "runs": runs},
+                {
+                    "args": vars(args),
+                    "machine": machine("cpu"),
+                    "vertices": model.vertex_count,
+                    "medians": medians,
+                    "bit_identical": same,
+                    "runs": runs,
+                },
                 f,
                 indent=1,
             )

@@ -21,12 +21,10 @@ from shapely.geometry import Polygon
 
 
 def main(argv: list[str] | None = None) -> int:
-    from dataclasses import replace
 
-    from benchmarks.profile_iteration import grown_start, start_from_grown
-    from benchmarks.scenes import ROWS, build_scene
+    from benchmarks.profile_iteration import row_model
+    from benchmarks.scenes import ROWS
     from solver.kernels.forces import eval_collision_forces
-    from solver.model_build import build_model
     from solver.run.step import Solver
 
     parser = argparse.ArgumentParser(prog="python -m benchmarks.experiments.overlap_check")
@@ -38,13 +36,8 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     wp.config.log_level = wp.LOG_WARNING
     wp.init()
-    scene = build_scene(args.row)
-    if args.slices:
-        scene = replace(scene, options=replace(scene.options, slices=args.slices))
-    model, state, layout = build_model(scene)
+    scene, model, state, layout = row_model(args.row, args.slices, args.grown_from_slices, cache=args.grown_cache)
     solver = Solver(model)
-    if args.grown_from_slices:
-        start_from_grown(state, layout, grown_start(scene, args.grown_from_slices, cache=args.grown_cache))
     for _ in range(args.after):
         solver.step(state, scene.options.timestep)
     work = solver.work
