@@ -89,10 +89,6 @@ STEP_TOTAL = "(step total)"
 def instrument(recorder: Recorder):
     """Wrap wp.launch, wp.copy, wp.utils sorts and scans, HashGrid.build, array.zero_/fill_/numpy and the
     solver's stage functions; undo on exit. An operation inside a timed one is not timed again."""
-    import solver.kernels.constraints as constraints
-    import solver.kernels.forces as forces
-    import solver.run.step as solver_mod
-
     undo = []
     busy = [False]
 
@@ -158,25 +154,38 @@ def instrument(recorder: Recorder):
 
         return wrapped
 
-    # Stage functions: every eval_* of forces (but not eval_forces, which only calls them) and every public
-    # function defined in constraints; replaced wherever the solver's modules hold a reference to them.
-    stages = {}
+    for module, name, fn in stage_references():
+        patch(module, name, stage_wrapper(fn.__name__, fn))
+    try:
+        yield
+    finally:
+        for owner, name, value in reversed(undo):
+            setattr(owner, name, value)
+
+
+def stage_references() -> list[tuple[object, str, object]]:
+    """(module, name, function) for every reference the solver's modules hold to a stage function:
+    every eval_* of solver.kernels.forces (but not eval_forces, which only calls them) and every
+    public function defined in solver.kernels.constraints. Patching each reference wraps the stage
+    wherever the step calls it."""
+    import solver.kernels.constraints as constraints
+    import solver.kernels.forces as forces
+    import solver.run.step as solver_mod
+
+    stages = set()
     for module, predicate in (
         (forces, lambda n: n.startswith("eval_") and n != "eval_forces"),
         (constraints, lambda n: not n.startswith("_")),
     ):
         for name, fn in vars(module).items():
             if inspect.isfunction(fn) and fn.__module__ == module.__name__ and predicate(name):
-                stages[fn] = stage_wrapper(name, fn)
-    for module in (forces, constraints, solver_mod):
-        for name, value in list(vars(module).items()):
-            if inspect.isfunction(value) and value in stages:
-                patch(module, name, stages[value])
-    try:
-        yield
-    finally:
-        for owner, name, value in reversed(undo):
-            setattr(owner, name, value)
+                stages.add(fn)
+    return [
+        (module, name, value)
+        for module in (forces, constraints, solver_mod)
+        for name, value in list(vars(module).items())
+        if inspect.isfunction(value) and value in stages
+    ]
 
 
 def _median(values):

@@ -297,9 +297,12 @@ def test_collision_stats_counts_no_search_for_a_probe_its_end_vertex_clears():
 def test_step_threads_on_tiny_is_bit_identical_and_writes_its_medians(tmp_path, capsys):
     out = tmp_path / "steps.json"
     argv = ["--row", "tiny", "--grown-from-slices", "0", "--warm-up", "5", "--steps", "3", "--rounds", "2"]
-    assert step_threads.main([*argv, "--threads", "1,2", "--json", str(out)]) == 0
+    assert step_threads.main([*argv, "--threads", "1,2", "--stages", "--json", str(out)]) == 0
     data = json.loads(out.read_text())
     assert data["bit_identical"] is True and data["vertices"] > 0
+    for run in data["runs"]:  # the stages are inside the step, and the collision pass is one of them
+        assert "eval_collision_forces" in run["stages_ms"] and 0.0 < sum(run["stages_ms"].values()) < run["wall_ms"]
     assert [(r["round"], r["threads"]) for r in data["runs"]] == [(0, 1), (0, 2), (1, 1), (1, 2)]
     assert data["medians"]["1"]["speedup_wall"] == 1.0 and data["medians"]["2"]["wall_ms"] > 0.0
-    assert "the same positions at every count: True" in capsys.readouterr().out
+    printed = capsys.readouterr().out
+    assert "the same positions at every count: True" in printed and "| eval_collision_forces |" in printed
