@@ -21,7 +21,6 @@ from shapely.geometry import Polygon
 
 
 def main(argv: list[str] | None = None) -> int:
-
     from benchmarks.profile_iteration import row_model
     from benchmarks.scenes import ROWS
     from solver.kernels.forces import eval_collision_forces
