@@ -34,6 +34,9 @@ CANDIDATES: dict[str, list[str]] = {
     "no_drift_limit": ["maxSliceDrift=0"],
     "growth_0.3": ["growthRate=0.3"],
     "coarse_10": ["coarseSlices=10"],
+    # The authors' largest time step ("do not exceed 0.1", paper-facts), twice the default: each
+    # iteration moves and grows twice as far.
+    "timestep_0.1": ["timestep=0.1"],
 }
 DEFAULT_JSON = os.path.join(REPO, "benchmarks", "results", "defaults.json")
 

@@ -20,7 +20,21 @@ SCENE_PAGE = os.path.join(HERE, "reference", "scene.md")
 CLI_PAGE = os.path.join(HERE, "reference", "cli.md")
 PERFORMANCE_PAGE = os.path.join(HERE, "performance.md")
 SCALING_PLOT = os.path.join(HERE, "img", "scaling.png")
-SCALING = os.path.join(os.path.dirname(HERE), "benchmarks", "results", "scaling.json")
+RESULTS = os.path.join(os.path.dirname(HERE), "benchmarks", "results")
+SCALING = os.path.join(RESULTS, "scaling.json")
+# The step_threads results the performance page's thread table is made from, with the command each came from.
+THREAD_ROWS = (
+    (
+        "aquatic at 100 slices, grown",
+        "step_threads_aquatic_grown.json",
+        "--row aquatic --grown-from-slices 10 --grow-max-iterations 3000",
+    ),
+    (
+        "aquatic's coarse stage, 6 slices",
+        "step_threads_aquatic_coarse.json",
+        "--row aquatic --slices 6 --grown-from-slices 0 --warm-up 1500 --steps 200",
+    ),
+)
 
 
 def unit_of(doc: str) -> str:
@@ -153,6 +167,34 @@ def scaling_plot(results: dict, path: str) -> None:
     plt.close(figure)
 
 
+def thread_section() -> list[str]:
+    """The two-thread table of the performance page, from benchmarks/results/step_threads_*.json."""
+    import json
+
+    rows = ["| state | 1 thread, ms a step | 2 threads | speed-up |", "|---|---|---|---|"]
+    for label, name, flags in THREAD_ROWS:
+        with open(os.path.join(RESULTS, name), encoding="utf-8") as f:
+            result = json.load(f)
+        medians, machine = result["medians"], result["machine"]
+        one, two = medians["1"]["wall_ms"], medians["2"]["wall_ms"]
+        rows.append(f"| {label} (`{flags}`) | {one:.1f} | {two:.1f} | {one / two:.2f}x |")
+    return [
+        "## Two threads",
+        "",
+        "On the CPU device a pack splits each kernel over threads (`apak pack --threads N`, by default",
+        "every CPU the process may use), with the same result bit for bit. The step alone",
+        "(`python -m benchmarks.step_threads`, 5 rounds taking turns, medians of wall time;",
+        f"{machine['cpu']}, {machine['cpus']} cores, {machine['device']} device):",
+        "",
+        *rows,
+        "",
+        "Most of a pack's iterations are coarse ones, whose few dozen short launches split less well, so a",
+        "whole pack gains about what the coarse stage does. `python -m benchmarks.step_threads --stages`",
+        "times each stage at every thread count: the collision stage is the one that falls short.",
+        "",
+    ]
+
+
 def performance_page() -> str:
     import json
 
@@ -185,6 +227,7 @@ def performance_page() -> str:
             "[defaults](guide/defaults.md) the default set's. `benchmarks/README.md` lists every benchmark",
             "and the command that runs it.",
             "",
+            *thread_section(),
         ]
     )
 
