@@ -210,7 +210,7 @@ def missing_input_cases(tmp: Path) -> dict[str, tuple[list[str], str]]:
     }
 
 
-# Command-line values the CLI passes on unchecked (see the xfail reasons below). These run
+# Command-line values the CLI must refuse before packing or rendering. These run
 # in-process through apak.cli.main: the same code, without a process start each.
 def override_cases(packed: Path, tmp: Path) -> dict[str, tuple[list[str], str]]:
     scene = str(GOOD / "scene.usda")
@@ -237,26 +237,19 @@ def override_cases(packed: Path, tmp: Path) -> dict[str, tuple[list[str], str]]:
     }
 
 
-NEEDS_LEAD_FIX = {
-    "pack--slices-0": "needs lead fix: cli._apply_overrides must check --slices/--frames "
-    "(apak_scene.load.check_options) before packing; now a ValueError traceback",
-    "pack--frames-0": "needs lead fix: cli._apply_overrides must check --frames (apak_scene.load.check_options); "
-    "now the whole pack runs, then a ValueError traceback from solver.result.frames",
-    "pack--seed-negative": "needs lead fix: cli must refuse --seed < 0 (UsageError); now a numpy ValueError traceback",
-    "pack--max-iterations-0": "needs lead fix: cli must refuse --max-iterations < 1; now a 0-iteration 'packing' "
-    "is written with exit 0",
-    "pack--checkpoint-every-negative": "needs lead fix: cli must refuse --checkpoint-every < 0; now it "
-    "checkpoints at every iteration",
-    "pack--device-unknown": "needs lead fix: cli must check --device like apak:option:device "
-    "(cpu|cuda|cuda:N, and available); now a Warp ValueError/RuntimeError traceback",
-    "pack--checkpoint-under-a-file": "needs lead fix: cli.run_pack must check the checkpoint's folder with "
-    "_output_folder_ok before packing; now NotADirectoryError traceback mid-run",
-    "render--size-0": "needs lead fix: cli must refuse --size < 1 (UsageError); now a ValueError traceback",
-    "render--frames-0": "needs lead fix: cli must refuse --frames < 1 for render (UsageError); now a ValueError "
-    "traceback",
-    "render--strip-unknown-extension": "needs lead fix: cli.main (or render) must turn OSError from the writers "
-    "into the one-line error; now an OSError traceback",
-}
+# The cases of override_cases, by name: each is refused before any work, with a one-line error.
+BAD_VALUES = (
+    "pack--slices-0",
+    "pack--frames-0",
+    "pack--seed-negative",
+    "pack--max-iterations-0",
+    "pack--checkpoint-every-negative",
+    "pack--device-unknown",
+    "pack--checkpoint-under-a-file",
+    "render--size-0",
+    "render--frames-0",
+    "render--strip-unknown-extension",
+)
 
 
 # --------------------------------------------------------------------------- the fixture
@@ -445,9 +438,11 @@ def test_huge_command_line_counts_are_refused_before_allocating(tmp_path, capfd,
     assert not (tmp_path / "packed.usda").exists()
 
 
-@pytest.mark.parametrize("name", sorted(NEEDS_LEAD_FIX))
+@pytest.mark.parametrize("name", BAD_VALUES)
 def test_bad_command_line_value(cli, name, request, tmp_path, capfd):
-    argv, fragment = override_cases(cli["_packed"], tmp_path)[name]
+    cases = override_cases(cli["_packed"], tmp_path)
+    assert set(cases) == set(BAD_VALUES)
+    argv, fragment = cases[name]
     prepare_out(tmp_path)
     before = snapshot(tmp_path)
     code, err = run_main(argv, tmp_path, capfd)
