@@ -141,9 +141,12 @@ def test_without_refine_until_stalled_the_full_stage_ends_after_its_settle_perio
     )
     stages = []
     steps = {}
-    packing = pack(
-        scene, progress=lambda p: (stages.append((p.stage, p.iteration)), steps.setdefault(p.stage, set()).add(p.timestep))
-    )
+
+    def progress(p):
+        stages.append((p.stage, p.iteration))
+        steps.setdefault(p.stage, set()).add(p.timestep)
+
+    packing = pack(scene, progress=progress)
     coarse_end = max(i for s, i in stages if s == "coarse")
     assert coarse_end == 160  # the coarse stage's limit: max_iterations - refine_iterations
     assert (packing.stop_reason, packing.iterations) == ("refined", 200)
