@@ -20,34 +20,19 @@ from solver.elements.spacetime import subsample
 from solver.model_build import layout_from_placed
 from solver.types import Layout, State
 
-# The coarse stage steps at twice the scene's time step, up to the authors' largest ("do not exceed
-# 0.1", paper-facts): the default 0.05 becomes 0.1 (coarse_timestep).
-COARSE_TIMESTEP_FACTOR = 2.0
-COARSE_TIMESTEP = 0.1
 # The share of the container the elements are expected to cover when grown, for the growth estimate
 # of `expected_growth`: about what a finished packing covers.
 EXPECTED_COVERAGE = 0.5
 
 
-def coarse_timestep(timestep: float) -> float:
-    """The coarse stage's time step: twice the scene's, up to the authors' largest (COARSE_TIMESTEP),
-    and never below the scene's own."""
-    return max(timestep, min(COARSE_TIMESTEP_FACTOR * timestep, COARSE_TIMESTEP))
-
-
 def coarse_options(options: Options) -> Options:
-    """The options the coarse stage simulates with: the scene's, without outline probes, at
-    `coarse_timestep`.
+    """The options the coarse stage simulates with: the scene's, without outline probes.
 
     Outline probes catch the X of two thin slices. At the coarse stage two per outline edge are
     twice the slice vertices again as collision points, and an iteration costs about half as much
     again; the Xs they would catch there are pushed apart in the full stage's settle iterations,
-    where they act (benchmarks/results/HISTORY.md, "Fitted aquatic on the quick route").
-
-    The coarse stage is growth, and growth per iteration is growthRate x timestep, so a longer step
-    grows the crowd in half the iterations. At full resolution that step folds and crosses elements
-    of a crowded, moving container: the full stage keeps the scene's (benchmarks/results/timestep.md)."""
-    return replace(options, outline_probes=0, timestep=coarse_timestep(options.timestep))
+    where they act (benchmarks/results/HISTORY.md, "Fitted aquatic on the quick route")."""
+    return replace(options, outline_probes=0)
 
 
 def chord_error(path: np.ndarray, indices: np.ndarray) -> float:

@@ -157,11 +157,6 @@ def plan_stages(scene: Scene, layout: Layout) -> list[Stage]:
     ]
 
 
-def _stage_timestep(stage: Stage, options: Options) -> float:
-    """The time step a stage starts at: its own options' (the coarse stage's, coarse_options), else the scene's."""
-    return (stage.options or options).timestep
-
-
 def _lift(coarse: Stage, full: Stage, model: Model, coarse_state: State, state: State) -> None:
     """Set the full-resolution state to the coarse packing, carried onto every slice, at rest."""
     lift_into(
@@ -434,9 +429,7 @@ def pack(
     stages = plan_stages(scene, layout)
     coarse_share = len(stages[0].slice_indices) / options.slices if stages[0].name == "coarse" else 0.0
     digest = scene_digest(scene, options.seed) + method
-    run = _Run(
-        iteration=0, dt=_stage_timestep(stages[0], options), retries=0, elapsed_before=0.0, coarse_share=coarse_share
-    )
+    run = _Run(iteration=0, dt=options.timestep, retries=0, elapsed_before=0.0, coarse_share=coarse_share)
     cp = None
     if resume:
         try:
@@ -473,8 +466,6 @@ def pack(
                     raise SolverError(str(exc)) from None
             elif previous is not None:
                 _lift(previous[0], stage, model, previous[1], state)
-                # The stage's own step, halved as often as divergence halved the last one's.
-                run.dt *= _stage_timestep(stage, options) / _stage_timestep(previous[0], options)
                 run.stall_reference = -1.0  # growth windows start afresh at full resolution
                 run.stage_start = run.iteration
             run.elapsed_before += time.perf_counter() - setup_started  # a stage's model and lift count as run time

@@ -140,18 +140,10 @@ def test_without_refine_until_stalled_the_full_stage_ends_after_its_settle_perio
         refine_until_stalled=False,
     )
     stages = []
-    steps = {}
-
-    def progress(p):
-        stages.append((p.stage, p.iteration))
-        steps.setdefault(p.stage, set()).add(p.timestep)
-
-    packing = pack(scene, progress=progress)
+    packing = pack(scene, progress=lambda p: stages.append((p.stage, p.iteration)))
     coarse_end = max(i for s, i in stages if s == "coarse")
     assert coarse_end == 160  # the coarse stage's limit: max_iterations - refine_iterations
     assert (packing.stop_reason, packing.iterations) == ("refined", 200)
-    # The coarse stage steps twice as far as the scene's 0.05; the full stage at the scene's own.
-    assert steps == {"coarse": {0.1}, "full": {scene.options.timestep}} and scene.options.timestep == 0.05
     # A coarse stage stopped by its own stall test (any growth under 1,000 % a window stalls: at
     # its second window boundary, 40) is followed by 40 full iterations and no more.
     refining = replace(scene, options=replace(scene.options, max_iterations=1000, stall_window=20, stall_growth=10.0))
@@ -198,7 +190,7 @@ def test_the_coarse_stage_runs_without_outline_probes():
     """Outline probes act at full resolution only: a scene with them steps its coarse stage exactly
     as the same scene without them (the same progress figures, bit for bit), and its full stage's
     model has them (on the stars' thin points)."""
-    assert coarse_options(replace(Options(), outline_probes=2)) == replace(Options(), outline_probes=0, timestep=0.1)
+    assert coarse_options(replace(Options(), outline_probes=2)) == replace(Options(), outline_probes=0)
 
     def scene(outline_probes):
         scene = small_scene(

@@ -10,14 +10,7 @@ import numpy as np
 import pytest
 
 from apak_scene.scene import AUTO_COARSE_SLICES, Options
-from solver.run.coarse_to_fine import (
-    auto_coarse_slices,
-    chord_error,
-    coarse_options,
-    coarse_slice_indices,
-    coarse_stage_slices,
-    coarse_timestep,
-)
+from solver.run.coarse_to_fine import auto_coarse_slices, chord_error, coarse_slice_indices, coarse_stage_slices
 
 
 def test_chord_error_of_a_zigzag_and_of_a_quarter_circle():
@@ -90,15 +83,3 @@ def test_a_beating_container_and_a_turning_element_get_the_fewest_coarse_slices_
     bar = np.stack([ends, -ends, 0.5 * ends + [[0.0, 1.0]]], axis=1)
     turning = SimpleNamespace(placed=[SimpleNamespace(guide=None, anchor=-1, positions=bar)])
     assert auto_coarse_slices(turning, options, 1e5) > AUTO_COARSE_SLICES
-
-
-@pytest.mark.parametrize(
-    ("timestep", "coarse"),
-    [(0.05, 0.1), (0.1, 0.1), (0.02, 0.04), (0.2, 0.2), (0.07, 0.1)],
-)
-def test_the_coarse_stage_steps_twice_as_far_up_to_the_authors_largest(timestep, coarse):
-    # Twice the scene's step, capped at 0.1, never below the scene's own (a scene stepping past 0.1
-    # keeps its step in both stages).
-    assert coarse_timestep(timestep) == pytest.approx(coarse)
-    options = coarse_options(Options(timestep=timestep, outline_probes=2))
-    assert options.timestep == pytest.approx(coarse) and options.outline_probes == 0
