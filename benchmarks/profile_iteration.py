@@ -154,13 +154,25 @@ def instrument(recorder: Recorder):
 
         return wrapped
 
-    for module, name, fn in stage_references():
-        patch(module, name, stage_wrapper(fn.__name__, fn))
     try:
-        yield
+        with patched_stages(lambda fn: stage_wrapper(fn.__name__, fn)):
+            yield
     finally:
         for owner, name, value in reversed(undo):
             setattr(owner, name, value)
+
+
+@contextlib.contextmanager
+def patched_stages(wrap):
+    """Every reference of `stage_references` replaced by wrap(its function) while open."""
+    references = stage_references()
+    for module, name, fn in references:
+        setattr(module, name, wrap(fn))
+    try:
+        yield
+    finally:
+        for module, name, fn in reversed(references):
+            setattr(module, name, fn)
 
 
 def stage_references() -> list[tuple[object, str, object]]:

@@ -13,7 +13,7 @@ falls on all alike. Per step: wall and process CPU time. Unlike benchmarks.threa
 reduced pack), this leaves out the pack loop's host work and model building, and unlike
 benchmarks.profile_iteration (one thread, every launch whole) it runs the launches as a pack
 does. The states the counts end in are compared bit for bit. With --stages, each stage function
-of the step (benchmarks.profile_iteration.stage_references: the eval_* force passes and the
+of the step (benchmarks.profile_iteration.patched_stages: the eval_* force passes and the
 constraint passes) is timed on the wall too, outermost calls only, so a thread count's gain can be
 read stage by stage; the rest of the step is the passes outside those functions and the host's
 glue between them.
@@ -39,7 +39,7 @@ from benchmarks.provenance import machine
 @contextlib.contextmanager
 def timed_stages(totals: dict[str, float]):
     """Add each stage function's wall seconds (outermost calls only) into `totals` while open."""
-    from benchmarks.profile_iteration import stage_references
+    from benchmarks.profile_iteration import patched_stages
 
     inside = [False]
 
@@ -59,14 +59,8 @@ def timed_stages(totals: dict[str, float]):
 
         return wrapped
 
-    references = stage_references()
-    for module, name, fn in references:
-        setattr(module, name, timed(fn))
-    try:
+    with patched_stages(timed):
         yield
-    finally:
-        for module, name, fn in references:
-            setattr(module, name, fn)
 
 
 def time_steps(model, state, timestep: float, threads: int, steps: int, stages: bool = False) -> dict:

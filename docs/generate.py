@@ -9,6 +9,7 @@ benchmarks/results/scaling.json. `make docs` runs it before `mkdocs build`.
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import sys
 
@@ -22,19 +23,13 @@ PERFORMANCE_PAGE = os.path.join(HERE, "performance.md")
 SCALING_PLOT = os.path.join(HERE, "img", "scaling.png")
 RESULTS = os.path.join(os.path.dirname(HERE), "benchmarks", "results")
 SCALING = os.path.join(RESULTS, "scaling.json")
-# The step_threads results the performance page's thread table is made from, with the command each came from.
+# The step_threads results the performance page's thread table is made from: (row label, file).
 THREAD_ROWS = (
-    (
-        "aquatic at 100 slices, grown",
-        "step_threads_aquatic_grown.json",
-        "--row aquatic --grown-from-slices 10 --grow-max-iterations 3000",
-    ),
-    (
-        "aquatic's coarse stage, 6 slices",
-        "step_threads_aquatic_coarse.json",
-        "--row aquatic --slices 6 --grown-from-slices 0 --warm-up 1500 --steps 200",
-    ),
+    ("aquatic at 100 slices, grown", "step_threads_aquatic_grown.json"),
+    ("aquatic's coarse stage, 6 slices", "step_threads_aquatic_coarse.json"),
 )
+# The step_threads arguments that set up the measured state, in the order its command line gives them.
+THREAD_SETUP_FLAGS = ("row", "slices", "grown_from_slices", "grow_max_iterations", "warm_up", "steps", "rounds")
 
 
 def unit_of(doc: str) -> str:
@@ -168,14 +163,16 @@ def scaling_plot(results: dict, path: str) -> None:
 
 
 def thread_section() -> list[str]:
-    """The two-thread table of the performance page, from benchmarks/results/step_threads_*.json."""
-    import json
-
+    """The two-thread table of the performance page, from benchmarks/results/step_threads_*.json, each
+    row with the command that measured it (the arguments the result records)."""
     rows = ["| state | 1 thread, ms a step | 2 threads | speed-up |", "|---|---|---|---|"]
-    for label, name, flags in THREAD_ROWS:
+    for label, name in THREAD_ROWS:
         with open(os.path.join(RESULTS, name), encoding="utf-8") as f:
             result = json.load(f)
-        medians, machine = result["medians"], result["machine"]
+        medians, machine, args = result["medians"], result["machine"], result["args"]
+        flags = " ".join(
+            f"--{key.replace('_', '-')} {args[key]}" for key in THREAD_SETUP_FLAGS if args.get(key) is not None
+        )
         one, two = medians["1"]["wall_ms"], medians["2"]["wall_ms"]
         rows.append(f"| {label} (`{flags}`) | {one:.1f} | {two:.1f} | {one / two:.2f}x |")
     return [
@@ -183,7 +180,7 @@ def thread_section() -> list[str]:
         "",
         "On the CPU device a pack splits each kernel over threads (`apak pack --threads N`, by default",
         "every CPU the process may use), with the same result bit for bit. The step alone",
-        "(`python -m benchmarks.step_threads`, 5 rounds taking turns, medians of wall time;",
+        "(`python -m benchmarks.step_threads`, the thread counts taking turns, medians of wall time;",
         f"{machine['cpu']}, {machine['cpus']} cores, {machine['device']} device):",
         "",
         *rows,
@@ -196,8 +193,6 @@ def thread_section() -> list[str]:
 
 
 def performance_page() -> str:
-    import json
-
     with open(SCALING, encoding="utf-8") as f:
         results = json.load(f)
     scaling_plot(results, SCALING_PLOT)

@@ -212,10 +212,9 @@ def missing_input_cases(tmp: Path) -> dict[str, tuple[list[str], str]]:
 
 # Command-line values the CLI must refuse before packing or rendering. These run
 # in-process through apak.cli.main: the same code, without a process start each.
-def override_cases(packed: Path, tmp: Path) -> dict[str, tuple[list[str], str]]:
+# `blocked`: a path the test makes a regular file, for the checkpoint folder that cannot be one.
+def override_cases(packed: Path, blocked: Path) -> dict[str, tuple[list[str], str]]:
     scene = str(GOOD / "scene.usda")
-    blocked = tmp / "a_regular_file"
-    blocked.write_text("not a folder\n")
     pack = ["pack", scene, "-o", "packed.usda", "--quiet"]
     return {
         "pack--slices-0": ([*pack, "--slices", "0"], "slices"),
@@ -237,19 +236,8 @@ def override_cases(packed: Path, tmp: Path) -> dict[str, tuple[list[str], str]]:
     }
 
 
-# The cases of override_cases, by name: each is refused before any work, with a one-line error.
-BAD_VALUES = (
-    "pack--slices-0",
-    "pack--frames-0",
-    "pack--seed-negative",
-    "pack--max-iterations-0",
-    "pack--checkpoint-every-negative",
-    "pack--device-unknown",
-    "pack--checkpoint-under-a-file",
-    "render--size-0",
-    "render--frames-0",
-    "render--strip-unknown-extension",
-)
+# The cases by name, for the parameters (the paths only go into the command lines).
+BAD_VALUES = tuple(override_cases(Path("packed.usda"), Path("a_regular_file")))
 
 
 # --------------------------------------------------------------------------- the fixture
@@ -440,9 +428,9 @@ def test_huge_command_line_counts_are_refused_before_allocating(tmp_path, capfd,
 
 @pytest.mark.parametrize("name", BAD_VALUES)
 def test_bad_command_line_value(cli, name, request, tmp_path, capfd):
-    cases = override_cases(cli["_packed"], tmp_path)
-    assert set(cases) == set(BAD_VALUES)
-    argv, fragment = cases[name]
+    blocked = tmp_path / "a_regular_file"
+    blocked.write_text("not a folder\n")
+    argv, fragment = override_cases(cli["_packed"], blocked)[name]
     prepare_out(tmp_path)
     before = snapshot(tmp_path)
     code, err = run_main(argv, tmp_path, capfd)
