@@ -17,14 +17,18 @@ def _git(*args: str) -> str:
         return ""
 
 
-def solver_digest() -> str:
-    """sha256 of solver/*.py as they are on disk: the solver changes under the benchmarks, so say which one ran."""
+def solver_digest(folder: str | None = None) -> str:
+    """sha256 of every .py file under solver/ (its sub-packages too) as they are on disk, by path
+    relative to it: the solver changes under the benchmarks, so say which one ran."""
     h = hashlib.sha256()
-    folder = os.path.join(REPO, "solver")
-    for name in sorted(os.listdir(folder)):
-        if name.endswith(".py"):
-            with open(os.path.join(folder, name), "rb") as f:
-                h.update(name.encode() + b"\0" + f.read())
+    folder = folder or os.path.join(REPO, "solver")
+    for root, dirs, names in os.walk(folder):
+        dirs[:] = sorted(d for d in dirs if d != "__pycache__")
+        for name in sorted(names):
+            if name.endswith(".py"):
+                path = os.path.join(root, name)
+                with open(path, "rb") as f:
+                    h.update(os.path.relpath(path, folder).encode() + b"\0" + f.read())
     return h.hexdigest()[:16]
 
 

@@ -192,6 +192,36 @@ def thread_section() -> list[str]:
     ]
 
 
+def collision_section() -> list[str]:
+    """Where the collision pass's time goes, from benchmarks/results/collision_parts.json."""
+    with open(os.path.join(RESULTS, "collision_parts.json"), encoding="utf-8") as f:
+        result = json.load(f)
+    state, machine, micro = result["state"], result["machine"], result["microbenchmarks"]
+    rows = ["| kernel | left out | vertex pass, ms | us a vertex | probe pass, ms |", "|---|---|---|---|---|"]
+    for row in result["rows"]:
+        per_vertex = row["vertex_ms"] * 1e3 / state["boundary_vertices"]
+        rows.append(
+            f"| {row['name']} | {row['left_out']} | {row['vertex_ms']:.1f} | {per_vertex:.2f} | {row['probe_ms']:.1f} |"
+        )
+    return [
+        "## The collision pass",
+        "",
+        "Most of a full-resolution step is the collision pass over the slice-boundary vertices. Where its",
+        f"time goes, at the grown aquatic at 100 slices ({state['vertices']:,} vertices, "
+        f"{state['boundary_vertices']:,} on slice boundaries,",
+        f"{state['probes']:,} probes): the shipped kernels beside variants that each leave one part out",
+        "(`python -m benchmarks.experiments.collision_parts`, one thread, process CPU time, medians;",
+        f"{machine['cpu']}, {machine['device']} device):",
+        "",
+        *rows,
+        "",
+        "A vertex's repulsion sums Eq. 1 over every triangle it counts exactly, about a hundred in a grown",
+        f"packing; one term alone costs {micro['term_ns']['plain']:.1f} ns here, and the closest point with its",
+        f"term {micro['closest_point_ns']:.1f} ns, so the closest-point tests are most of the pass.",
+        "",
+    ]
+
+
 def performance_page() -> str:
     with open(SCALING, encoding="utf-8") as f:
         results = json.load(f)
@@ -222,6 +252,7 @@ def performance_page() -> str:
             "[defaults](guide/defaults.md) the default set's. `benchmarks/README.md` lists every benchmark",
             "and the command that runs it.",
             "",
+            *collision_section(),
             *thread_section(),
         ]
     )

@@ -306,3 +306,14 @@ def test_step_threads_on_tiny_is_bit_identical_and_writes_its_medians(tmp_path, 
     assert data["medians"]["1"]["speedup_wall"] == 1.0 and data["medians"]["2"]["wall_ms"] > 0.0
     printed = capsys.readouterr().out
     assert "the same positions at every count: True" in printed and "| eval_collision_forces |" in printed
+
+
+def test_collision_parts_variants_each_change_one_passage_of_the_shipped_kernel():
+    from benchmarks.experiments.collision_parts import COLLISION_SOURCE, VARIANTS, variant_source
+
+    source = Path(COLLISION_SOURCE).read_text()
+    for _left_out, shipped, replacement in VARIANTS.values():
+        changed = variant_source(source, shipped, replacement)
+        assert changed != source and changed.count(replacement) == 1 and shipped not in changed
+    with pytest.raises(SystemExit, match="not there once"):
+        variant_source(source, "no such passage in the kernel", "x")
