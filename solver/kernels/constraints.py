@@ -179,7 +179,7 @@ def mirror_kernel(
 
 
 @wp.kernel
-def element_scale_bounds_kernel(
+def element_min_scale_kernel(
     # Model:
     element_first_slice: wp.array(dtype=wp.int32),
     element_slice_count: wp.array(dtype=wp.int32),
@@ -187,19 +187,13 @@ def element_scale_bounds_kernel(
     slice_scale: wp.array(dtype=wp.float32),
     # Out:
     element_min_scale: wp.array(dtype=wp.float32),
-    element_max_scale: wp.array(dtype=wp.float32),
 ):
-    """Each element's smallest and largest slice g: the steady-size cap (`growth_cap`) and how far a
-    slice may shrink to make way for a guide (growth_kernel)."""
     e = wp.tid()
     first = element_first_slice[e]
     smallest = slice_scale[first]
-    largest = slice_scale[first]
     for k in range(1, element_slice_count[e]):
         smallest = wp.min(smallest, slice_scale[first + k])
-        largest = wp.max(largest, slice_scale[first + k])
     element_min_scale[e] = smallest
-    element_max_scale[e] = largest
 
 
 @wp.func
@@ -252,31 +246,6 @@ def deep_overlap(
     return 0
 
 
-@wp.func
-def in_guides_way(
-    s: int,
-    slice_first_vertex: wp.array(dtype=wp.int32),
-    slice_boundary_count: wp.array(dtype=wp.int32),
-    slice_element: wp.array(dtype=wp.int32),
-    element_first_slice: wp.array(dtype=wp.int32),
-    element_slice_count: wp.array(dtype=wp.int32),
-    element_guided: wp.array(dtype=wp.int32),
-    vertex_inside_element: wp.array(dtype=wp.int32),
-    min_share: float,
-) -> int:
-    """1 where `min_share` or more of the outline of a guided element's slice of the same index lies
-    inside slice s's element: s stands in the guide's way."""
-    own = slice_element[s]
-    index = s - element_first_slice[own]
-    for e in range(element_first_slice.shape[0]):
-        if e == own or element_guided[e] == 0 or index >= element_slice_count[e]:
-            continue
-        o = element_first_slice[e] + index
-        if share_inside(vertex_inside_element, slice_first_vertex[o], slice_boundary_count[o], own) >= min_share:
-            return 1
-    return 0
-
-
 @wp.kernel
 def growth_kernel(
     offset: int,  # first index of this part of a split launch (solver.kernels.launch)
@@ -296,7 +265,6 @@ def growth_kernel(
     min_share: float,
     # State in:
     element_min_scale: wp.array(dtype=wp.float32),
-    element_max_scale: wp.array(dtype=wp.float32),
     vertex_inside_element: wp.array(dtype=wp.int32),
     vertex_gap: wp.array(dtype=wp.float32),
     vertex_overlap: wp.array(dtype=wp.int32),
@@ -326,12 +294,7 @@ def growth_kernel(
     stayed near its initial size and, thinner than it moves in a slice, passed through the crowd
     (benchmarks/results/guided_growth.md); grown on its gaps alone, a lone beam whose way the crowd
     clears outgrew everything; grown without the deep pause, a large guided element swallowed an
-    element it had pinned against the wall. Its guide's scales set its size relative to the crowd.
-
-    A crowd slice that a guided slice of the same index lies in (`in_guides_way`, the same share)
-    shrinks by the step instead, within its element's steady-size spread: where the crowd is too
-    tight to step aside, pushed alone it held the guide inside it from the coarse stage on
-    (ring_snake_bird of the default set: one pair sharing 0.70 of a bird in 6 frames, 0.03 with it)."""
+    element it had pinned against the wall. Its guide's scales set its size relative to the crowd."""
     s = wp.tid() + offset
     first = slice_first_vertex[s]
     if element_guided[slice_element[s]] != 0 and slice_grows[s] != 0:
@@ -361,24 +324,6 @@ def growth_kernel(
             overlapping = 1
             gap = 0.0
     slice_gap[s] = gap
-    if slice_grows[s] != 0 and in_guides_way(
-        s,
-        slice_first_vertex,
-        slice_boundary_count,
-        slice_element,
-        element_first_slice,
-        element_slice_count,
-        element_guided,
-        vertex_inside_element,
-        min_share,
-    ) == 1:
-        # Where the crowd is too tight to step aside, the slice a guide passes through makes way by
-        # shrinking, as far as the steady-size spread lets it below its element's largest slice (and
-        # never below the initial scale); the cap then holds its element's other slices for it.
-        # Shrunk further (15 %), the sizes pulse over the loop: size median 1.20 on ring_snake_bird.
-        floor = wp.max(element_max_scale[slice_element[s]] / (1.0 + growth_spread), 1.0)
-        slice_scale[s] = wp.max(slice_scale[s] - growth_step, wp.min(floor, slice_scale[s]))
-        return
     if overlapping == 0 and gap > growth_threshold and slice_grows[s] != 0:
         cap = growth_cap(s, slice_element, element_min_scale, growth_spread, max_scale)
         slice_scale[s] = wp.max(slice_scale[s], wp.min(slice_scale[s] + growth_step, cap))
@@ -543,12 +488,12 @@ def limit_slice_drift(model: Model, state: State, work: Workspace) -> None:
     )
 
 
-def update_element_scale_bounds(model: Model, state: State, work: Workspace) -> None:
+def update_element_min_scale(model: Model, state: State, work: Workspace) -> None:
     work.launcher.launch_whole(
-        element_scale_bounds_kernel,
+        element_min_scale_kernel,
         model.element_count,
         inputs=[model.element_first_slice, model.element_slice_count, state.slice_scale],
-        outputs=[work.element_min_scale, work.element_max_scale],
+        outputs=[work.element_min_scale],
         device=model.device,
     )
 
@@ -557,7 +502,7 @@ def grow(model: Model, state: State, work: Workspace, slice_gap: wp.array, dt: f
     """The element minimum (a reduction over an element's slices, in slice order) and the loop pairs
     stay single launches; growth itself is per slice, each writing only its own g and gap."""
     o = model.options
-    update_element_scale_bounds(model, state, work)
+    update_element_min_scale(model, state, work)
     work.launcher.launch(
         growth_kernel,
         model.slice_count,
@@ -576,7 +521,6 @@ def grow(model: Model, state: State, work: Workspace, slice_gap: wp.array, dt: f
             o.max_scale,
             ESCAPE_SHARE,
             work.element_min_scale,
-            work.element_max_scale,
             work.vertex_inside_element,
             work.vertex_gap,
             work.vertex_overlap,

@@ -53,10 +53,8 @@ class Workspace:
         self.probe_force = wp.zeros(P, dtype=wp.vec3, device=device)
         self.probe_overlap = wp.zeros(P, dtype=wp.int32, device=device)
         self.probe_outside = wp.zeros(P, dtype=wp.int32, device=device)
-        # Per element, the smallest and largest g of its slices (solver.kernels.constraints.grow): the
-        # steady-size cap, and how far a slice in a guide's way may shrink.
+        # Per element, the smallest g of its slices (solver.kernels.constraints.grow): the steady-size bound.
         self.element_min_scale = wp.ones(model.element_count, dtype=wp.float32, device=device)
-        self.element_max_scale = wp.ones(model.element_count, dtype=wp.float32, device=device)
         cell = model.options.cell_size
         self.grid = CollisionGrid(
             model.envelope.shape[0],

@@ -603,7 +603,6 @@ def launch_growth(
     slice_grows=None,
     element_guided=None,
     spread=0.05,
-    max_scale=None,
 ):
     """growth_kernel over every slice of two outline vertices (threshold 3, maxScale 15): an
     element's slices consecutive, every slice growing, no element guided, no vertex overlapping,
@@ -632,7 +631,6 @@ def launch_growth(
             15.0,
             F.ESCAPE_SHARE,
             floats(min_scale),
-            floats(min_scale if max_scale is None else max_scale),
             ints([-1] * count if vertex_inside is None else vertex_inside),
             floats(vertex_gap),
             ints([0] * count if vertex_overlap is None else vertex_overlap),
@@ -802,9 +800,9 @@ def test_growth_cap_holds_a_slice_near_its_elements_smallest_scale():
     # One element of three slices at g = 1.0, 1.04, 1.06 with spread 0.05: the cap is 1.05. Slice 0
     # grows by the step, slice 1 only to the cap, slice 2 is above it and keeps its g.
     scale = floats([1.0, 1.04, 1.06])
-    minimum, maximum = wp.zeros(1, dtype=wp.float32), wp.zeros(1, dtype=wp.float32)
-    wp.launch(C.element_scale_bounds_kernel, 1, inputs=[ints([0]), ints([3]), scale], outputs=[minimum, maximum])
-    assert minimum.numpy()[0] == pytest.approx(1.0) and maximum.numpy()[0] == pytest.approx(1.06)
+    minimum = wp.zeros(1, dtype=wp.float32)
+    wp.launch(C.element_min_scale_kernel, 1, inputs=[ints([0]), ints([3]), scale], outputs=[minimum])
+    assert minimum.numpy()[0] == pytest.approx(1.0)
     gap_out = wp.zeros(3, dtype=wp.float32)
     launch_growth(
         scale,
@@ -815,50 +813,6 @@ def test_growth_cap_holds_a_slice_near_its_elements_smallest_scale():
         vertex_gap=np.full(6, 50),
     )
     np.testing.assert_allclose(scale.numpy(), [1.02, 1.05, 1.06], rtol=1e-6)
-
-
-def test_a_slice_in_a_guides_way_shrinks_to_within_the_spread_of_its_largest():
-    # Element 0 is guided (slices 0, 1), elements 1 (slices 2, 3) and 2 (slices 4, 5) are the crowd.
-    # The guide's slice 0 lies half in element 1 and half in element 2 (its two outline vertices),
-    # so slices 2 and 4, of the same index, stand in its way. Slice 2 shrinks by the step (2.0 to
-    # 1.98; its element's largest g 2.0 over 1.05 is the floor, 1.905); slice 4 is already below
-    # its floor (1.5 against 2.0 / 1.05) and keeps its g, growing no more. Slices 3 and 5, of index
-    # 1, are out of the way: 3 grows by the step under its cap (2.0 x 1.05), 5 is above its cap
-    # (1.5 x 1.05) and keeps its g. The guide grows toward the crowd's mean smallest g (1.75) under
-    # its own cap, 1.05.
-    scale = floats([1.0, 1.0, 2.0, 2.0, 1.5, 2.0])
-    gap_out = wp.zeros(6, dtype=wp.float32)
-    launch_growth(
-        scale,
-        gap_out,
-        slice_element=[0, 0, 1, 1, 2, 2],
-        step=0.02,
-        min_scale=[1.0, 2.0, 1.5],
-        max_scale=[1.0, 2.0, 2.0],
-        vertex_gap=np.full(12, 50),
-        vertex_inside=[1, 2] + [-1] * 10,
-        element_guided=[1, 0, 0],
-    )
-    np.testing.assert_allclose(scale.numpy(), [1.02, 1.02, 1.98, 2.02, 1.5, 2.0], rtol=1e-6)
-
-
-def test_a_slice_in_a_guides_way_never_shrinks_below_its_floor_in_one_step():
-    # Slice 2 at 1.91 with its element's largest g 2.0: the step of 0.02 would take it to 1.89, under
-    # the floor 2.0 / 1.05 = 1.9048, so it stops there.
-    scale = floats([1.0, 1.0, 1.91, 2.0])
-    gap_out = wp.zeros(4, dtype=wp.float32)
-    launch_growth(
-        scale,
-        gap_out,
-        slice_element=[0, 0, 1, 1],
-        step=0.02,
-        min_scale=[1.0, 1.91],
-        max_scale=[1.0, 2.0],
-        vertex_gap=np.full(8, 50),
-        vertex_inside=[1, 1] + [-1] * 6,
-        element_guided=[1, 0],
-    )
-    assert scale.numpy()[2] == pytest.approx(2.0 / 1.05, rel=1e-6)
 
 
 def test_a_guided_slice_grows_toward_the_crowds_mean_smallest_scale_whatever_its_gaps():
@@ -888,8 +842,7 @@ def test_a_guided_slice_pauses_while_another_element_lies_deep_in_it():
     # Guided element 0 and crowd element 1 (smallest g 2.0), three slices each, two outline vertices
     # a slice. Index 0: a vertex of crowd slice 3 lies inside element 0 (half its outline, past the
     # 10 % share): guided slice 0 pauses. Index 1: a vertex of guided slice 1 lies inside element 1,
-    # its own overlap, which does not pause it; crowd slice 4, of that index, stands in its way and
-    # shrinks by the step. Index 2 is clear. The rest of the crowd grows as its gaps allow.
+    # its own overlap, which does not pause it. Index 2 is clear. The crowd grows as its gaps allow.
     scale = floats([1.0, 1.0, 1.0, 2.0, 2.0, 2.0])
     gap_out = wp.zeros(6, dtype=wp.float32)
     inside = [-1] * 12
@@ -905,7 +858,7 @@ def test_a_guided_slice_pauses_while_another_element_lies_deep_in_it():
         vertex_inside=inside,
         element_guided=[1, 0],
     )
-    np.testing.assert_allclose(scale.numpy(), [1.0, 1.01, 1.01, 2.01, 1.99, 2.01], rtol=1e-6)
+    np.testing.assert_allclose(scale.numpy(), [1.0, 1.01, 1.01, 2.01, 2.01, 2.01], rtol=1e-6)
 
 
 def test_with_no_crowd_a_guided_slice_grows_on_its_own_gaps():
