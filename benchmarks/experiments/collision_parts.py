@@ -39,7 +39,8 @@ VARIANTS = {
     "closest point by a blend": (
         "the Voronoi regions of the closest-point test (the same loads, a blend of the frame instead)",
         "        q = closest_point_in_frame(\n"
-        "            p, sorted_frames[4 * k], sorted_frames[4 * k + 1], sorted_frames[4 * k + 2], sorted_frames[4 * k + 3]\n"
+        "            p, sorted_frames[4 * k], sorted_frames[4 * k + 1], sorted_frames[4 * k + 2],"
+        " sorted_frames[4 * k + 3]\n"
         "        )",
         "        q = sorted_frames[4 * k] + 0.3 * sorted_frames[4 * k + 1] + 0.3 * sorted_frames[4 * k + 2]"
         " + 0.0001 * sorted_frames[4 * k + 3]",
@@ -181,8 +182,9 @@ def markdown(result: dict) -> str:
     m = result["microbenchmarks"]
     lines += [
         "",
-        f"One Eq. 1 term from a point: {m['term_ns']['plain']:.2f} ns ({m['term_ns']['fast_math']:.2f} with fast_math); "
-        f"the shipped closest point and its term on random triangles: {m['closest_point_ns']:.2f} ns a test.",
+        f"One Eq. 1 term from a point: {m['term_ns']['plain']:.2f} ns "
+        f"({m['term_ns']['fast_math']:.2f} with fast_math); the shipped closest point and its term "
+        f"on random triangles: {m['closest_point_ns']:.2f} ns a test.",
     ]
     return "\n".join(lines)
 
@@ -193,7 +195,9 @@ def main(argv: list[str] | None = None) -> int:
     from solver.kernels import collision
     from solver.run.step import Solver
 
-    parser = argparse.ArgumentParser(prog="python -m benchmarks.experiments.collision_parts", description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(
+        prog="python -m benchmarks.experiments.collision_parts", description=__doc__.split("\n\n")[0]
+    )
     parser.add_argument("--row", default="aquatic", choices=list(ROWS))
     parser.add_argument("--grown-from-slices", type=int, default=10)
     parser.add_argument("--grow-max-iterations", type=int, default=3000)

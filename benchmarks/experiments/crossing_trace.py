@@ -90,9 +90,14 @@ def traced(events: list[dict]):
         slice_times = coarse.slice_indices / (model.options.slices - 1) * extent
         coarse_positions = coarse_state.positions.numpy()
         names = names_of(full.layout)
-        events.append({"at": "coarse packing, every frame", **worst(coarse.layout, coarse_positions, frames, extent, names)})
         events.append(
-            {"at": "coarse packing, its slice times", **worst(coarse.layout, coarse_positions, slice_times, extent, names)}
+            {"at": "coarse packing, every frame", **worst(coarse.layout, coarse_positions, frames, extent, names)}
+        )
+        events.append(
+            {
+                "at": "coarse packing, its slice times",
+                **worst(coarse.layout, coarse_positions, slice_times, extent, names),
+            }
         )
         events.append({"at": "lifted", **worst(full.layout, state.positions.numpy(), frames, extent, names)})
         print(events[-3], events[-2], events[-1], sep="\n", flush=True)
@@ -104,7 +109,9 @@ def traced(events: list[dict]):
             frames = frame_times(model.options.frames, model.options.loop) * extent
             into = iteration - run.stage_start
             names = names_of(stage.layout)
-            events.append({"at": f"full stage, {into} in", **worst(stage.layout, state.positions.numpy(), frames, extent, names)})
+            events.append(
+                {"at": f"full stage, {into} in", **worst(stage.layout, state.positions.numpy(), frames, extent, names)}
+            )
             print(events[-1], flush=True)
         return ends
 
