@@ -93,6 +93,19 @@ def time_pass(module, model, state, work) -> tuple[float, float]:
     return (between - started) * 1e3, (time.process_time() - between) * 1e3
 
 
+def median_launch_seconds(kernel, dim: int, inputs: list, rounds: int) -> float:
+    """Median process CPU seconds of one launch, over `rounds` after one untimed (which compiles)."""
+    wp.launch(kernel, dim=dim, inputs=inputs)
+    wp.synchronize()
+    seconds = []
+    for _ in range(rounds):
+        started = time.process_time()
+        wp.launch(kernel, dim=dim, inputs=inputs)
+        wp.synchronize()
+        seconds.append(time.process_time() - started)
+    return statistics.median(seconds)
+
+
 def term_microbenchmark(points: int = 20000, terms: int = 128, rounds: int = 7) -> dict[str, float]:
     """ns per Eq. 1 term from a point, 1/(d (1 + d^2)) over `terms` points for each of `points`
     points, with fast_math off and on: the least a tested triangle can add to a vertex's pass."""
@@ -117,15 +130,8 @@ def term_microbenchmark(points: int = 20000, terms: int = 128, rounds: int = 7) 
         queries = wp.array(rng.random((points, 3), dtype=np.float32), dtype=wp.vec3)
         sources = wp.array(10.0 * rng.random((64 * 3 + terms, 3), dtype=np.float32), dtype=wp.vec3)
         out = wp.zeros(points, dtype=wp.vec3)
-        wp.launch(terms_kernel, dim=points, inputs=[queries, sources, out])
-        wp.synchronize()
-        seconds = []
-        for _ in range(rounds):
-            started = time.process_time()
-            wp.launch(terms_kernel, dim=points, inputs=[queries, sources, out])
-            wp.synchronize()
-            seconds.append(time.process_time() - started)
-        result["fast_math" if fast else "plain"] = statistics.median(seconds) * 1e9 / (points * terms)
+        seconds = median_launch_seconds(terms_kernel, points, [queries, sources, out], rounds)
+        result["fast_math" if fast else "plain"] = seconds * 1e9 / (points * terms)
     return result
 
 
@@ -153,15 +159,7 @@ def closest_point_microbenchmark(points: int = 20000, triangles: int = 128, roun
     frames = wp.array(np.stack([a, ab, ac, dots], 1).reshape(-1, 3).astype(np.float32), dtype=wp.vec3)
     queries = wp.array(rng.random((points, 3), dtype=np.float32), dtype=wp.vec3)
     out = wp.zeros(points, dtype=wp.vec3)
-    wp.launch(closest_kernel, dim=points, inputs=[queries, frames, out])
-    wp.synchronize()
-    seconds = []
-    for _ in range(rounds):
-        started = time.process_time()
-        wp.launch(closest_kernel, dim=points, inputs=[queries, frames, out])
-        wp.synchronize()
-        seconds.append(time.process_time() - started)
-    return statistics.median(seconds) * 1e9 / (points * triangles)
+    return median_launch_seconds(closest_kernel, points, [queries, frames, out], rounds) * 1e9 / (points * triangles)
 
 
 def markdown(result: dict) -> str:
