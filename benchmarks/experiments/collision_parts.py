@@ -67,7 +67,7 @@ def variant_source(source: str, shipped: str, replacement: str) -> str:
 
 def load_variant(name: str, source: str, folder: str):
     """The variant's source as a module of its own (Warp compiles a kernel from its file's source)."""
-    path = os.path.join(folder, f"collision_variant_{abs(hash(name))}.py")
+    path = os.path.join(folder, "collision_variant_" + name.replace(" ", "_") + ".py")
     with open(path, "w") as f:
         f.write(source)
     spec = importlib.util.spec_from_file_location(os.path.basename(path)[:-3], path)

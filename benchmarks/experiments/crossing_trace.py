@@ -60,15 +60,19 @@ def fastest_time_probes():
         build.probe_arrays = shipped_arrays
 
 
-VARIANTS = {"shipped": contextlib.nullcontext, "coarse_outline_probes": coarse_outline_probes}
-VARIANTS["fastest_time_probes"] = fastest_time_probes
+VARIANTS = {
+    "shipped": contextlib.nullcontext,
+    "coarse_outline_probes": coarse_outline_probes,
+    "fastest_time_probes": fastest_time_probes,
+}
 
 
-def worst(layout, positions: np.ndarray, times: np.ndarray, extent: float, names: list[str]) -> dict:
+def worst(layout, positions: np.ndarray, times: np.ndarray, extent: float) -> dict:
+    """The worst pair at `times` (box-unit t), with its elements' names and its time in [0, 1]."""
     from solver.result.crossing import worst_crossing
 
     share, at, (a, b) = worst_crossing(layout, positions, times)
-    pair = [names[a], names[b]] if a >= 0 else []
+    pair = [layout.placed[a].name, layout.placed[b].name] if a >= 0 else []
     return {"share": round(share, 4), "time": round(at / extent, 4), "pair": pair}
 
 
@@ -80,39 +84,26 @@ def traced(events: list[dict]):
 
     shipped_lift, shipped_clean = loop._lift, loop._settled_clean
 
-    def names_of(layout) -> list[str]:
-        return [p.name for p in layout.placed]
+    def record(at: str, layout, positions: np.ndarray, model, times: np.ndarray | None = None) -> None:
+        """The worst pair at every output frame (or at `times`, box units) as event `at`."""
+        extent = model.time_extent
+        if times is None:
+            times = frame_times(model.options.frames, model.options.loop) * extent
+        events.append({"at": at, **worst(layout, positions, times, extent)})
+        print(events[-1], flush=True)
 
     def lift(coarse, full, model, coarse_state, state):
         shipped_lift(coarse, full, model, coarse_state, state)
-        extent = model.time_extent
-        frames = frame_times(model.options.frames, model.options.loop) * extent
-        slice_times = coarse.slice_indices / (model.options.slices - 1) * extent
         coarse_positions = coarse_state.positions.numpy()
-        names = names_of(full.layout)
-        events.append(
-            {"at": "coarse packing, every frame", **worst(coarse.layout, coarse_positions, frames, extent, names)}
-        )
-        events.append(
-            {
-                "at": "coarse packing, its slice times",
-                **worst(coarse.layout, coarse_positions, slice_times, extent, names),
-            }
-        )
-        events.append({"at": "lifted", **worst(full.layout, state.positions.numpy(), frames, extent, names)})
-        print(events[-3], events[-2], events[-1], sep="\n", flush=True)
+        record("coarse packing, every frame", coarse.layout, coarse_positions, model)
+        slice_times = coarse.layout.placed[0].spacetime.slice_times * model.time_extent
+        record("coarse packing, its slice times", coarse.layout, coarse_positions, model, slice_times)
+        record("lifted", full.layout, state.positions.numpy(), model)
 
     def clean(stage, model, state, run, iteration, check_every):
         ends = shipped_clean(stage, model, state, run, iteration, check_every)
         if iteration % loop.CLEAN_TEST_EVERY == 0:
-            extent = model.time_extent
-            frames = frame_times(model.options.frames, model.options.loop) * extent
-            into = iteration - run.stage_start
-            names = names_of(stage.layout)
-            events.append(
-                {"at": f"full stage, {into} in", **worst(stage.layout, state.positions.numpy(), frames, extent, names)}
-            )
-            print(events[-1], flush=True)
+            record(f"full stage, {iteration - run.stage_start} in", stage.layout, state.positions.numpy(), model)
         return ends
 
     loop._lift, loop._settled_clean = lift, clean
