@@ -22,9 +22,9 @@ import tempfile
 
 from apak_scene.atomic import write_text_atomic
 from benchmarks.default_set import SCENES, build
-from benchmarks.doc_tables import DEFAULTS_PAGE, write_table
+from benchmarks.doc_tables import DEFAULTS_PAGE, write_row_tables
 from benchmarks.file_pack import BOUNDS, pack_and_check
-from benchmarks.provenance import REPO, machine
+from benchmarks.provenance import REPO, row_provenance
 
 # The paper's route is `--preset paper` (apak.option_sets.PRESETS); these are lists of --set values.
 CANDIDATES: dict[str, list[str]] = {
@@ -107,16 +107,14 @@ def main(argv: list[str] | None = None) -> int:
             for candidate in args.candidate:
                 work = os.path.join(folder, f"{scene_name}-{candidate}")
                 os.makedirs(work)
-                about = machine("cpu")  # per row: the tree may change between two packs of a long run
+                about = row_provenance()  # per row: the tree may change between two packs of a long run
                 row = pack_and_check(scene_file, work, sets=CANDIDATES[candidate], threads=args.threads)
                 row.update(
                     scene_name=scene_name,
                     candidate=candidate,
                     scene=f"default_set:{scene_name}",
-                    commit=about["git_commit"],
-                    solver_modified=about["solver_modified"],
-                    machine={k: about.get(k) for k in ("cpu", "cpus", "device", "warp")},
-                    threads=args.threads or about["cpus"],
+                    **about,
+                    threads=args.threads or about["machine"]["cpus"],
                 )
                 rows[_key(scene_name, candidate)] = row
                 print(
@@ -137,9 +135,7 @@ def main(argv: list[str] | None = None) -> int:
                     flush=True,
                 )
                 write_text_atomic(args.json, json.dumps(rows, indent=1))
-    write_text_atomic(os.path.splitext(args.json)[0] + ".md", markdown(rows))
-    if args.json == DEFAULT_JSON:
-        write_table("default set", markdown(rows), DEFAULTS_PAGE)
+    write_row_tables(args.json, markdown(rows), "default set", DEFAULTS_PAGE, DEFAULT_JSON)
     return 0
 
 

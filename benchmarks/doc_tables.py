@@ -30,3 +30,11 @@ def write_table(name: str, body: str, readme: str) -> None:
     block = f"{start}\n{body.rstrip()}\n{end}"
     text = re.sub(re.escape(start) + ".*?" + re.escape(end), lambda _: block, text, flags=re.S)
     write_text_atomic(readme, text)
+
+
+def write_row_tables(json_path: str, body: str, table: str, page: str, default_json: str) -> None:
+    """A benchmark's Markdown table `body`: beside its rows (`json_path`, same name, .md) and, when
+    the rows are the ones kept in the tree (`default_json`), into `page` between the `table` markers."""
+    write_text_atomic(os.path.splitext(json_path)[0] + ".md", body)
+    if json_path == default_json:
+        write_table(table, body, page)

@@ -63,3 +63,14 @@ def machine(device: str) -> dict:
     info["solver_modified"] = bool(_git("status", "--porcelain", "--", "solver", "apak_scene"))
     info["solver_digest"] = solver_digest()
     return info
+
+
+def row_provenance(device: str = "cpu") -> dict:
+    """What a row of packed figures carries of where it was measured: the commit, whether the
+    solver or scene reader differed from it, and the machine."""
+    about = machine(device)
+    return {
+        "commit": about["git_commit"],
+        "solver_modified": about["solver_modified"],
+        "machine": {k: about.get(k) for k in ("cpu", "cpus", "device", "warp")},
+    }

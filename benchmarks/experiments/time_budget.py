@@ -25,9 +25,9 @@ import tempfile
 
 from apak_scene.atomic import write_text_atomic
 from benchmarks.default_set import SCENES, build
-from benchmarks.doc_tables import DEFAULTS_PAGE, write_table
+from benchmarks.doc_tables import DEFAULTS_PAGE, write_row_tables
 from benchmarks.file_pack import pack_and_check
-from benchmarks.provenance import REPO, machine
+from benchmarks.provenance import REPO, row_provenance
 
 GALLERY_JSON = os.path.join(REPO, "docs", "gallery_full.json")
 DEFAULTS_JSON = os.path.join(REPO, "benchmarks", "results", "defaults.json")
@@ -115,23 +115,19 @@ def main(argv: list[str] | None = None) -> int:
         for name, count in runs:
             work = os.path.join(folder, f"{name}-{count}")
             os.makedirs(work)
-            about = machine("cpu")
+            about = row_provenance()
             row = pack_and_check(scene_file(name, folder), work, sets=[f"maxIterations={count}"])
             row.update(
                 scene_name=name,
                 max_iterations=count,
                 full=full_row(name),
                 bar=bars[name]["coverage"] if name in bars else None,
-                commit=about["git_commit"],
-                solver_modified=about["solver_modified"],
-                machine={k: about.get(k) for k in ("cpu", "cpus", "device", "warp")},
+                **about,
             )
             rows[f"{name}/{count}"] = row
             print(json.dumps({k: row.get(k) for k in ("scene_name", "max_iterations", "wall_s", "coverage", "broken")}))
             write_text_atomic(args.json, json.dumps(rows, indent=1))
-    write_text_atomic(os.path.splitext(args.json)[0] + ".md", markdown(rows))
-    if args.json == DEFAULT_JSON:
-        write_table("time budget", markdown(rows), DEFAULTS_PAGE)
+    write_row_tables(args.json, markdown(rows), "time budget", DEFAULTS_PAGE, DEFAULT_JSON)
     return 0
 
 

@@ -25,3 +25,12 @@ def test_the_digest_follows_paths_and_skips_caches_and_other_files(tmp_path):
     assert solver_digest(str(tmp_path)) == base
     (tmp_path / "kernels" / "a.py").rename(tmp_path / "kernels" / "b.py")  # same text, another module
     assert solver_digest(str(tmp_path)) != base
+
+
+def test_a_row_names_the_full_commit_and_the_machine():
+    from benchmarks.provenance import row_provenance
+
+    row = row_provenance()
+    assert set(row) == {"commit", "solver_modified", "machine"}
+    assert len(row["commit"]) == 40 and int(row["commit"], 16) >= 0  # a full hash, not the short one
+    assert row["machine"]["device"] == "cpu" and isinstance(row["solver_modified"], bool)
