@@ -70,7 +70,7 @@ def slice_sums(per_vertex: np.ndarray, vertex_slice: np.ndarray, slices: int) ->
 def held_by(model, state, work) -> dict:
     """Mean and min g of the crowd's slices, and the reason each crowd element's smallest slice waits."""
     slices = model.slice_count
-    vertex_slice = np.repeat(np.arange(slices), model.slice_vertex_count.numpy())
+    vertex_slice = model.vertex_slice.numpy()
     crossing_vertex = np.zeros(model.vertex_count)
     crossing = work.probe_overlap.numpy() > 0
     crossing_vertex[model.probe_a.numpy()[crossing]] = 1

@@ -25,7 +25,7 @@ def _case(vertex_overlap, probe_overlap, vertex_outside, slice_gap, slice_scale)
     model = SimpleNamespace(
         slice_count=6,
         vertex_count=12,
-        slice_vertex_count=_Array([2] * 6),
+        vertex_slice=_Array(np.repeat(np.arange(6), 2)),
         slice_element=_Array([0, 0, 1, 1, 2, 2]),
         element_guided=_Array([0, 0, 1]),
         probe_a=_Array([0, 4]),
