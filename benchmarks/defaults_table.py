@@ -41,11 +41,13 @@ CANDIDATES: dict[str, list[str]] = {
 DEFAULT_JSON = os.path.join(REPO, "benchmarks", "results", "defaults.json")
 
 
-def _key(scene: str, candidate: str) -> str:
+def row_key(scene: str, candidate: str) -> str:
+    """The key of a scene's row under a candidate in the rows' JSON file."""
     return f"{scene}/{candidate}"
 
 
 def load_rows(path: str) -> dict:
+    """The rows kept in `path`; none where it does not exist yet."""
     if not os.path.exists(path):
         return {}
     with open(path) as f:
@@ -116,7 +118,7 @@ def main(argv: list[str] | None = None) -> int:
                     **about,
                     threads=args.threads or about["machine"]["cpus"],
                 )
-                rows[_key(scene_name, candidate)] = row
+                rows[row_key(scene_name, candidate)] = row
                 print(
                     json.dumps(
                         {

@@ -32,9 +32,14 @@ def write_table(name: str, body: str, readme: str) -> None:
     write_text_atomic(readme, text)
 
 
-def write_row_tables(json_path: str, body: str, table: str, page: str, default_json: str) -> None:
-    """A benchmark's Markdown table `body`: beside its rows (`json_path`, same name, .md) and, when
-    the rows are the ones kept in the tree (`default_json`), into `page` between the `table` markers."""
+def write_beside(json_path: str, body: str) -> None:
+    """A benchmark's Markdown table `body` beside its JSON results (same name, .md)."""
     write_text_atomic(os.path.splitext(json_path)[0] + ".md", body)
+
+
+def write_row_tables(json_path: str, body: str, table: str, page: str, default_json: str) -> None:
+    """A benchmark's Markdown table `body`: beside its rows (`write_beside`) and, when the rows are
+    the ones kept in the tree (`default_json`), into `page` between the `table` markers."""
+    write_beside(json_path, body)
     if json_path == default_json:
         write_table(table, body, page)

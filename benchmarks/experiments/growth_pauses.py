@@ -24,7 +24,6 @@ from __future__ import annotations
 import argparse
 import contextlib
 import json
-import os
 import sys
 import tempfile
 import time
@@ -33,6 +32,7 @@ from dataclasses import replace
 import numpy as np
 
 from apak_scene.atomic import write_text_atomic
+from benchmarks.doc_tables import write_beside
 from benchmarks.experiments.collision_parts import COLLISION_SOURCE, load_variant, variant_source
 from benchmarks.provenance import machine
 
@@ -163,7 +163,7 @@ def main(argv: list[str] | None = None) -> int:
     print(markdown(result))
     if args.json:
         write_text_atomic(args.json, json.dumps(result, indent=1))
-        write_text_atomic(os.path.splitext(args.json)[0] + ".md", markdown(result))
+        write_beside(args.json, markdown(result))
     return 0
 
 

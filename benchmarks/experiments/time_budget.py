@@ -25,27 +25,23 @@ import tempfile
 
 from apak_scene.atomic import write_text_atomic
 from benchmarks.default_set import SCENES, build
+from benchmarks.defaults_table import DEFAULT_JSON as DEFAULTS_JSON
+from benchmarks.defaults_table import load_rows, row_key
 from benchmarks.doc_tables import DEFAULTS_PAGE, write_row_tables
 from benchmarks.file_pack import pack_and_check
 from benchmarks.provenance import REPO, row_provenance
 
 GALLERY_JSON = os.path.join(REPO, "docs", "gallery_full.json")
-DEFAULTS_JSON = os.path.join(REPO, "benchmarks", "results", "defaults.json")
 DEFAULT_JSON = os.path.join(REPO, "benchmarks", "results", "time_budget.json")
 # The commit whose gallery rows the acceptance of "good by default" compares coverage with.
 BAR_COMMIT = "a08b98f"
-
-
-def _load(path: str) -> dict:
-    with open(path, encoding="utf-8") as f:
-        return json.load(f)
 
 
 def bar_rows() -> dict:
     """The gallery rows at BAR_COMMIT (docs/gallery_full.json as it was then); none where the
     checkout lacks that history (a shallow clone)."""
     shown = subprocess.run(
-        ["git", "show", f"{BAR_COMMIT}:docs/gallery_full.json"], cwd=REPO, capture_output=True, text=True
+        ["git", "show", f"{BAR_COMMIT}:{os.path.relpath(GALLERY_JSON, REPO)}"], cwd=REPO, capture_output=True, text=True
     )
     return json.loads(shown.stdout) if shown.returncode == 0 else {}
 
@@ -53,9 +49,9 @@ def bar_rows() -> dict:
 def full_row(name: str) -> dict:
     """The scene's pack to its own stop criterion: wall s, iterations, coverage, broken bounds."""
     if name in SCENES:
-        row = _load(DEFAULTS_JSON)[f"{name}/defaults"]
+        row = load_rows(DEFAULTS_JSON)[row_key(name, "defaults")]
         return {k: row[k] for k in ("wall_s", "iterations", "coverage", "broken", "commit")}
-    row = _load(GALLERY_JSON)[name]
+    row = load_rows(GALLERY_JSON)[name]
     return {"wall_s": row["seconds"], **{k: row[k] for k in ("iterations", "coverage", "broken", "commit")}}
 
 
@@ -109,7 +105,7 @@ def main(argv: list[str] | None = None) -> int:
             parser.error(f"{text!r}: expected SCENE=ITERATIONS")
         check_scene(name)  # every name before the first pack
         runs.append((name, int(count)))
-    rows = _load(args.json) if os.path.exists(args.json) else {}
+    rows = load_rows(args.json)
     bars = bar_rows()
     with tempfile.TemporaryDirectory() as folder:
         for name, count in runs:
